@@ -1,6 +1,7 @@
 # Focalized engine of Park & Singh, section 3.4, non-proportional TRA design of Table 4:
 # springs at the C_p row positions (as config/focalized.yaml), the damping elements of mounts 1, 2
-# (high damping, c_a = 3000 N s/m, L_c = 25) at the C_N row positions (318, -101, -150) and (318, 101, -150) mm;
+# (high damping, c_a = 3000 N s/m, L_c = 25) at the C_N row positions (318, -101, -150) and
+# (318, 101, -150) mm;
 # mounts 3, 4 low-damped (c_a = 300, L_c = 2.5) with their dampers at the spring positions.
 # Both K and C satisfy the TRA eigenproblems (Eq. 30a,b): decoupled. The exact damper height
 # for 101 mm is 0.101*24*sin30*cos30/(25 sin^2 30 + cos^2 30) = 0.1497 m; Table 4 rounds to 150 mm.
