@@ -1,0 +1,151 @@
+"""The versioned JSON documents shared by the CLI, the services and the recorder.
+
+Each function returns a plain ``dict`` (JSON-ready: floats, ints, strings, lists) with a
+``schema`` key such as ``mount_analysis/modes/1``. Units are SI: Hz, m, rad, N, N m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mount_analysis import __version__
+from mount_analysis.modal import complex_modes, ComplexModes, undamped_modes, UndampedModes
+from mount_analysis.modal import mode_alignment
+from mount_analysis.model import DOF_NAMES, SystemMatrices
+from mount_analysis.params import Configuration
+from mount_analysis.response import frequency_response, impulse_response
+from mount_analysis.response import mount_wrench_response
+from mount_analysis.tra import nonproportionality, NonProportionality, tra_status, TraStatus
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Every modal and TRA result of one configuration (batch of one design)."""
+
+    config: Configuration
+    matrices: SystemMatrices
+    undamped: UndampedModes
+    damped: ComplexModes
+    tra: TraStatus
+    nonproportionality: NonProportionality
+
+
+def analyse(config: Configuration) -> Analysis:
+    """Run the modal and TRA analyses of a configuration."""
+    matrices = config.system.design().matrices()
+    undamped = undamped_modes(matrices.M, matrices.K)
+    settings = config.settings
+    return Analysis(
+        config=config,
+        matrices=matrices,
+        undamped=undamped,
+        damped=complex_modes(matrices.M, matrices.K, matrices.C),
+        tra=tra_status(matrices, config.system.damping_model, settings.tolerance,
+                       settings.band_omega(), modes=undamped),
+        nonproportionality=nonproportionality(matrices.M, matrices.K, matrices.C),
+    )
+
+
+def _floats(values: Any) -> Any:
+    return np.asarray(values, dtype=float).tolist()
+
+
+def matrices_document(config: Configuration) -> dict[str, Any]:
+    """Return ``mount_analysis/matrices/1``: M, K, C (6x6, SI) and the unit torque T."""
+    matrices = config.system.matrices()
+    return {'schema': 'mount_analysis/matrices/1', 'dof_names': list(DOF_NAMES),
+            'M': _floats(matrices.M), 'K': _floats(matrices.K), 'C': _floats(matrices.C),
+            'T': _floats(matrices.T)}
+
+
+def modes_document(analysis: Analysis) -> dict[str, Any]:
+    """Return ``mount_analysis/modes/1``: undamped and damped modes, ascending."""
+    undamped, damped = analysis.undamped, analysis.damped
+    direction = analysis.tra.direction
+    undamped_alignment = mode_alignment(analysis.matrices.M, undamped.shapes, direction)[0]
+    damped_alignment = mode_alignment(analysis.matrices.M, damped.shapes, direction)[0]
+    undamped_list = [
+        {'frequency_hz': float(undamped.frequency_hz[0, r]),
+         'shape': _floats(undamped.shapes[0, :, r]),
+         'ked_percent': _floats(undamped.ked_percent[0, :, r]),
+         'dominant_dof': DOF_NAMES[int(undamped.dominant_dof[0, r])],
+         'tra_alignment': float(undamped_alignment[r])}
+        for r in range(6)]
+    damped_list = [
+        {'natural_frequency_hz': float(damped.natural_frequency_hz[0, r]),
+         'damped_frequency_hz': float(damped.damped_frequency_hz[0, r]),
+         'damping_ratio': float(damped.damping_ratio[0, r]),
+         'shape_magnitude': _floats(np.abs(damped.shapes[0, :, r])),
+         'shape_phase_deg': _floats(np.degrees(np.angle(damped.shapes[0, :, r]))),
+         'complexity': float(damped.complexity[0, r]),
+         'tra_alignment': float(damped_alignment[r])}
+        for r in range(6)]
+    return {
+        'schema': 'mount_analysis/modes/1',
+        'version': __version__,
+        'dof_names': list(DOF_NAMES),
+        'damping_model': analysis.config.system.damping_model,
+        'undamped': undamped_list,
+        'damped': damped_list,
+        'stable': bool(damped.stable[0]),
+        'nonproportionality_index': float(analysis.nonproportionality.sigma[0]),
+        'nonproportionality_index_normalised': float(analysis.nonproportionality.normalised[0]),
+        'warnings': list(analysis.config.warnings),
+    }
+
+
+def tra_document(analysis: Analysis) -> dict[str, Any]:
+    """Return ``mount_analysis/tra/1``: the TRA direction and the decoupling status."""
+    status = analysis.tra
+    settings = analysis.config.settings
+    return {
+        'schema': 'mount_analysis/tra/1',
+        'version': __version__,
+        'dof_names': list(DOF_NAMES),
+        'tra_direction': _floats(status.direction[0]),
+        'stiffness_residual': float(status.stiffness_residual[0]),
+        'damping_residual': float(status.damping_residual[0]),
+        'lambda_k': float(status.lambda_k[0]),
+        'lambda_c': float(status.lambda_c[0]),
+        'tra_mode_index': int(status.mode_index[0]),
+        'tra_mode_alignment': float(status.mode_alignment[0]),
+        'frf_coupling_ratio': float(status.coupling_ratio[0]),
+        'decoupled': bool(status.decoupled[0]),
+        'tolerance': float(settings.tolerance),
+        'damping_model': analysis.config.system.damping_model,
+        'band_hz': _floats(settings.band_hz),
+    }
+
+
+def frf_document(config: Configuration, frequency_hz: np.ndarray) -> dict[str, Any]:
+    """Return ``mount_analysis/frf/1``: response to a unit torque about the torque axis.
+
+    ``real``/``imag`` hold Q (m, rad per N m) per frequency; ``mount_force_magnitude`` the
+    magnitude of each mount's force into the chassis (N per N m, body x, y, z).
+    """
+    design = config.system.design()
+    matrices = design.matrices()
+    omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
+    response = frequency_response(matrices.M, matrices.K, matrices.C, matrices.T, omega)
+    wrenches = mount_wrench_response(design.mount_stiffness_matrices(),
+                                     design.mount_damping_matrices(), response, omega)
+    return {
+        'schema': 'mount_analysis/frf/1',
+        'dof_names': list(DOF_NAMES),
+        'frequency_hz': _floats(frequency_hz),
+        'real': _floats(response[0].real),
+        'imag': _floats(response[0].imag),
+        'mount_force_magnitude': {
+            name: _floats(np.abs(wrenches[0, :, i, :3]))
+            for i, name in enumerate(design.mount_names)},
+    }
+
+
+def impulse_document(config: Configuration, duration: float, dt: float) -> dict[str, Any]:
+    """Return ``mount_analysis/impulse/1``: response to a 1 N m s torque impulse."""
+    response = impulse_response(config.system.matrices(), duration, dt)
+    return {'schema': 'mount_analysis/impulse/1', 'dof_names': list(DOF_NAMES),
+            'impulse_n_m_s': 1.0, 't': _floats(response.t), 'q': _floats(response.q)}

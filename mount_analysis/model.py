@@ -1,0 +1,386 @@
+"""Mounting-system model: body, mounts and the assembly of M, K and C (the paper's Eqs. 2-10).
+
+Array layout
+------------
+Every assembly function works on a batch of designs: arrays carry a leading design axis of
+length N (one design is N = 1), then, for per-mount data, a mount axis of length n. The
+generalised coordinates are q = [x, y, z, theta_x, theta_y, theta_z] of the centre of gravity
+in the body frame (SI units: m, rad). Matrices come out with shape (N, 6, 6).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Sequence
+
+import numpy as np
+
+DOF_NAMES = ('x', 'y', 'z', 'theta_x', 'theta_y', 'theta_z')
+DAMPING_MODELS = ('mount', 'rayleigh', 'none')
+
+
+def rotation_matrix(angles_deg: np.ndarray) -> np.ndarray:
+    """Return the mount rotation matrix Theta of the paper's Eq. (4).
+
+    Parameters
+    ----------
+    angles_deg : array_like, shape (..., 3)
+        Euler angles (theta, phi, psi) in degrees about the body X, Y and Z axes.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+        Theta, whose columns are the mount's local axes (p, q, r) in the body frame;
+        r (the third column) is the compression axis.
+    """
+    theta, phi, psi = np.moveaxis(np.radians(np.asarray(angles_deg, dtype=float)), -1, 0)
+    ct, st = np.cos(theta), np.sin(theta)
+    cf, sf = np.cos(phi), np.sin(phi)
+    cp, sp = np.cos(psi), np.sin(psi)
+    rows = (
+        (cf * cp, ct * sp + st * sf * cp, st * sp - ct * sf * cp),
+        (-cf * sp, ct * cp - st * sf * sp, st * cp + ct * sf * sp),
+        (sf, -st * cf, ct * cf),
+    )
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def lever_matrix(position: np.ndarray) -> np.ndarray:
+    """Return the lever matrix L of Eq. (7), so that L @ q_theta = q_theta x r.
+
+    Parameters
+    ----------
+    position : array_like, shape (..., 3)
+        Point r in the body frame (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+    """
+    r = np.asarray(position, dtype=float)
+    rx, ry, rz = np.moveaxis(r, -1, 0)
+    zero = np.zeros_like(rx)
+    rows = ((zero, rz, -ry), (-rz, zero, rx), (ry, -rx, zero))
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def point_transfer_matrix(position: np.ndarray) -> np.ndarray:
+    """Return [I L] of Eq. (6): the displacement of a body point from q.
+
+    Parameters
+    ----------
+    position : array_like, shape (..., 3)
+        Point r in the body frame (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 6)
+    """
+    lever = lever_matrix(position)
+    eye = np.broadcast_to(np.eye(3), lever.shape)
+    return np.concatenate([eye, lever], axis=-1)
+
+
+def local_to_body(rates: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
+    """Rotate principal mount rates into the body frame: Theta diag(b, c, a) Theta^T.
+
+    Parameters
+    ----------
+    rates : array_like, shape (..., 3)
+        (a, b, c): compression rate along r, shear rates along p and q.
+    angles_deg : array_like, shape (..., 3)
+        Mount Euler angles (deg).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 3)
+    """
+    theta = rotation_matrix(angles_deg)
+    a, b, c = np.moveaxis(np.asarray(rates, dtype=float), -1, 0)
+    diagonal = np.stack([b, c, a], axis=-1)
+    return np.einsum('...ik,...k,...jk->...ij', theta, diagonal, theta)
+
+
+def element_matrix(rates: np.ndarray, angles_deg: np.ndarray,
+                   position: np.ndarray) -> np.ndarray:
+    """Return the 6x6 contribution of tri-axial elements, Eq. (10): T^T K_g T with T = [I L].
+
+    Parameters
+    ----------
+    rates, angles_deg, position : array_like, shape (..., 3)
+        Principal rates (a, b, c), Euler angles (deg) and elastic-centre position (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 6, 6)
+    """
+    transfer = point_transfer_matrix(position)
+    body_rates = local_to_body(rates, angles_deg)
+    return np.einsum('...ki,...kl,...lj->...ij', transfer, body_rates, transfer)
+
+
+@dataclass(frozen=True)
+class Body:
+    """Rigid powertrain body.
+
+    Parameters
+    ----------
+    mass : float
+        Mass (kg).
+    inertia : array_like, shape (3, 3)
+        Inertia tensor J about the centre of gravity in the body frame (kg m^2).
+    """
+
+    mass: float
+    inertia: np.ndarray
+
+    @staticmethod
+    def tensor_from_components(components: Sequence[float]) -> np.ndarray:
+        """Build J from [Ixx, Iyy, Izz, Ixy, Ixz, Iyz], the entries J[0,1] = Ixy etc."""
+        ixx, iyy, izz, ixy, ixz, iyz = (float(v) for v in components)
+        return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+    def components(self) -> list[float]:
+        """Return [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] of the inertia tensor."""
+        j = np.asarray(self.inertia, dtype=float)
+        return [j[0, 0], j[1, 1], j[2, 2], j[0, 1], j[0, 2], j[1, 2]]
+
+
+@dataclass(frozen=True)
+class Mount:
+    """One engine mount: a tri-axial spring and a tri-axial viscous damper.
+
+    Parameters
+    ----------
+    name : str
+        Mount name, unique within a system.
+    position : array_like, shape (3,)
+        Elastic centre of the spring in the body frame (m).
+    orientation_deg : array_like, shape (3,)
+        Euler angles (theta, phi, psi) of the spring, Eq. (4) (deg).
+    stiffness : array_like, shape (3,)
+        (k_a, k_b, k_c) in N/m: k_a along the compression axis r, k_b along p, k_c along q.
+    damping : array_like, shape (3,)
+        (c_a, c_b, c_c) in N s/m, along the damper's r, p and q axes.
+    damper_position, damper_orientation_deg : array_like, shape (3,), optional
+        Where the damping element sits and how it is oriented; default: as the spring.
+    """
+
+    name: str
+    position: np.ndarray
+    orientation_deg: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    damper_position: np.ndarray | None = None
+    damper_orientation_deg: np.ndarray | None = None
+
+    @property
+    def effective_damper_position(self) -> np.ndarray:
+        """Position of the damping element (the spring's unless given)."""
+        return self.position if self.damper_position is None else self.damper_position
+
+    @property
+    def effective_damper_orientation_deg(self) -> np.ndarray:
+        """Orientation of the damping element (the spring's unless given)."""
+        if self.damper_orientation_deg is None:
+            return self.orientation_deg
+        return self.damper_orientation_deg
+
+
+@dataclass(frozen=True)
+class MountingSystem:
+    """A rigid body on mounts, with its damping model and torque axis.
+
+    Parameters
+    ----------
+    body : Body
+    mounts : tuple of Mount
+    torque_axis : array_like, shape (3,)
+        Unit vector of the crank-torque axis in the body frame.
+    damping_model : {'mount', 'rayleigh', 'none'}
+        'mount': C from the mounts' dampers (in general non-proportional);
+        'rayleigh': C = alpha M + beta K; 'none': C = 0.
+    rayleigh : tuple of float
+        (alpha, beta) for the Rayleigh model (1/s, s).
+    """
+
+    body: Body
+    mounts: tuple[Mount, ...]
+    torque_axis: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+    damping_model: str = 'mount'
+    rayleigh: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def mount_names(self) -> list[str]:
+        """Names of the mounts, in order."""
+        return [mount.name for mount in self.mounts]
+
+    def design(self) -> 'DesignArrays':
+        """Return this system as a batch of one design."""
+        return DesignArrays.from_systems([self])
+
+    def matrices(self) -> 'SystemMatrices':
+        """Return M, K, C and the unit torque vector T of this system (unbatched)."""
+        return self.design().matrices().single()
+
+    def with_mount(self, index: int, **changes) -> 'MountingSystem':
+        """Return a copy with mount ``index`` changed (dataclasses.replace semantics)."""
+        mounts = list(self.mounts)
+        mounts[index] = replace(mounts[index], **changes)
+        return replace(self, mounts=tuple(mounts))
+
+
+@dataclass(frozen=True)
+class SystemMatrices:
+    """Mass, stiffness and damping matrices and the unit torque vector.
+
+    Attributes
+    ----------
+    M, K, C : numpy.ndarray, shape (N, 6, 6) (or (6, 6) after :meth:`single`)
+    T : numpy.ndarray, shape (N, 6) (or (6,))
+        Generalised force of a unit torque about the torque axis, [0, 0, 0, t].
+    """
+
+    M: np.ndarray
+    K: np.ndarray
+    C: np.ndarray
+    T: np.ndarray
+
+    def single(self, index: int = 0) -> 'SystemMatrices':
+        """Return the matrices of one design of the batch, without the design axis."""
+        return SystemMatrices(self.M[index], self.K[index], self.C[index], self.T[index])
+
+    def batch(self) -> 'SystemMatrices':
+        """Return the matrices with a design axis (adds one if they have none)."""
+        if self.M.ndim == 3:
+            return self
+        return SystemMatrices(self.M[None], self.K[None], self.C[None], self.T[None])
+
+
+@dataclass(frozen=True)
+class DesignArrays:
+    """A batch of N designs with the same mount set, as arrays.
+
+    Attributes
+    ----------
+    mass : numpy.ndarray, shape (N,)
+    inertia : numpy.ndarray, shape (N, 3, 3)
+    torque_axis : numpy.ndarray, shape (N, 3), unit vectors
+    position, orientation_deg, stiffness, damping : numpy.ndarray, shape (N, n, 3)
+    damper_position, damper_orientation_deg : numpy.ndarray, shape (N, n, 3)
+    rayleigh : numpy.ndarray, shape (N, 2)
+    damping_model : str
+        Shared by the whole batch.
+    mount_names : tuple of str
+    """
+
+    mass: np.ndarray
+    inertia: np.ndarray
+    torque_axis: np.ndarray
+    position: np.ndarray
+    orientation_deg: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    damper_position: np.ndarray
+    damper_orientation_deg: np.ndarray
+    rayleigh: np.ndarray
+    damping_model: str
+    mount_names: tuple[str, ...]
+
+    @property
+    def size(self) -> int:
+        """Number of designs N in the batch."""
+        return int(self.mass.shape[0])
+
+    @classmethod
+    def from_systems(cls, systems: Sequence[MountingSystem]) -> 'DesignArrays':
+        """Stack systems with the same mount names and damping model into one batch."""
+        first = systems[0]
+        for system in systems[1:]:
+            if system.mount_names != first.mount_names:
+                raise ValueError('all designs of a batch need the same mount names')
+            if system.damping_model != first.damping_model:
+                raise ValueError('all designs of a batch need the same damping model')
+
+        def per_mount(getter) -> np.ndarray:
+            return np.array([[np.asarray(getter(m), dtype=float) for m in s.mounts]
+                             for s in systems]).reshape(len(systems), len(first.mounts), 3)
+
+        return cls(
+            mass=np.array([s.body.mass for s in systems], dtype=float),
+            inertia=np.array([s.body.inertia for s in systems], dtype=float),
+            torque_axis=np.array([s.torque_axis for s in systems], dtype=float),
+            position=per_mount(lambda m: m.position),
+            orientation_deg=per_mount(lambda m: m.orientation_deg),
+            stiffness=per_mount(lambda m: m.stiffness),
+            damping=per_mount(lambda m: m.damping),
+            damper_position=per_mount(lambda m: m.effective_damper_position),
+            damper_orientation_deg=per_mount(lambda m: m.effective_damper_orientation_deg),
+            rayleigh=np.array([s.rayleigh for s in systems], dtype=float).reshape(-1, 2),
+            damping_model=first.damping_model,
+            mount_names=tuple(first.mount_names),
+        )
+
+    def repeat(self, count: int) -> 'DesignArrays':
+        """Return a batch of ``count`` copies of design 0 (the start of a study)."""
+        def tile(array: np.ndarray) -> np.ndarray:
+            return np.repeat(array[:1], count, axis=0)
+
+        return replace(
+            self, mass=tile(self.mass), inertia=tile(self.inertia),
+            torque_axis=tile(self.torque_axis), position=tile(self.position),
+            orientation_deg=tile(self.orientation_deg), stiffness=tile(self.stiffness),
+            damping=tile(self.damping), damper_position=tile(self.damper_position),
+            damper_orientation_deg=tile(self.damper_orientation_deg),
+            rayleigh=tile(self.rayleigh))
+
+    def mass_matrix(self) -> np.ndarray:
+        """Return M = blockdiag(m I3, J), shape (N, 6, 6)."""
+        mass = np.zeros((self.size, 6, 6))
+        mass[:, 0, 0] = mass[:, 1, 1] = mass[:, 2, 2] = self.mass
+        mass[:, 3:, 3:] = self.inertia
+        return mass
+
+    def mount_stiffness_matrices(self) -> np.ndarray:
+        """Return each mount's K_i of Eq. (10a), shape (N, n, 6, 6).
+
+        K_i q is also the wrench (force; moment about the CG) that spring i puts into the
+        chassis, in the body frame.
+        """
+        return element_matrix(self.stiffness, self.orientation_deg, self.position)
+
+    def mount_damping_matrices(self) -> np.ndarray:
+        """Return each mount's C_i, shape (N, n, 6, 6), so that C_i dq/dt is its damper's wrench.
+
+        For the 'mount' model C_i comes from the mount's damper (Eq. 10b, at the damper's own
+        position and orientation). For 'rayleigh' the beta K part is carried by the mounts
+        (beta K_i); the alpha M part acts on the body directly and goes through no mount.
+        """
+        if self.damping_model == 'mount':
+            return element_matrix(self.damping, self.damper_orientation_deg,
+                                  self.damper_position)
+        if self.damping_model == 'rayleigh':
+            return self.rayleigh[:, 1, None, None, None] * self.mount_stiffness_matrices()
+        if self.damping_model == 'none':
+            return np.zeros(self.position.shape[:2] + (6, 6))
+        raise ValueError(f'unknown damping model {self.damping_model!r}; '
+                         f'expected one of {", ".join(DAMPING_MODELS)}')
+
+    def stiffness_matrix(self) -> np.ndarray:
+        """Return K of Eq. (10a), shape (N, 6, 6)."""
+        return self.mount_stiffness_matrices().sum(axis=1)
+
+    def torque_vector(self) -> np.ndarray:
+        """Return T = [0, 0, 0, t] for a unit torque about the torque axis, shape (N, 6)."""
+        torque = np.zeros((self.size, 6))
+        torque[:, 3:] = self.torque_axis
+        return torque
+
+    def matrices(self) -> SystemMatrices:
+        """Assemble M, K, C and T for every design of the batch."""
+        mass = self.mass_matrix()
+        stiffness = self.stiffness_matrix()
+        damping = self.mount_damping_matrices().sum(axis=1)
+        if self.damping_model == 'rayleigh':
+            damping = damping + self.rayleigh[:, 0, None, None] * mass
+        return SystemMatrices(mass, stiffness, damping, self.torque_vector())

@@ -1,0 +1,229 @@
+"""Frequency response, transmitted mount forces and exact (zero-order-hold) time response.
+
+Frequency-domain functions take batches (M, K, C of shape (N, 6, 6)); the time-domain ones
+take one design (6, 6) matrices. The state is x = [q, dq/dt] (12,).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+from mount_analysis.model import SystemMatrices
+
+
+def dynamic_stiffness(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+                      omega: np.ndarray) -> np.ndarray:
+    """Return K - w^2 M + j w C for every design and frequency, shape (N, F, 6, 6)."""
+    w = np.asarray(omega, dtype=float)[None, :, None, None]
+    return (stiffness[:, None] - w * w * mass[:, None]) + 1j * w * damping[:, None]
+
+
+def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+                       force: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Return Q(w) = (K - w^2 M + j w C)^-1 f in one batched solve.
+
+    Parameters
+    ----------
+    mass, stiffness, damping : numpy.ndarray, shape (N, 6, 6)
+    force : numpy.ndarray, shape (N, 6)
+        Generalised force amplitude (e.g. the unit torque vector T).
+    omega : numpy.ndarray, shape (F,)
+        Angular frequencies (rad/s).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, F, 6), complex
+    """
+    matrix = dynamic_stiffness(mass, stiffness, damping, omega)
+    rhs = np.broadcast_to(force[:, None, :, None], matrix.shape[:-1] + (1,)).astype(complex)
+    return np.linalg.solve(matrix, rhs)[..., 0]
+
+
+def mount_wrench_response(mount_stiffness: np.ndarray, mount_damping: np.ndarray,
+                          response: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Return the complex wrench each mount puts into the chassis, (K_i + j w C_i) Q(w).
+
+    Parameters
+    ----------
+    mount_stiffness, mount_damping : numpy.ndarray, shape (N, n, 6, 6)
+        Per-mount K_i and C_i (see DesignArrays.mount_stiffness_matrices).
+    response : numpy.ndarray, shape (N, F, 6)
+    omega : numpy.ndarray, shape (F,)
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, F, n, 6)
+        Force (rows 0-2, N) and moment about the CG (rows 3-5, N m) in the body frame.
+    """
+    spring = np.einsum('nmij,nfj->nfmi', mount_stiffness, response)
+    damper = np.einsum('nmij,nfj->nfmi', mount_damping, response)
+    return spring + 1j * np.asarray(omega)[None, :, None, None] * damper
+
+
+def modal_frequency_response(matrices: SystemMatrices, omega: np.ndarray) -> np.ndarray:
+    """Return Q(w) as the sum over the 12 poles of the state-space modal expansion.
+
+    An independent route to :func:`frequency_response` (used to check it): with
+    A = V diag(s) V^-1 the first-order system matrix, Q(w) = sum_r V[:6, r] (V^-1 B f)[r]
+    / (j w - s_r).
+
+    Parameters
+    ----------
+    matrices : SystemMatrices
+        Batched (N, 6, 6) matrices and torque vector (N, 6).
+    omega : numpy.ndarray, shape (F,)
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, F, 6), complex
+    """
+    system, inputs = state_space(matrices.M, matrices.K, matrices.C)
+    poles, vectors = np.linalg.eig(system)
+    participation = np.linalg.solve(vectors, (inputs @ matrices.T[..., None]).astype(complex))
+    denominator = 1j * np.asarray(omega)[None, :, None] - poles[:, None, :]
+    return np.einsum('nir,nr,nfr->nfi', vectors[:, :6, :], participation[..., 0],
+                     1.0 / denominator)
+
+
+def state_space(mass: np.ndarray, stiffness: np.ndarray,
+                damping: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return (A, B) of dx/dt = A x + B f, x = [q, dq/dt], for (..., 6, 6) matrices."""
+    shape = mass.shape[:-2]
+    inverse_mass = np.linalg.inv(mass)
+    system = np.zeros(shape + (12, 12))
+    system[..., :6, 6:] = np.eye(6)
+    system[..., 6:, :6] = -inverse_mass @ stiffness
+    system[..., 6:, 6:] = -inverse_mass @ damping
+    inputs = np.zeros(shape + (12, 6))
+    inputs[..., 6:, :] = inverse_mass
+    return system, inputs
+
+
+def zoh_discretise(system: np.ndarray, inputs: np.ndarray,
+                   dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return (Phi, Gamma) of the exact zero-order-hold step x+ = Phi x + Gamma f.
+
+    Uses the matrix exponential of the augmented matrix [[A, B], [0, 0]] dt.
+    """
+    states, input_count = inputs.shape
+    augmented = np.zeros((states + input_count, states + input_count))
+    augmented[:states, :states] = system
+    augmented[:states, states:] = inputs
+    exponential = expm(augmented * dt)
+    return exponential[:states, :states], exponential[:states, states:]
+
+
+class ZohStepper:
+    """Exact zero-order-hold stepper for one design, with (Phi, Gamma) cached per step size.
+
+    Parameters
+    ----------
+    matrices : SystemMatrices
+        Unbatched (6, 6) M, K, C.
+    cache_size : int
+        How many distinct step sizes to keep.
+    """
+
+    def __init__(self, matrices: SystemMatrices, cache_size: int = 64) -> None:
+        self.system, self.inputs = state_space(matrices.M, matrices.K, matrices.C)
+        self._cache: OrderedDict[float, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+        self._cache_size = cache_size
+
+    def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Return (Phi, Gamma) for step ``dt`` (s), from the cache when possible."""
+        cached = self._cache.get(dt)
+        if cached is None:
+            cached = zoh_discretise(self.system, self.inputs, dt)
+            self._cache[dt] = cached
+            if len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+        else:
+            self._cache.move_to_end(dt)
+        return cached
+
+    def step(self, state: np.ndarray, force: np.ndarray, dt: float) -> np.ndarray:
+        """Advance ``state`` (12,) by ``dt`` holding generalised force ``force`` (6,)."""
+        phi, gamma = self.transition(dt)
+        return phi @ state + gamma @ force
+
+    def acceleration(self, state: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """Return d^2q/dt^2 (6,) at ``state`` under ``force``."""
+        return (self.system @ state + self.inputs @ force)[6:]
+
+
+@dataclass(frozen=True)
+class TimeResponse:
+    """Sampled time response of one design.
+
+    Attributes
+    ----------
+    t : numpy.ndarray, shape (S,)
+        Sample times (s).
+    q, velocity : numpy.ndarray, shape (S, 6)
+        Generalised displacement and velocity at each sample.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    velocity: np.ndarray
+
+
+def sampled_response(matrices: SystemMatrices, forces: np.ndarray, dt: float,
+                     initial_state: np.ndarray | None = None) -> TimeResponse:
+    """Respond to sampled generalised forces held constant over each step (exact ZOH).
+
+    Parameters
+    ----------
+    matrices : SystemMatrices
+        Unbatched M, K, C.
+    forces : numpy.ndarray, shape (S, 6)
+        forces[k] acts from t_k = k dt to t_(k+1).
+    dt : float
+        Sample interval (s).
+    initial_state : numpy.ndarray, shape (12,), optional
+        [q, dq/dt] at t = 0; rest by default.
+
+    Returns
+    -------
+    TimeResponse
+        S + 1 samples, from t = 0 to S dt.
+    """
+    forces = np.asarray(forces, dtype=float)
+    phi, gamma = ZohStepper(matrices, cache_size=1).transition(dt)
+    states = np.empty((forces.shape[0] + 1, 12))
+    states[0] = np.zeros(12) if initial_state is None else initial_state
+    driven = forces @ gamma.T
+    for k in range(forces.shape[0]):
+        states[k + 1] = phi @ states[k] + driven[k]
+    t = dt * np.arange(forces.shape[0] + 1)
+    return TimeResponse(t, states[:, :6], states[:, 6:])
+
+
+def impulse_response(matrices: SystemMatrices, duration: float, dt: float,
+                     impulse: float = 1.0) -> TimeResponse:
+    """Respond to an impulse ``impulse`` * T (N m s) about the torque axis at t = 0.
+
+    The impulse sets dq/dt(0+) = M^-1 T impulse; the free response is then exact at every
+    sample (x_(k+1) = expm(A dt) x_k).
+
+    Parameters
+    ----------
+    matrices : SystemMatrices
+        Unbatched M, K, C and T.
+    duration, dt : float
+        Length and sample interval (s).
+    impulse : float
+        Torque impulse (N m s).
+
+    Returns
+    -------
+    TimeResponse
+    """
+    steps = int(round(duration / dt))
+    initial = np.zeros(12)
+    initial[6:] = np.linalg.solve(matrices.M, matrices.T) * impulse
+    return sampled_response(matrices, np.zeros((steps, 6)), dt, initial_state=initial)

@@ -1,0 +1,206 @@
+"""Torque roll axis (TRA): direction, decoupling residuals (Eqs. 30a,b) and the
+non-proportionality index (Eq. 31).
+
+All functions take batches (leading design axis N).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mount_analysis.modal import (mass_cholesky, mass_normalised, mode_alignment,
+                                  undamped_modes, UndampedModes)
+from mount_analysis.model import SystemMatrices
+from mount_analysis.response import frequency_response
+
+
+def tra_direction(mass: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """Return q_TRA = M^-1 T (Eq. 14a / 23), normalised so that q^T M q = 1.
+
+    Parameters
+    ----------
+    mass : numpy.ndarray, shape (N, 6, 6)
+    torque : numpy.ndarray, shape (N, 6)
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 6)
+    """
+    direction = np.linalg.solve(mass, torque[..., None])[..., 0]
+    norm = np.sqrt(np.einsum('ni,nij,nj->n', direction, mass, direction))
+    return direction / norm[:, None]
+
+
+def rayleigh_quotient(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Return q^T X q / q^T M q: the best-fit lambda of X q = lambda M q, shape (N,)."""
+    numerator = np.einsum('ni,nij,nj->n', direction, matrix, direction)
+    denominator = np.einsum('ni,nij,nj->n', direction, mass, direction)
+    return numerator / denominator
+
+
+def eigen_residual(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Return the residual of X q = lambda M q: the sine of the angle between M^-1/2 X q
+    and M^1/2 q.
+
+    The value is dimensionless, independent of units and of the square root used, and 0 when
+    the condition holds exactly; it is 0 when X q = 0.
+
+    Parameters
+    ----------
+    mass, matrix : numpy.ndarray, shape (N, 6, 6)
+    direction : numpy.ndarray, shape (N, 6)
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,), in [0, 1]
+    """
+    image = np.einsum('nij,nj->ni', matrix, direction)
+    weighted_image = np.linalg.solve(mass, image[..., None])[..., 0]
+    image_norm2 = np.einsum('ni,ni->n', image, weighted_image)
+    direction_norm2 = np.einsum('ni,nij,nj->n', direction, mass, direction)
+    along = np.einsum('ni,ni->n', direction, image)
+    scale = image_norm2 * direction_norm2
+    safe = np.where(scale > 0.0, scale, 1.0)
+    cosine2 = np.where(scale > 0.0, along * along / safe, 1.0)
+    return np.sqrt(np.clip(1.0 - cosine2, 0.0, 1.0))
+
+
+@dataclass(frozen=True)
+class NonProportionality:
+    """Non-proportionality of the damping.
+
+    Attributes
+    ----------
+    sigma : numpy.ndarray, shape (N,)
+        Eq. (31): sum |E_ij| with E = C M^-1 K - K M^-1 C, in SI units (its entries mix
+        units, so its value depends on the unit system).
+    normalised : numpy.ndarray, shape (N,)
+        ||C~ K~ - K~ C~||_F / (sqrt(2) ||C~||_F ||K~||_F) with X~ = L^-1 X L^-T (M = L L^T):
+        dimensionless, invariant to units and to the body frame, 0 for proportional damping
+        and at most 1 (the Boettcher-Wenzel bound); 0 when C = 0.
+    """
+
+    sigma: np.ndarray
+    normalised: np.ndarray
+
+
+def nonproportionality(mass: np.ndarray, stiffness: np.ndarray,
+                       damping: np.ndarray) -> NonProportionality:
+    """Return the non-proportionality index of Eq. (31) and its dimensionless form (batched)."""
+    commutator = (damping @ np.linalg.solve(mass, stiffness)
+                  - stiffness @ np.linalg.solve(mass, damping))
+    sigma = np.abs(commutator).sum(axis=(-2, -1))
+    chol = mass_cholesky(mass)
+    stiffness_n = mass_normalised(stiffness, chol)
+    damping_n = mass_normalised(damping, chol)
+    normalised_commutator = damping_n @ stiffness_n - stiffness_n @ damping_n
+    scale = np.sqrt(2.0) * np.linalg.norm(damping_n, axis=(-2, -1)) * np.linalg.norm(
+        stiffness_n, axis=(-2, -1))
+    safe = np.where(scale > 0.0, scale, 1.0)
+    normalised = np.where(scale > 0.0,
+                          np.linalg.norm(normalised_commutator, axis=(-2, -1)) / safe, 0.0)
+    return NonProportionality(sigma, normalised)
+
+
+def coupling_ratio(mass: np.ndarray, direction: np.ndarray, response: np.ndarray) -> np.ndarray:
+    """Return, per design, the largest |Q_perp|_M / |Q_par|_M over the given frequencies.
+
+    Q_par is the M-orthogonal projection of the response on q_TRA, Q_perp the rest.
+
+    Parameters
+    ----------
+    mass : numpy.ndarray, shape (N, 6, 6)
+    direction : numpy.ndarray, shape (N, 6)
+        q_TRA with q^T M q = 1.
+    response : numpy.ndarray, shape (N, F, 6), complex
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+    """
+    along = np.einsum('ni,nij,nfj->nf', direction, mass, response)
+    parallel = along[..., None] * direction[:, None, :]
+    orthogonal = response - parallel
+    orthogonal_norm2 = np.einsum('nfi,nij,nfj->nf', orthogonal.conj(), mass, orthogonal).real
+    ratio = np.sqrt(np.clip(orthogonal_norm2, 0.0, None)) / np.abs(along)
+    return ratio.max(axis=-1)
+
+
+@dataclass(frozen=True)
+class TraStatus:
+    """TRA decoupling status of a batch of designs.
+
+    Attributes
+    ----------
+    direction : numpy.ndarray, shape (N, 6)
+        q_TRA with q^T M q = 1.
+    stiffness_residual, damping_residual : numpy.ndarray, shape (N,)
+        Residuals of Eqs. (30a) and (30b) (see :func:`eigen_residual`). For proportional
+        ('rayleigh') or no damping, Eq. (30b) follows from (30a) (lambda_c = alpha +
+        beta lambda_k) and adds no coupling of its own, so the damping residual is 0.
+    lambda_k, lambda_c : numpy.ndarray, shape (N,)
+        Best-fit eigenvalues q^T K q and q^T C q (1/s^2 and 1/s).
+    mode_index, mode_alignment : numpy.ndarray, shape (N,)
+        The undamped mode best aligned with q_TRA (M-weighted cosine) and that cosine.
+    coupling_ratio : numpy.ndarray, shape (N,)
+        Largest |Q_perp|_M / |Q_par|_M of the torque FRF over the analysis band.
+    decoupled : numpy.ndarray of bool, shape (N,)
+    """
+
+    direction: np.ndarray
+    stiffness_residual: np.ndarray
+    damping_residual: np.ndarray
+    lambda_k: np.ndarray
+    lambda_c: np.ndarray
+    mode_index: np.ndarray
+    mode_alignment: np.ndarray
+    coupling_ratio: np.ndarray
+    decoupled: np.ndarray
+
+
+def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
+               omega: np.ndarray, modes: UndampedModes | None = None) -> TraStatus:
+    """Evaluate the TRA decoupling conditions for a batch of designs.
+
+    Parameters
+    ----------
+    matrices : SystemMatrices
+        Batched M, K, C (N, 6, 6) and T (N, 6).
+    damping_model : str
+        'mount' (non-proportional in general), 'rayleigh' or 'none'.
+    tolerance : float
+        Largest residual counted as satisfied.
+    omega : numpy.ndarray, shape (F,)
+        Angular frequencies of the FRF coupling ratio (rad/s).
+    modes : UndampedModes, optional
+        Already computed undamped modes of the batch.
+
+    Returns
+    -------
+    TraStatus
+    """
+    mass, stiffness, damping = matrices.M, matrices.K, matrices.C
+    direction = tra_direction(mass, matrices.T)
+    stiffness_residual = eigen_residual(mass, stiffness, direction)
+    if damping_model == 'mount':
+        damping_residual = eigen_residual(mass, damping, direction)
+    else:
+        damping_residual = np.zeros_like(stiffness_residual)
+    if modes is None:
+        modes = undamped_modes(mass, stiffness)
+    alignment = mode_alignment(mass, modes.shapes, direction)
+    best = np.argmax(alignment, axis=-1)
+    response = frequency_response(mass, stiffness, damping, matrices.T, omega)
+    return TraStatus(
+        direction=direction,
+        stiffness_residual=stiffness_residual,
+        damping_residual=damping_residual,
+        lambda_k=rayleigh_quotient(mass, stiffness, direction),
+        lambda_c=rayleigh_quotient(mass, damping, direction),
+        mode_index=best,
+        mode_alignment=np.take_along_axis(alignment, best[:, None], axis=-1)[:, 0],
+        coupling_ratio=coupling_ratio(mass, direction, response),
+        decoupled=(stiffness_residual < tolerance) & (damping_residual < tolerance),
+    )
