@@ -2,10 +2,9 @@
 # Create or update the development virtual environment <repo>/.venv.
 #
 # Installs the package in editable mode with the ROS 2 Jazzy wheels and the dev tools
-# (pip install -e ".[ros,dev]").  Idempotent: a stamp file holds a hash of what the install
-# depends on (setup.py, setup.cfg, this script, and the data files that an editable install
-# copies into .venv/share: package.xml, resource/, config/*.yaml); nothing is reinstalled while
-# it matches.  pip's output goes to .venv/setup.log.
+# (pip install -e ".[ros,dev]").  Idempotent: a stamp file holds a hash of setup.py, setup.cfg,
+# this script and the repo's path, and nothing is reinstalled while it matches.  pip's output
+# goes to .venv/setup.log.
 set -euo pipefail
 
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,11 +29,9 @@ find_python() {
 }
 
 wanted_hash() {
-    (
-        cd "${repo_root}"
-        shopt -s nullglob
-        sha256sum setup.py setup.cfg package.xml resource/* config/*.yaml scripts/setup_venv.sh
-    ) | sha256sum | cut -d' ' -f1
+    # The repo's path too: the editable install and the index links point into it.
+    (cd "${repo_root}" && pwd && sha256sum setup.py setup.cfg scripts/setup_venv.sh) \
+        | sha256sum | cut -d' ' -f1
 }
 
 if [[ -x "${venv}/bin/python" ]] && "${venv}/bin/python" -c 'import sys' 2>/dev/null \
@@ -67,6 +64,15 @@ run_logged "${venv}/bin/python" -m pip install --upgrade pip
 
 say "installing mount_analysis[ros,dev] in editable mode (log: .venv/setup.log)"
 run_logged "${venv}/bin/python" -m pip install -e "${repo_root}[ros,dev]"
+
+# An editable install does not install data_files.  Register the package in the venv's ament
+# index with links to the repo's manifest and configs, so that with AMENT_PREFIX_PATH=$VIRTUAL_ENV
+# ament_index_python finds share/mount_analysis as in a colcon or wheel install.
+say "registering mount_analysis in the ament index of .venv"
+mkdir -p "${venv}/share/ament_index/resource_index/packages" "${venv}/share/mount_analysis"
+: >"${venv}/share/ament_index/resource_index/packages/mount_analysis"
+ln -sfn "${repo_root}/package.xml" "${venv}/share/mount_analysis/package.xml"
+ln -sfn "${repo_root}/config" "${venv}/share/mount_analysis/config"
 
 wanted_hash >"${stamp}"
 say "done"

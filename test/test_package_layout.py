@@ -175,9 +175,11 @@ def test_colcon_executables_resolve_to_the_entry_points(colcon_prefix: Path) -> 
         '    print(ep.name, ep.value)\n')
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(site)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
+    # Run from the prefix: `python -c` puts the working directory first on sys.path, and a
+    # source tree holds the .egg-info of an editable pip install.
     proc = subprocess.run(
-        [sys.executable, '-c', probe, PACKAGE], env=env, capture_output=True, text=True,
-        timeout=COMMAND_TIMEOUT_S, check=True)
+        [sys.executable, '-c', probe, PACKAGE], cwd=colcon_prefix, env=env,
+        capture_output=True, text=True, timeout=COMMAND_TIMEOUT_S, check=True)
     location, *lines = proc.stdout.splitlines()
     assert Path(location).resolve() == site.resolve()
     scripts = dict(line.split(' ', 1) for line in lines)
