@@ -98,7 +98,7 @@ def local_to_body(rates: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
     theta = rotation_matrix(angles_deg)
     a, b, c = np.moveaxis(np.asarray(rates, dtype=float), -1, 0)
     diagonal = np.stack([b, c, a], axis=-1)
-    return np.einsum('...ik,...k,...jk->...ij', theta, diagonal, theta)
+    return _symmetric((theta * diagonal[..., None, :]) @ np.swapaxes(theta, -1, -2))
 
 
 def element_matrix(rates: np.ndarray, angles_deg: np.ndarray,
@@ -116,7 +116,12 @@ def element_matrix(rates: np.ndarray, angles_deg: np.ndarray,
     """
     transfer = point_transfer_matrix(position)
     body_rates = local_to_body(rates, angles_deg)
-    return np.einsum('...ki,...kl,...lj->...ij', transfer, body_rates, transfer)
+    return _symmetric(np.swapaxes(transfer, -1, -2) @ body_rates @ transfer)
+
+
+def _symmetric(matrix: np.ndarray) -> np.ndarray:
+    """Return (X + X^T) / 2: removes the round-off asymmetry of a product X = A^T B A."""
+    return 0.5 * (matrix + np.swapaxes(matrix, -1, -2))
 
 
 @dataclass(frozen=True)
