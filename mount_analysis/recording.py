@@ -276,6 +276,13 @@ def offered_qos_profiles_yaml(profiles: Iterable[Any]) -> str:
 # Writing
 
 
+def _unique_metadata_name(name: str, counts: dict[str, int]) -> str:
+    """Return ``name`` the first time, then ``name#2``, ``name#3``, ... (counts is updated)."""
+    count = counts.get(name, 0) + 1
+    counts[name] = count
+    return name if count == 1 else f'{name}#{count}'
+
+
 def _timestamped_file(directory: str) -> tuple[str, io.BufferedWriter]:
     """Create a new ``mount_analysis_YYYYmmdd_HHMMSS[_N].mcap`` in a directory."""
     stem = datetime.datetime.now().strftime('mount_analysis_%Y%m%d_%H%M%S')
@@ -350,6 +357,7 @@ class McapRecorder:
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, tuple[int, str]] = {}
         self._sequences: dict[int, int] = {}
+        self._metadata_counts: dict[str, int] = {}
         self._chunk_bytes = 0
         self._chunk_start: Optional[float] = None
         self._message_count = 0
@@ -570,12 +578,14 @@ class McapRecorder:
             self._check_usable()
             self._finish_chunk()
 
-    def add_metadata(self, name: str, data: Mapping[str, str]) -> None:
+    def add_metadata(self, name: str, data: Mapping[str, str]) -> str:
         """
         Write an MCAP metadata record at once (outside the chunks) and flush the file.
 
-        Several records may have the same name (e.g. the parameters after every change);
-        :func:`read_log` returns them in file order.
+        Record names are kept unique (``pymcap-cli doctor`` warns about duplicates): the
+        second record named ``name`` is stored as ``name#2``, the third as ``name#3``, and so
+        on; :meth:`Log.metadata_records` gathers them again in order.  So the parameters can be
+        recorded at the start and after every change under one name.
 
         Parameters
         ----------
@@ -583,6 +593,11 @@ class McapRecorder:
             Record name, e.g. ``'mount_analysis/parameters'``.
         data : mapping of str to str
             The key-value pairs (serialize structured values, e.g. as JSON).
+
+        Returns
+        -------
+        str
+            The name the record was stored under.
 
         Raises
         ------
@@ -596,12 +611,14 @@ class McapRecorder:
             raise TypeError('metadata keys and values must be strings')
         with self._lock:
             self._check_usable()
+            stored = _unique_metadata_name(name, self._metadata_counts)
             try:
-                self._writer.add_metadata(name, dict(data))
+                self._writer.add_metadata(stored, dict(data))
                 self._stream.flush()
             except OSError as exc:
                 raise self._fail(exc) from exc
             self._good_offset = self._stream.tell()
+            return stored
 
     def close(self) -> None:
         """
@@ -755,8 +772,9 @@ class Log:
         Channels by topic, in the order they appear.
     messages : dict of str to list of LogMessage
         The messages of each topic (only the topics asked for), in file order.
-    metadata : dict of str to list of dict
-        The metadata records by name, each name's records in file order.
+    metadata : dict of str to dict
+        The metadata records by stored name, in file order (a name repeated in the file is
+        renamed ``name#2``, ``name#3``, ... as :meth:`McapRecorder.add_metadata` does).
     truncated : bool
         True if the file has no footer (the writer was killed or failed): everything before
         the first incomplete record was read.
@@ -772,7 +790,7 @@ class Log:
     library: str = ''
     channels: dict[str, ChannelInfo] = field(default_factory=dict)
     messages: dict[str, list[LogMessage]] = field(default_factory=dict)
-    metadata: dict[str, list[dict[str, str]]] = field(default_factory=dict)
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     truncated: bool = False
     problems: list[str] = field(default_factory=list)
     start_ns: Optional[int] = None
@@ -789,6 +807,24 @@ class Log:
         if self.start_ns is None or self.end_ns is None:
             return 0.0
         return (self.end_ns - self.start_ns) * 1e-9
+
+    def metadata_records(self, name: str) -> list[dict[str, str]]:
+        """
+        Return the records named ``name``, ``name#2``, ``name#3``, ... in file order.
+
+        Parameters
+        ----------
+        name : str
+            The name given to :meth:`McapRecorder.add_metadata`.
+
+        Returns
+        -------
+        list of dict
+            Empty if there is none.
+
+        """
+        pattern = re.compile(rf'{re.escape(name)}(#\d+)?')
+        return [data for key, data in self.metadata.items() if pattern.fullmatch(key)]
 
     def iter_messages(self) -> Iterator[LogMessage]:
         """Yield the kept messages of all topics merged in log-time order."""
@@ -829,6 +865,7 @@ class _LogBuilder:
         self.channels: dict[int, ChannelInfo] = {}
         self.kept: dict[int, list[LogMessage]] = {}
         self.unknown_channel_messages = 0
+        self.metadata_counts: dict[str, int] = {}
         self.factory = DecoderFactory()
 
     def schema(self, schema: Schema) -> None:
@@ -992,7 +1029,11 @@ def _read_record(builder: _LogBuilder, opcode: int, body: bytes, offset: int) ->
             builder.message(Message.read(ReadDataStream(io.BytesIO(body)), len(body)))
         elif opcode == Opcode.METADATA:
             metadata = _parse(Metadata, body)
-            log.metadata.setdefault(metadata.name, []).append(dict(metadata.metadata))
+            name = metadata.name
+            while name in log.metadata:
+                name = _unique_metadata_name(metadata.name, builder.metadata_counts)
+            builder.metadata_counts.setdefault(name, 1)
+            log.metadata[name] = dict(metadata.metadata)
         elif opcode == Opcode.CHUNK:
             for record in breakup_chunk(_parse(Chunk, body), validate_crc=True):
                 if isinstance(record, Message):
