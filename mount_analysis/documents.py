@@ -1,4 +1,5 @@
-"""The versioned JSON documents shared by the CLI, the services and the recorder.
+"""
+The versioned JSON documents shared by the CLI, the services and the recorder.
 
 Each function returns a plain ``dict`` (JSON-ready: floats, ints, strings, lists) with a
 ``schema`` key such as ``mount_analysis/modes/1``. Units are SI: Hz, m, rad, N, N m.
@@ -121,7 +122,8 @@ def tra_document(analysis: Analysis) -> dict[str, Any]:
 
 
 def frf_document(config: Configuration, frequency_hz: np.ndarray) -> dict[str, Any]:
-    """Return ``mount_analysis/frf/1``: response to a unit torque about the torque axis.
+    """
+    Return ``mount_analysis/frf/1``: response to a unit torque about the torque axis.
 
     ``real``/``imag`` hold Q (m, rad per N m) per frequency; ``mount_force_magnitude`` the
     magnitude of each mount's force into the chassis (N per N m, body x, y, z).

@@ -1,4 +1,5 @@
-"""Undamped modes with kinetic-energy distribution, and complex (damped) modes.
+"""
+Undamped modes with kinetic-energy distribution, and complex (damped) modes.
 
 All functions take batches: M, K, C of shape (N, 6, 6). Mode shapes are columns:
 ``shapes[n, :, r]`` is mode r of design n.
@@ -17,7 +18,8 @@ TWO_PI = 2.0 * np.pi
 
 @dataclass(frozen=True)
 class UndampedModes:
-    """Solution of K u = w^2 M u.
+    """
+    Solution of K u = w^2 M u.
 
     Attributes
     ----------
@@ -31,6 +33,7 @@ class UndampedModes:
         kinetic-energy entry is positive.
     ked_percent : numpy.ndarray, shape (N, 6, 6)
         Kinetic-energy distribution E[n, j, r] in percent: dof j of mode r. Columns sum to 100.
+
     """
 
     eigenvalues: np.ndarray
@@ -63,15 +66,20 @@ def kinetic_energy_distribution(mass: np.ndarray, shapes: np.ndarray) -> np.ndar
 
 
 def undamped_modes(mass: np.ndarray, stiffness: np.ndarray) -> UndampedModes:
-    """Solve the generalised symmetric eigenproblem K u = w^2 M u for a batch.
+    """
+    Solve the generalised symmetric eigenproblem K u = w^2 M u for a batch.
 
     Parameters
     ----------
-    mass, stiffness : numpy.ndarray, shape (N, 6, 6)
+    mass : numpy.ndarray, shape (N, 6, 6)
+        Mass matrices (symmetric positive definite).
+    stiffness : numpy.ndarray, shape (N, 6, 6)
+        Stiffness matrices (symmetric).
 
     Returns
     -------
     UndampedModes
+
     """
     chol = mass_cholesky(mass)
     eigenvalues, vectors = np.linalg.eigh(mass_normalised(stiffness, chol))
@@ -86,7 +94,8 @@ def undamped_modes(mass: np.ndarray, stiffness: np.ndarray) -> UndampedModes:
 
 @dataclass(frozen=True)
 class ComplexModes:
-    """Eigen-solution of the damped system (the state-space form of Eqs. 18-19).
+    """
+    Eigen-solution of the damped system (the state-space form of Eqs. 18-19).
 
     One pole is kept per mode: the one with Im(lambda) >= 0. An overdamped mode has two real
     poles; the slower one (smaller |lambda|) is kept and its damping ratio is 1 or more.
@@ -102,6 +111,7 @@ class ComplexModes:
         |lambda| / 2 pi, Im(lambda) / 2 pi and -Re(lambda) / |lambda|.
     complexity : numpy.ndarray, shape (N, 6)
         1 - |u^T M u| / (u^H M u): 0 for a real (proportionally damped) mode, up to 1.
+
     """
 
     poles: np.ndarray
@@ -113,20 +123,27 @@ class ComplexModes:
 
     @property
     def stable(self) -> np.ndarray:
-        """True per design when no pole has a positive real part, shape (N,)."""
+        """Return, per design, whether no pole has a positive real part, shape (N,)."""
         return np.all(self.poles.real <= 0.0, axis=-1)
 
 
 def complex_modes(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) -> ComplexModes:
-    """Solve the quadratic eigenproblem (lambda^2 M + lambda C + K) u = 0 for a batch.
+    """
+    Solve the quadratic eigenproblem (lambda^2 M + lambda C + K) u = 0 for a batch.
 
     Parameters
     ----------
-    mass, stiffness, damping : numpy.ndarray, shape (N, 6, 6)
+    mass : numpy.ndarray, shape (N, 6, 6)
+        Mass matrices.
+    stiffness : numpy.ndarray, shape (N, 6, 6)
+        Stiffness matrices.
+    damping : numpy.ndarray, shape (N, 6, 6)
+        Viscous damping matrices (proportional or not).
 
     Returns
     -------
     ComplexModes
+
     """
     system, _ = state_space(mass, stiffness, damping)
     eigenvalues, vectors = np.linalg.eig(system)
@@ -164,17 +181,22 @@ def _normalise_complex(mass: np.ndarray, shapes: np.ndarray) -> np.ndarray:
 
 
 def mode_alignment(mass: np.ndarray, shapes: np.ndarray, direction: np.ndarray) -> np.ndarray:
-    """Return the M-weighted cosine |u^H M d| / (|u|_M |d|_M) of each mode with a direction.
+    """
+    Return the M-weighted cosine |u^H M d| / (|u|_M |d|_M) of each mode with a direction.
 
     Parameters
     ----------
     mass : numpy.ndarray, shape (N, 6, 6)
-    shapes : numpy.ndarray, shape (N, 6, m), real or complex columns
+        Mass matrices (the weighting).
+    shapes : numpy.ndarray, shape (N, 6, m)
+        Mode shapes as columns, real or complex.
     direction : numpy.ndarray, shape (N, 6)
+        A real direction in q space, e.g. q_TRA.
 
     Returns
     -------
     numpy.ndarray, shape (N, m), in [0, 1]
+
     """
     weighted = mass @ direction[..., None]
     projection = np.abs(np.einsum('nir,ni->nr', shapes.conj(), weighted[..., 0]))

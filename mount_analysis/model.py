@@ -1,4 +1,5 @@
-"""Mounting-system model: body, mounts and the assembly of M, K and C (the paper's Eqs. 2-10).
+"""
+Mounting-system model: body, mounts and the assembly of M, K and C (the paper's Eqs. 2-10).
 
 Array layout
 ------------
@@ -20,7 +21,8 @@ DAMPING_MODELS = ('mount', 'rayleigh', 'none')
 
 
 def rotation_matrix(angles_deg: np.ndarray) -> np.ndarray:
-    """Return the mount rotation matrix Theta of the paper's Eq. (4).
+    """
+    Return the mount rotation matrix Theta of the paper's Eq. (4).
 
     Parameters
     ----------
@@ -32,6 +34,7 @@ def rotation_matrix(angles_deg: np.ndarray) -> np.ndarray:
     numpy.ndarray, shape (..., 3, 3)
         Theta, whose columns are the mount's local axes (p, q, r) in the body frame;
         r (the third column) is the compression axis.
+
     """
     theta, phi, psi = np.moveaxis(np.radians(np.asarray(angles_deg, dtype=float)), -1, 0)
     ct, st = np.cos(theta), np.sin(theta)
@@ -46,7 +49,8 @@ def rotation_matrix(angles_deg: np.ndarray) -> np.ndarray:
 
 
 def lever_matrix(position: np.ndarray) -> np.ndarray:
-    """Return the lever matrix L of Eq. (7), so that L @ q_theta = q_theta x r.
+    """
+    Return the lever matrix L of Eq. (7), so that L @ q_theta = q_theta x r.
 
     Parameters
     ----------
@@ -56,6 +60,7 @@ def lever_matrix(position: np.ndarray) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (..., 3, 3)
+
     """
     r = np.asarray(position, dtype=float)
     rx, ry, rz = np.moveaxis(r, -1, 0)
@@ -65,7 +70,8 @@ def lever_matrix(position: np.ndarray) -> np.ndarray:
 
 
 def point_transfer_matrix(position: np.ndarray) -> np.ndarray:
-    """Return [I L] of Eq. (6): the displacement of a body point from q.
+    """
+    Return [I L] of Eq. (6): the displacement of a body point from q.
 
     Parameters
     ----------
@@ -75,6 +81,7 @@ def point_transfer_matrix(position: np.ndarray) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (..., 3, 6)
+
     """
     lever = lever_matrix(position)
     eye = np.broadcast_to(np.eye(3), lever.shape)
@@ -82,7 +89,8 @@ def point_transfer_matrix(position: np.ndarray) -> np.ndarray:
 
 
 def local_to_body(rates: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
-    """Rotate principal mount rates into the body frame: Theta diag(b, c, a) Theta^T.
+    """
+    Rotate principal mount rates into the body frame: Theta diag(b, c, a) Theta^T.
 
     Parameters
     ----------
@@ -94,6 +102,7 @@ def local_to_body(rates: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (..., 3, 3)
+
     """
     theta = rotation_matrix(angles_deg)
     a, b, c = np.moveaxis(np.asarray(rates, dtype=float), -1, 0)
@@ -103,7 +112,8 @@ def local_to_body(rates: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
 
 def element_matrix(rates: np.ndarray, angles_deg: np.ndarray,
                    position: np.ndarray) -> np.ndarray:
-    """Return the 6x6 contribution of tri-axial elements, Eq. (10): T^T K_g T with T = [I L].
+    """
+    Return the 6x6 contribution of tri-axial elements, Eq. (10): T^T K_g T with T = [I L].
 
     Parameters
     ----------
@@ -113,6 +123,7 @@ def element_matrix(rates: np.ndarray, angles_deg: np.ndarray,
     Returns
     -------
     numpy.ndarray, shape (..., 6, 6)
+
     """
     transfer = point_transfer_matrix(position)
     body_rates = local_to_body(rates, angles_deg)
@@ -126,7 +137,8 @@ def _symmetric(matrix: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Body:
-    """Rigid powertrain body.
+    """
+    Rigid powertrain body.
 
     Parameters
     ----------
@@ -134,6 +146,7 @@ class Body:
         Mass (kg).
     inertia : array_like, shape (3, 3)
         Inertia tensor J about the centre of gravity in the body frame (kg m^2).
+
     """
 
     mass: float
@@ -153,7 +166,8 @@ class Body:
 
 @dataclass(frozen=True)
 class Mount:
-    """One engine mount: a tri-axial spring and a tri-axial viscous damper.
+    """
+    One engine mount: a tri-axial spring and a tri-axial viscous damper.
 
     Parameters
     ----------
@@ -169,6 +183,7 @@ class Mount:
         (c_a, c_b, c_c) in N s/m, along the damper's r, p and q axes.
     damper_position, damper_orientation_deg : array_like, shape (3,), optional
         Where the damping element sits and how it is oriented; default: as the spring.
+
     """
 
     name: str
@@ -194,7 +209,8 @@ class Mount:
 
 @dataclass(frozen=True)
 class MountingSystem:
-    """A rigid body on mounts, with its damping model and torque axis.
+    """
+    A rigid body on mounts, with its damping model and torque axis.
 
     Parameters
     ----------
@@ -207,6 +223,7 @@ class MountingSystem:
         'rayleigh': C = alpha M + beta K; 'none': C = 0.
     rayleigh : tuple of float
         (alpha, beta) for the Rayleigh model (1/s, s).
+
     """
 
     body: Body
@@ -237,13 +254,15 @@ class MountingSystem:
 
 @dataclass(frozen=True)
 class SystemMatrices:
-    """Mass, stiffness and damping matrices and the unit torque vector.
+    """
+    Mass, stiffness and damping matrices and the unit torque vector.
 
     Attributes
     ----------
     M, K, C : numpy.ndarray, shape (N, 6, 6) (or (6, 6) after :meth:`single`)
     T : numpy.ndarray, shape (N, 6) (or (6,))
         Generalised force of a unit torque about the torque axis, [0, 0, 0, t].
+
     """
 
     M: np.ndarray
@@ -264,7 +283,8 @@ class SystemMatrices:
 
 @dataclass(frozen=True)
 class DesignArrays:
-    """A batch of N designs with the same mount set, as arrays.
+    """
+    A batch of N designs with the same mount set, as arrays.
 
     Attributes
     ----------
@@ -277,6 +297,7 @@ class DesignArrays:
     damping_model : str
         Shared by the whole batch.
     mount_names : tuple of str
+
     """
 
     mass: np.ndarray
@@ -294,7 +315,7 @@ class DesignArrays:
 
     @property
     def size(self) -> int:
-        """Number of designs N in the batch."""
+        """Return the number of designs N in the batch."""
         return int(self.mass.shape[0])
 
     @classmethod
@@ -347,7 +368,8 @@ class DesignArrays:
         return mass
 
     def mount_stiffness_matrices(self) -> np.ndarray:
-        """Return each mount's K_i of Eq. (10a), shape (N, n, 6, 6).
+        """
+        Return each mount's K_i of Eq. (10a), shape (N, n, 6, 6).
 
         K_i q is also the wrench (force; moment about the CG) that spring i puts into the
         chassis, in the body frame.
@@ -355,7 +377,8 @@ class DesignArrays:
         return element_matrix(self.stiffness, self.orientation_deg, self.position)
 
     def mount_damping_matrices(self) -> np.ndarray:
-        """Return each mount's C_i, shape (N, n, 6, 6), so that C_i dq/dt is its damper's wrench.
+        """
+        Return each mount's C_i, shape (N, n, 6, 6), so that C_i dq/dt is its damper's wrench.
 
         For the 'mount' model C_i comes from the mount's damper (Eq. 10b, at the damper's own
         position and orientation). For 'rayleigh' the beta K part is carried by the mounts

@@ -1,4 +1,5 @@
-"""Parameters <-> model: the one set of validation rules for files, the CLI and the node.
+"""
+Parameters <-> model: the one set of validation rules for files, the CLI and the node.
 
 Parameters are handled as a flat mapping of dotted ROS 2 parameter names to plain Python
 values (``{'body.mass': 50.5, 'mounts.m1.position': [0.3, -0.2, -0.1], ...}``), exactly what
@@ -29,7 +30,8 @@ STIFF_MOUNT_N_PER_M = 1e9
 
 
 class ParameterError(ValueError):
-    """A parameter set that cannot make a valid model.
+    """
+    A parameter set that cannot make a valid model.
 
     Attributes
     ----------
@@ -37,6 +39,7 @@ class ParameterError(ValueError):
         The offending parameter's name.
     rule : str
         The rule it breaks, in words.
+
     """
 
     def __init__(self, parameter: str, rule: str) -> None:
@@ -47,7 +50,8 @@ class ParameterError(ValueError):
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """Type, default and description of one parameter (for declaration and documentation).
+    """
+    Type, default and description of one parameter (for declaration and documentation).
 
     ``kind`` is one of 'double', 'integer', 'bool', 'string', 'double_array',
     'string_array'. ``length`` is the required array length (None: any).
@@ -304,7 +308,8 @@ def _check_stiffness(system: MountingSystem, allow_rigid: bool) -> None:
 
 
 def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
-    """Validate a flat parameter mapping and build the model from it.
+    """
+    Validate a flat parameter mapping and build the model from it.
 
     Parameters
     ----------
@@ -319,6 +324,7 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
     ------
     ParameterError
         Naming the first parameter that breaks a rule, and the rule.
+
     """
     warnings: list[str] = []
     mass = _get(params, _GLOBAL['body.mass'], required=True)
@@ -419,7 +425,8 @@ def _node_matches(key: str, node_name: str) -> bool:
 
 def parameters_from_yaml(text: str, node_name: str = NODE_NAME,
                          source: str = '<string>') -> dict[str, Any]:
-    """Read a ROS 2 parameters-file text the way rcl does, into a flat mapping.
+    """
+    Read a ROS 2 parameters-file text the way rcl does, into a flat mapping.
 
     Entries under ``/**`` apply first, then the node's own; keys may be nested or dotted.
 
@@ -427,6 +434,7 @@ def parameters_from_yaml(text: str, node_name: str = NODE_NAME,
     ------
     ParameterError
         When the text is not YAML or has no ``ros__parameters`` for the node.
+
     """
     try:
         document = yaml.safe_load(text)
@@ -489,7 +497,8 @@ def parameters_to_yaml(params: Mapping[str, Any], node_name: str = NODE_NAME,
 
 
 def default_config_path() -> Path:
-    """Return the built-in default engine's parameters file (the V6 diesel example).
+    """
+    Return the built-in default engine's parameters file (the V6 diesel example).
 
     Looked up in the installed share directory (ament index or the Python prefix), then next
     to the source tree.

@@ -1,4 +1,5 @@
-"""Frequency response, transmitted mount forces and exact (zero-order-hold) time response.
+"""
+Frequency response, transmitted mount forces and exact (zero-order-hold) time response.
 
 Frequency-domain functions take batches (M, K, C of shape (N, 6, 6)); the time-domain ones
 take one design (6, 6) matrices. The state is x = [q, dq/dt] (12,).
@@ -24,11 +25,17 @@ def dynamic_stiffness(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarr
 
 def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
                        force: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """Return Q(w) = (K - w^2 M + j w C)^-1 f in one batched solve.
+    """
+    Return Q(w) = (K - w^2 M + j w C)^-1 f in one batched solve.
 
     Parameters
     ----------
-    mass, stiffness, damping : numpy.ndarray, shape (N, 6, 6)
+    mass : numpy.ndarray, shape (N, 6, 6)
+        Mass matrices.
+    stiffness : numpy.ndarray, shape (N, 6, 6)
+        Stiffness matrices.
+    damping : numpy.ndarray, shape (N, 6, 6)
+        Viscous damping matrices.
     force : numpy.ndarray, shape (N, 6)
         Generalised force amplitude (e.g. the unit torque vector T).
     omega : numpy.ndarray, shape (F,)
@@ -37,6 +44,7 @@ def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndar
     Returns
     -------
     numpy.ndarray, shape (N, F, 6), complex
+
     """
     matrix = dynamic_stiffness(mass, stiffness, damping, omega)
     rhs = np.broadcast_to(force[:, None, :, None], matrix.shape[:-1] + (1,)).astype(complex)
@@ -45,19 +53,23 @@ def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndar
 
 def mount_wrench_response(mount_stiffness: np.ndarray, mount_damping: np.ndarray,
                           response: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """Return the complex wrench each mount puts into the chassis, (K_i + j w C_i) Q(w).
+    """
+    Return the complex wrench each mount puts into the chassis, (K_i + j w C_i) Q(w).
 
     Parameters
     ----------
     mount_stiffness, mount_damping : numpy.ndarray, shape (N, n, 6, 6)
         Per-mount K_i and C_i (see DesignArrays.mount_stiffness_matrices).
     response : numpy.ndarray, shape (N, F, 6)
+        Complex response Q(w) from :func:`frequency_response`.
     omega : numpy.ndarray, shape (F,)
+        Angular frequencies of ``response`` (rad/s).
 
     Returns
     -------
     numpy.ndarray, shape (N, F, n, 6)
         Force (rows 0-2, N) and moment about the CG (rows 3-5, N m) in the body frame.
+
     """
     spring = np.einsum('nmij,nfj->nfmi', mount_stiffness, response)
     damper = np.einsum('nmij,nfj->nfmi', mount_damping, response)
@@ -65,7 +77,8 @@ def mount_wrench_response(mount_stiffness: np.ndarray, mount_damping: np.ndarray
 
 
 def modal_frequency_response(matrices: SystemMatrices, omega: np.ndarray) -> np.ndarray:
-    """Return Q(w) as the sum over the 12 poles of the state-space modal expansion.
+    """
+    Return Q(w) as the sum over the 12 poles of the state-space modal expansion.
 
     An independent route to :func:`frequency_response` (used to check it): with
     A = V diag(s) V^-1 the first-order system matrix, Q(w) = sum_r V[:6, r] (V^-1 B f)[r]
@@ -76,10 +89,12 @@ def modal_frequency_response(matrices: SystemMatrices, omega: np.ndarray) -> np.
     matrices : SystemMatrices
         Batched (N, 6, 6) matrices and torque vector (N, 6).
     omega : numpy.ndarray, shape (F,)
+        Angular frequencies (rad/s).
 
     Returns
     -------
     numpy.ndarray, shape (N, F, 6), complex
+
     """
     system, inputs = state_space(matrices.M, matrices.K, matrices.C)
     poles, vectors = np.linalg.eig(system)
@@ -105,7 +120,8 @@ def state_space(mass: np.ndarray, stiffness: np.ndarray,
 
 def zoh_discretise(system: np.ndarray, inputs: np.ndarray,
                    dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Return (Phi, Gamma) of the exact zero-order-hold step x+ = Phi x + Gamma f.
+    """
+    Return (Phi, Gamma) of the exact zero-order-hold step x+ = Phi x + Gamma f.
 
     Uses the matrix exponential of the augmented matrix [[A, B], [0, 0]] dt.
     """
@@ -118,7 +134,8 @@ def zoh_discretise(system: np.ndarray, inputs: np.ndarray,
 
 
 class ZohStepper:
-    """Exact zero-order-hold stepper for one design, with (Phi, Gamma) cached per step size.
+    """
+    Exact zero-order-hold stepper for one design, with (Phi, Gamma) cached per step size.
 
     Parameters
     ----------
@@ -126,6 +143,7 @@ class ZohStepper:
         Unbatched (6, 6) M, K, C.
     cache_size : int
         How many distinct step sizes to keep.
+
     """
 
     def __init__(self, matrices: SystemMatrices, cache_size: int = 64) -> None:
@@ -157,7 +175,8 @@ class ZohStepper:
 
 @dataclass(frozen=True)
 class TimeResponse:
-    """Sampled time response of one design.
+    """
+    Sampled time response of one design.
 
     Attributes
     ----------
@@ -165,6 +184,7 @@ class TimeResponse:
         Sample times (s).
     q, velocity : numpy.ndarray, shape (S, 6)
         Generalised displacement and velocity at each sample.
+
     """
 
     t: np.ndarray
@@ -174,7 +194,8 @@ class TimeResponse:
 
 def sampled_response(matrices: SystemMatrices, forces: np.ndarray, dt: float,
                      initial_state: np.ndarray | None = None) -> TimeResponse:
-    """Respond to sampled generalised forces held constant over each step (exact ZOH).
+    """
+    Respond to sampled generalised forces held constant over each step (exact ZOH).
 
     Parameters
     ----------
@@ -191,6 +212,7 @@ def sampled_response(matrices: SystemMatrices, forces: np.ndarray, dt: float,
     -------
     TimeResponse
         S + 1 samples, from t = 0 to S dt.
+
     """
     forces = np.asarray(forces, dtype=float)
     phi, gamma = ZohStepper(matrices, cache_size=1).transition(dt)
@@ -205,7 +227,8 @@ def sampled_response(matrices: SystemMatrices, forces: np.ndarray, dt: float,
 
 def impulse_response(matrices: SystemMatrices, duration: float, dt: float,
                      impulse: float = 1.0) -> TimeResponse:
-    """Respond to an impulse ``impulse`` * T (N m s) about the torque axis at t = 0.
+    """
+    Respond to an impulse ``impulse`` * T (N m s) about the torque axis at t = 0.
 
     The impulse sets dq/dt(0+) = M^-1 T impulse; the free response is then exact at every
     sample (x_(k+1) = expm(A dt) x_k).
@@ -222,6 +245,7 @@ def impulse_response(matrices: SystemMatrices, duration: float, dt: float,
     Returns
     -------
     TimeResponse
+
     """
     steps = int(round(duration / dt))
     initial = np.zeros(12)

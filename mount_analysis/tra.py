@@ -1,5 +1,8 @@
-"""Torque roll axis (TRA): direction, decoupling residuals (Eqs. 30a,b) and the
-non-proportionality index (Eq. 31).
+"""
+Torque roll axis (TRA): direction, decoupling residuals and non-proportionality.
+
+The decoupling conditions are the paper's Eqs. (30a,b); the non-proportionality index is its
+Eq. (31).
 
 All functions take batches (leading design axis N).
 """
@@ -17,16 +20,20 @@ from mount_analysis.response import frequency_response
 
 
 def tra_direction(mass: np.ndarray, torque: np.ndarray) -> np.ndarray:
-    """Return q_TRA = M^-1 T (Eq. 14a / 23), normalised so that q^T M q = 1.
+    """
+    Return q_TRA = M^-1 T (Eq. 14a / 23), normalised so that q^T M q = 1.
 
     Parameters
     ----------
     mass : numpy.ndarray, shape (N, 6, 6)
+        Mass matrices.
     torque : numpy.ndarray, shape (N, 6)
+        Generalised torque vectors T = [0, 0, 0, t].
 
     Returns
     -------
     numpy.ndarray, shape (N, 6)
+
     """
     direction = np.linalg.solve(mass, torque[..., None])[..., 0]
     norm = np.sqrt(np.einsum('ni,nij,nj->n', direction, mass, direction))
@@ -41,20 +48,26 @@ def rayleigh_quotient(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarra
 
 
 def eigen_residual(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) -> np.ndarray:
-    """Return the residual of X q = lambda M q: the sine of the angle between M^-1/2 X q
-    and M^1/2 q.
+    """
+    Return the residual of X q = lambda M q.
 
-    The value is dimensionless, independent of units and of the square root used, and 0 when
-    the condition holds exactly; it is 0 when X q = 0.
+    The residual is the sine of the angle between M^-1/2 X q and M^1/2 q. The value is
+    dimensionless, independent of units and of the square root used, and 0 when the
+    condition holds exactly; it is 0 when X q = 0.
 
     Parameters
     ----------
-    mass, matrix : numpy.ndarray, shape (N, 6, 6)
+    mass : numpy.ndarray, shape (N, 6, 6)
+        Mass matrices.
+    matrix : numpy.ndarray, shape (N, 6, 6)
+        X: the stiffness or the damping matrix.
     direction : numpy.ndarray, shape (N, 6)
+        The direction q tested, e.g. q_TRA.
 
     Returns
     -------
     numpy.ndarray, shape (N,), in [0, 1]
+
     """
     image = np.einsum('nij,nj->ni', matrix, direction)
     weighted_image = np.linalg.solve(mass, image[..., None])[..., 0]
@@ -69,7 +82,8 @@ def eigen_residual(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) 
 
 @dataclass(frozen=True)
 class NonProportionality:
-    """Non-proportionality of the damping.
+    """
+    Non-proportionality of the damping.
 
     Attributes
     ----------
@@ -80,6 +94,7 @@ class NonProportionality:
         ||C~ K~ - K~ C~||_F / (sqrt(2) ||C~||_F ||K~||_F) with X~ = L^-1 X L^-T (M = L L^T):
         dimensionless, invariant to units and to the body frame, 0 for proportional damping
         and at most 1 (the Boettcher-Wenzel bound); 0 when C = 0.
+
     """
 
     sigma: np.ndarray
@@ -105,20 +120,24 @@ def nonproportionality(mass: np.ndarray, stiffness: np.ndarray,
 
 
 def coupling_ratio(mass: np.ndarray, direction: np.ndarray, response: np.ndarray) -> np.ndarray:
-    """Return, per design, the largest |Q_perp|_M / |Q_par|_M over the given frequencies.
+    """
+    Return, per design, the largest |Q_perp|_M / |Q_par|_M over the given frequencies.
 
     Q_par is the M-orthogonal projection of the response on q_TRA, Q_perp the rest.
 
     Parameters
     ----------
     mass : numpy.ndarray, shape (N, 6, 6)
+        Mass matrices.
     direction : numpy.ndarray, shape (N, 6)
         q_TRA with q^T M q = 1.
-    response : numpy.ndarray, shape (N, F, 6), complex
+    response : numpy.ndarray, shape (N, F, 6)
+        Complex torque response Q(w) at F frequencies.
 
     Returns
     -------
     numpy.ndarray, shape (N,)
+
     """
     along = np.einsum('ni,nij,nfj->nf', direction, mass, response)
     parallel = along[..., None] * direction[:, None, :]
@@ -130,7 +149,8 @@ def coupling_ratio(mass: np.ndarray, direction: np.ndarray, response: np.ndarray
 
 @dataclass(frozen=True)
 class TraStatus:
-    """TRA decoupling status of a batch of designs.
+    """
+    TRA decoupling status of a batch of designs.
 
     Attributes
     ----------
@@ -147,6 +167,7 @@ class TraStatus:
     coupling_ratio : numpy.ndarray, shape (N,)
         Largest |Q_perp|_M / |Q_par|_M of the torque FRF over the analysis band.
     decoupled : numpy.ndarray of bool, shape (N,)
+
     """
 
     direction: np.ndarray
@@ -162,7 +183,8 @@ class TraStatus:
 
 def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
                omega: np.ndarray, modes: UndampedModes | None = None) -> TraStatus:
-    """Evaluate the TRA decoupling conditions for a batch of designs.
+    """
+    Evaluate the TRA decoupling conditions for a batch of designs.
 
     Parameters
     ----------
@@ -180,6 +202,7 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
     Returns
     -------
     TraStatus
+
     """
     mass, stiffness, damping = matrices.M, matrices.K, matrices.C
     direction = tra_direction(mass, matrices.T)
