@@ -1,0 +1,183 @@
+"""Event-driven exact zero-order-hold simulation of the powertrain; no ROS.
+
+:class:`Simulation` is what the node runs for every incoming torque message. A message at
+stamp t_k carrying generalised force f_k (``[force; torque]`` about the CG, body frame):
+
+1. advances the state from the previous stamp t_(k-1) to t_k holding the previous force
+   f_(k-1) (exact for a piecewise-constant input: matrix exponential of the augmented matrix,
+   cached per step size in whole nanoseconds);
+2. yields the state at t_k, stamped t_k, with the wrench each mount puts into the chassis;
+3. holds f_k from t_k on.
+
+The first message (and the first after :meth:`Simulation.reset`) starts from rest: it yields
+the rest state at its own stamp and only sets the held force.
+
+A message is dropped, counted per reason and leaves the state untouched when
+
+- ``wrong_frame``: its frame_id is neither the configured body frame nor empty;
+- ``non_finite``: a component is NaN or infinite;
+- ``zero_stamp``: its stamp is exactly zero (an unstamped message cannot be placed in time);
+- ``not_later``: its stamp is not later than the previous accepted one.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+import math
+from typing import Sequence
+
+import numpy as np
+
+from mount_analysis.model import DesignArrays
+from mount_analysis.response import state_space, zoh_discretise
+
+DROP_REASONS = ('wrong_frame', 'non_finite', 'zero_stamp', 'not_later')
+NANOSECONDS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """The state after one accepted message.
+
+    Attributes
+    ----------
+    stamp_ns : int
+        The message's stamp t_k (ns).
+    position, velocity : numpy.ndarray, shape (6,)
+        q(t_k) (m, rad) and dq/dt(t_k) (m/s, rad/s).
+    effort : numpy.ndarray, shape (6,)
+        The generalised force f_k held from t_k on (N, N m).
+    mount_wrenches : numpy.ndarray, shape (n, 6)
+        Per mount, K_i q + C_i dq/dt: the force (N) and moment about the CG (N m) it puts into
+        the chassis, body frame. Their sum is K q + C dq/dt (minus any alpha M Rayleigh part,
+        which acts on the body directly).
+    """
+
+    stamp_ns: int
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+    mount_wrenches: np.ndarray
+
+
+class Simulation:
+    """Exact ZOH simulation of one design, driven by stamped generalised forces.
+
+    Parameters
+    ----------
+    design : DesignArrays
+        A batch of one design (N = 1).
+    frame_id : str
+        The body frame; incoming messages must name it or no frame.
+    cache_size : int
+        How many distinct step sizes keep their transition matrix.
+    """
+
+    def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64) -> None:
+        self._cache_size = cache_size
+        self._state_and_force = np.zeros(18)
+        self._previous_ns: int | None = None
+        self.simulated = 0
+        self.dropped = dict.fromkeys(DROP_REASONS, 0)
+        self.rebuild(design, frame_id)
+
+    def rebuild(self, design: DesignArrays, frame_id: str) -> None:
+        """Switch to a new model and frame, keeping the state, the held force and the stamp.
+
+        The next accepted message steps with the new model.
+        """
+        if design.size != 1:
+            raise ValueError(f'the simulation runs one design, got a batch of {design.size}')
+        matrices = design.matrices().single()
+        self._system, self._inputs = state_space(matrices.M, matrices.K, matrices.C)
+        per_mount = np.concatenate([design.mount_stiffness_matrices()[0],
+                                    design.mount_damping_matrices()[0]], axis=2)
+        self._mount_count = per_mount.shape[0]
+        self._mount_map = np.ascontiguousarray(per_mount.reshape(-1, 12))
+        self._transitions: OrderedDict[int, np.ndarray] = OrderedDict()
+        self.frame_id = frame_id
+        self.mount_names = tuple(design.mount_names)
+
+    def reset(self) -> None:
+        """Return to rest with no held force and forget the previous stamp."""
+        self._state_and_force[:] = 0.0
+        self._previous_ns = None
+
+    @property
+    def state(self) -> np.ndarray:
+        """Return a copy of the state [q, dq/dt] (12,)."""
+        return self._state_and_force[:12].copy()
+
+    @property
+    def held_force(self) -> np.ndarray:
+        """Return a copy of the generalised force being held (6,)."""
+        return self._state_and_force[12:].copy()
+
+    @property
+    def previous_stamp_ns(self) -> int | None:
+        """Return the stamp of the last accepted message (ns), None at rest after a reset."""
+        return self._previous_ns
+
+    @property
+    def dropped_total(self) -> int:
+        """Return the number of dropped messages over every reason."""
+        return sum(self.dropped.values())
+
+    def transition(self, dt_ns: int) -> np.ndarray:
+        """Return [Phi, Gamma] (12, 18) of a step of ``dt_ns`` nanoseconds, cached."""
+        matrix = self._transitions.get(dt_ns)
+        if matrix is None:
+            phi, gamma = zoh_discretise(self._system, self._inputs, dt_ns / NANOSECONDS)
+            matrix = np.ascontiguousarray(np.concatenate([phi, gamma], axis=1))
+            self._transitions[dt_ns] = matrix
+            if len(self._transitions) > self._cache_size:
+                self._transitions.popitem(last=False)
+        return matrix
+
+    def check(self, stamp_ns: int, frame_id: str, wrench: Sequence[float]) -> str | None:
+        """Return the drop reason of a message, or None when it would be accepted."""
+        if frame_id and frame_id != self.frame_id:
+            return 'wrong_frame'
+        if not all(map(math.isfinite, wrench)):
+            return 'non_finite'
+        if stamp_ns == 0:
+            return 'zero_stamp'
+        if self._previous_ns is not None and stamp_ns <= self._previous_ns:
+            return 'not_later'
+        return None
+
+    def accept(self, stamp_ns: int, frame_id: str,
+               wrench: Sequence[float]) -> StepResult | str:
+        """Take one message: step and return the new state, or return the drop reason.
+
+        Parameters
+        ----------
+        stamp_ns : int
+            Header stamp (ns).
+        frame_id : str
+            Header frame_id.
+        wrench : sequence of 6 float
+            [force x, y, z (N); torque x, y, z (N m)] about the CG, body frame.
+
+        Returns
+        -------
+        StepResult or str
+            The state at ``stamp_ns``, or one of :data:`DROP_REASONS`.
+        """
+        reason = self.check(stamp_ns, frame_id, wrench)
+        if reason is not None:
+            self.dropped[reason] += 1
+            return reason
+        buffer = self._state_and_force
+        if self._previous_ns is not None:
+            buffer[:12] = self.transition(stamp_ns - self._previous_ns) @ buffer
+        buffer[12:] = wrench
+        self._previous_ns = stamp_ns
+        self.simulated += 1
+        return StepResult(
+            stamp_ns=stamp_ns,
+            position=buffer[:6].copy(),
+            velocity=buffer[6:12].copy(),
+            effort=buffer[12:].copy(),
+            mount_wrenches=(self._mount_map @ buffer[:12]).reshape(self._mount_count, 6))
