@@ -348,7 +348,7 @@ class McapRecorder:
                              f'not {compression!r}')
         if chunk_size <= 0 or not max_chunk_age_s > 0:
             raise ValueError('chunk_size and max_chunk_age_s must be positive')
-        self._lock = threading.RLock()
+        self._lock = threading.Lock()
         self._chunk_size = chunk_size
         self._max_age = max_chunk_age_s
         self._clock = clock
