@@ -123,8 +123,13 @@ class ComplexModes:
 
     @property
     def stable(self) -> np.ndarray:
-        """Return, per design, whether no pole has a positive real part, shape (N,)."""
-        return np.all(self.poles.real <= 0.0, axis=-1)
+        """
+        Return, per design, whether no pole has a positive real part, shape (N,).
+
+        Real parts up to 1e-9 |lambda|_max count as zero (the round-off of an undamped system).
+        """
+        scale = np.max(np.abs(self.poles), axis=-1, keepdims=True)
+        return np.all(self.poles.real <= 1e-9 * scale, axis=-1)
 
 
 def complex_modes(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) -> ComplexModes:
