@@ -1,0 +1,448 @@
+"""
+The ``mount-analysis`` command: every analysis of a ROS 2 parameters file, without ROS.
+
+Usage: ``mount-analysis COMMAND CONFIG.yaml [options]``; ``mount-analysis --help`` lists the
+commands. Bad input exits with status 2 and one line on stderr naming the parameter.
+
+Adding a command: write ``_NAME_arguments(parser)`` (its options, with the shared
+``add_*_argument`` helpers) and ``run_NAME(args) -> int`` (with the shared ``load_config``,
+``print_json`` and ``write_plot``), and add one :class:`Command` line to :data:`COMMANDS`.
+Raise :class:`CliError` (or let a ``ParameterError`` through) for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+import json
+import math
+import os
+from pathlib import Path
+import sys
+from typing import Any, Callable, NoReturn, Sequence
+
+import numpy as np
+
+from mount_analysis import __version__
+from mount_analysis import tables
+from mount_analysis.documents import analyse, frf_document, impulse_document
+from mount_analysis.documents import matrices_document, modes_document, tra_document
+from mount_analysis.params import Configuration, load_configuration, ParameterError
+
+PROG = 'mount-analysis'
+EXIT_OK = 0
+EXIT_COUPLED = 1
+EXIT_BAD_INPUT = 2
+MAX_TIME_STEPS = 1_000_000
+
+
+class CliError(Exception):
+    """Bad input to a command; the message is one line naming the option or parameter."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, like every other error."""
+
+    def error(self, message: str) -> NoReturn:
+        raise CliError(f'{message} (see {self.prog} --help)')
+
+
+@dataclass(frozen=True)
+class Command:
+    """
+    One subcommand: its name, one-line help, its options and what it does.
+
+    Attributes
+    ----------
+    name : str
+    help : str
+    add_arguments : callable
+        Adds the command's arguments to its ``argparse`` sub-parser.
+    run : callable
+        Runs the command with the parsed arguments; returns the exit status.
+
+    """
+
+    name: str
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+# -- shared helpers -----------------------------------------------------------------------
+
+
+def positive_float(text: str) -> float:
+    """Parse a finite positive number (an ``argparse`` type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise argparse.ArgumentTypeError(f'must be a positive number, got {text!r}')
+    return value
+
+
+def point_count(text: str) -> int:
+    """Parse a number of frequencies, 2 to 100000 (an ``argparse`` type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
+    if not 2 <= value <= 100000:
+        raise argparse.ArgumentTypeError(f'must be 2 to 100000, got {value}')
+    return value
+
+
+def add_config_argument(parser: argparse.ArgumentParser) -> None:
+    """Add the positional CONFIG (a ROS 2 parameters file)."""
+    parser.add_argument('config', metavar='CONFIG',
+                        help='ROS 2 parameters file (mount_analysis: ros__parameters: ...)')
+
+
+def add_json_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--json`` (print the versioned JSON document instead of text)."""
+    parser.add_argument('--json', action='store_true',
+                        help='print the versioned JSON document (SI units) instead of text')
+
+
+def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--plot FILE.png`` and ``--compare OTHER.yaml``."""
+    parser.add_argument('--plot', metavar='FILE.png', help='write the six-panel figure (PNG)')
+    parser.add_argument('--compare', metavar='OTHER.yaml',
+                        help='overlay a second design in the plot: CONFIG dashed, OTHER solid')
+
+
+def add_band_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--f-min``, ``--f-max`` and ``--points`` (defaults from the config)."""
+    parser.add_argument('--f-min', type=positive_float, metavar='HZ',
+                        help='lowest frequency (default: analysis.band_hz[0] of CONFIG)')
+    parser.add_argument('--f-max', type=positive_float, metavar='HZ',
+                        help='highest frequency (default: analysis.band_hz[1] of CONFIG)')
+    parser.add_argument('--points', type=point_count, metavar='N',
+                        help='number of log-spaced frequencies (default: analysis.points)')
+
+
+def add_time_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--duration`` and ``--dt`` of a time response."""
+    parser.add_argument('--duration', type=positive_float, default=1.0, metavar='S',
+                        help='length of the response (s, default 1.0)')
+    parser.add_argument('--dt', type=positive_float, default=1e-3, metavar='S',
+                        help='time step (s, default 0.001); the response is exact at the steps')
+
+
+def load_config(path: str) -> Configuration:
+    """
+    Read and validate a parameters file.
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter (or the file) that is wrong.
+
+    """
+    return load_configuration(path)
+
+
+def print_warnings(config: Configuration) -> None:
+    """Print the configuration's warnings on stderr, one line each."""
+    for warning in config.warnings:
+        print(f'{PROG}: warning: {warning}', file=sys.stderr)
+
+
+def _json_ready(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: _json_ready(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(item) for item in value]
+    return value
+
+
+def print_json(document: dict[str, Any]) -> None:
+    """Print a document as strict JSON on stdout (non-finite numbers become null)."""
+    json.dump(_json_ready(document), sys.stdout, allow_nan=False)
+    sys.stdout.write('\n')
+
+
+def write_plot(figure: Any, path: str, option: str = '--plot') -> None:
+    """Write a figure as PNG, or raise :class:`CliError` naming ``option``."""
+    from mount_analysis.plots import save_figure
+
+    try:
+        save_figure(figure, path)
+    except OSError as error:
+        raise CliError(f'{option} {path}: cannot write: {error.strerror or error}') from None
+
+
+def frequency_grid(args: argparse.Namespace, config: Configuration) -> np.ndarray:
+    """Return the log-spaced frequencies (Hz) of ``--f-min/--f-max/--points`` or the config."""
+    settings = config.settings
+    low = settings.band_hz[0] if args.f_min is None else args.f_min
+    high = settings.band_hz[1] if args.f_max is None else args.f_max
+    if not low < high:
+        raise CliError(f'--f-min/--f-max: must be f-min < f-max, got {low:g} and {high:g} Hz')
+    return np.geomspace(low, high, settings.points if args.points is None else args.points)
+
+
+def check_time_step(args: argparse.Namespace) -> None:
+    """Check that ``--dt`` fits ``--duration`` and the number of steps is reasonable."""
+    if args.dt > args.duration:
+        raise CliError(f'--dt: must not exceed --duration ({args.dt:g} > {args.duration:g} s)')
+    if args.duration / args.dt > MAX_TIME_STEPS:
+        raise CliError(f'--dt: {args.duration / args.dt:.3g} steps is too many '
+                       f'(at most {MAX_TIME_STEPS}); use a larger --dt or shorter --duration')
+
+
+def design_labels(*paths: str) -> list[str]:
+    """Return legend labels for designs: the file stems, or the paths when stems clash."""
+    stems = [Path(path).stem for path in paths]
+    return stems if len(set(stems)) == len(stems) else list(paths)
+
+
+# -- commands -----------------------------------------------------------------------------
+
+MATRIX_UNITS = {
+    'M': 'kg; kg m^2',
+    'K': 'N/m, N/rad; N m/m, N m/rad',
+    'C': 'N s/m, N s/rad; N m s/m, N m s/rad',
+}
+
+
+def _matrices_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_argument(parser)
+    add_json_argument(parser)
+
+
+def run_matrices(args: argparse.Namespace) -> int:
+    """Print the mass, stiffness and damping matrices and the unit torque vector."""
+    config = load_config(args.config)
+    document = matrices_document(config)
+    if args.json:
+        print_json(document)
+        return EXIT_OK
+    print_warnings(config)
+    for key, units in MATRIX_UNITS.items():
+        print(f'{key} ({units}):')
+        print(tables.matrix_table(document[key]).text('  '))
+        print()
+    print(f'T (unit torque, N m): {tables.vector(document["T"], 4)}')
+    return EXIT_OK
+
+
+def _modes_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_argument(parser)
+    add_json_argument(parser)
+
+
+def run_modes(args: argparse.Namespace) -> int:
+    """Print the undamped and damped modes, KED and the non-proportionality index."""
+    config = load_config(args.config)
+    document = modes_document(analyse(config))
+    if args.json:
+        print_json(document)
+        return EXIT_OK
+    print('Undamped modes (K u = w^2 M u); KED = kinetic-energy distribution:')
+    print(tables.undamped_modes_table(document).text('  '))
+    print()
+    print(f'Damped (complex) modes, damping model {document["damping_model"]}:')
+    print(tables.damped_modes_table(document).text('  '))
+    print()
+    print(f'Non-proportionality index sigma (Eq. 31, SI): '
+          f'{document["nonproportionality_index"]:.4g}; normalised: '
+          f'{document["nonproportionality_index_normalised"]:.4g} (0 = proportional, max 1)')
+    if not document['stable']:
+        print('UNSTABLE: a damped pole has a positive real part')
+    warnings = document['warnings']
+    print('Warnings: ' + ('none' if not warnings else ''))
+    for warning in warnings:
+        print(f'  {warning}')
+    return EXIT_OK
+
+
+def _tra_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_argument(parser)
+    add_json_argument(parser)
+    parser.add_argument('--check', action='store_true',
+                        help=f'exit with status {EXIT_COUPLED} when the TRA is not decoupled')
+
+
+def run_tra(args: argparse.Namespace) -> int:
+    """Print the torque-roll-axis decoupling status."""
+    config = load_config(args.config)
+    document = tra_document(analyse(config))
+    if args.json:
+        print_json(document)
+    else:
+        print_warnings(config)
+        print(f'{Path(args.config).stem}: {tables.tra_verdict(document)} '
+              f'(tolerance {document["tolerance"]:g}, damping model {document["damping_model"]})')
+        print(tables.tra_table(document).text('  '))
+    return EXIT_COUPLED if args.check and not document['decoupled'] else EXIT_OK
+
+
+def _frf_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_argument(parser)
+    add_json_argument(parser)
+    add_plot_arguments(parser)
+    add_band_arguments(parser)
+
+
+def run_frf(args: argparse.Namespace) -> int:
+    """Compute the frequency response to a unit torque about the torque axis."""
+    config = load_config(args.config)
+    frequency = frequency_grid(args, config)
+    document = frf_document(config, frequency)
+    if args.plot:
+        from mount_analysis.plots import frf_figure, FrfSeries
+
+        paths = [args.config] + ([args.compare] if args.compare else [])
+        configs = [config] + ([load_config(args.compare)] if args.compare else [])
+        series = [FrfSeries.from_documents(label, frf_document(c, frequency),
+                                           modes_document(analyse(c)))
+                  for label, c in zip(design_labels(*paths), configs)]
+        write_plot(frf_figure(series, 'Response to a unit crank torque: '
+                              + ' vs '.join(s.label for s in series)), args.plot)
+    if args.json:
+        print_json(document)
+        return EXIT_OK
+    print_warnings(config)
+    print(f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, '
+          f'{frequency.size} points:')
+    print(tables.frf_peaks_table(document).text('  '))
+    print('Peak force into the chassis per mount:')
+    print(tables.mount_force_table(document).text('  '))
+    if args.plot:
+        print(f'plot written to {args.plot}')
+    return EXIT_OK
+
+
+def _impulse_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_argument(parser)
+    add_json_argument(parser)
+    add_plot_arguments(parser)
+    add_time_arguments(parser)
+
+
+def run_impulse(args: argparse.Namespace) -> int:
+    """Compute the response to a 1 N m s torque impulse about the torque axis."""
+    check_time_step(args)
+    config = load_config(args.config)
+    document = impulse_document(config, args.duration, args.dt)
+    if args.plot:
+        from mount_analysis.plots import time_figure, TimeSeries
+
+        paths = [args.config] + ([args.compare] if args.compare else [])
+        configs = [config] + ([load_config(args.compare)] if args.compare else [])
+        series = [TimeSeries.from_document(label, impulse_document(c, args.duration, args.dt))
+                  for label, c in zip(design_labels(*paths), configs)]
+        write_plot(time_figure(series, 'Response to a 1 N m s torque impulse: '
+                               + ' vs '.join(s.label for s in series)), args.plot)
+    if args.json:
+        print_json(document)
+        return EXIT_OK
+    print_warnings(config)
+    print(f'Impulse response (1 N m s), {args.duration:g} s in steps of {args.dt:g} s:')
+    print(tables.impulse_peaks_table(document).text('  '))
+    if args.plot:
+        print(f'plot written to {args.plot}')
+    return EXIT_OK
+
+
+def _report_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_argument(parser)
+    parser.add_argument('--out', required=True, metavar='DIR',
+                        help='directory for report.md, report.html and the figures')
+    add_band_arguments(parser)
+    add_time_arguments(parser)
+
+
+def run_report(args: argparse.Namespace) -> int:
+    """Write the design-review report (Markdown, HTML and figures)."""
+    from mount_analysis.report import write_report
+
+    check_time_step(args)
+    config = load_config(args.config)
+    frequency = frequency_grid(args, config)
+    try:
+        files = write_report(config, args.config, args.out, frequency, args.duration, args.dt)
+    except OSError as error:
+        raise CliError(f'--out {args.out}: cannot write the report: '
+                       f'{error.strerror or error}') from None
+    print_warnings(config)
+    print(f'report written to {files.markdown} and {files.html}')
+    print('figures: ' + ', '.join(str(path) for path in files.figures))
+    return EXIT_OK
+
+
+COMMANDS: tuple[Command, ...] = (
+    Command('matrices', 'print M, K, C (SI)', _matrices_arguments, run_matrices),
+    Command('modes', 'undamped and damped modes, KED, non-proportionality', _modes_arguments,
+            run_modes),
+    Command('tra', 'torque-roll-axis decoupling status', _tra_arguments, run_tra),
+    Command('frf', 'frequency response to a unit crank torque (and mount forces)',
+            _frf_arguments, run_frf),
+    Command('impulse', 'response to a 1 N m s torque impulse', _impulse_arguments,
+            run_impulse),
+    Command('report', 'design-review report (Markdown + HTML + PNG)', _report_arguments,
+            run_report),
+)
+
+
+# -- entry point --------------------------------------------------------------------------
+
+
+def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentParser:
+    """Return the argument parser with one sub-parser per command."""
+    parser = _Parser(
+        prog=PROG,
+        description='Analyse a powertrain mounting system (rigid body on 3-6 mounts) from a '
+                    'ROS 2 parameters file: modes, TRA decoupling, FRF, time response. '
+                    'No ROS needed.',
+        epilog=f'"{PROG} COMMAND --help" describes a command. Exit status: 0 ok, '
+               f'{EXIT_BAD_INPUT} bad input.')
+    parser.add_argument('--version', action='version', version=f'%(prog)s {__version__}')
+    subparsers = parser.add_subparsers(title='commands', metavar='COMMAND', required=True)
+    for command in commands:
+        sub = subparsers.add_parser(command.name, help=command.help,
+                                    description=command.run.__doc__)
+        command.add_arguments(sub)
+        sub.set_defaults(command=command)
+    return parser
+
+
+def _fail(message: str) -> int:
+    print(f'{PROG}: error: {" ".join(message.split())}', file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """
+    Run the command line; return the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, 1 for ``tra --check`` of a coupled design, 2 for bad input.
+
+    """
+    try:
+        args = build_parser().parse_args(argv)
+        return args.command.run(args)
+    except SystemExit as exit_request:  # --help and --version
+        return exit_request.code if isinstance(exit_request.code, int) else EXIT_OK
+    except (CliError, ParameterError) as error:
+        return _fail(str(error))
+    except BrokenPipeError:  # e.g. piped into head: stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
+
+
+if __name__ == '__main__':
+    sys.exit(main())

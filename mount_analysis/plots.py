@@ -1,0 +1,264 @@
+"""
+Figures of the analyses: FRF (the paper's Figs. 2-3, 7-8), impulse response (Figs. 4-5), KED.
+
+Matplotlib is used through :class:`matplotlib.figure.Figure` and its Agg canvas only (no pyplot,
+no display, no global state), so the figures can be drawn from any process or thread.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import os
+from typing import Any, Sequence
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+import numpy as np
+
+from mount_analysis.model import DOF_NAMES
+from mount_analysis.tables import fixed
+
+# Per dof: panel label and (scale from SI, unit) of the FRF and of the time response.
+DOF_LABELS = ('x', 'y', 'z', r'$\theta_x$', r'$\theta_y$', r'$\theta_z$')
+FRF_UNITS = (1e3, 'mm/(N m)'), (1.0, 'rad/(N m)')
+TIME_UNITS = (1e3, 'mm'), (1e3, 'mrad')
+# Two series: the first (e.g. the original design) dashed, the second solid, as in the paper.
+STYLES = (('tab:red', '--'), ('black', '-'))
+SINGLE_STYLE = ('black', '-')
+# Below these fractions of the largest response of the same unit (translations or rotations),
+# a curve is numerically zero: the axes do not zoom into round-off noise.
+FRF_FLOOR = 1e-6
+TIME_FLOOR = 1e-4
+DPI = 110
+
+
+@dataclass(frozen=True)
+class FrfSeries:
+    """
+    One design's frequency response to a unit torque.
+
+    Attributes
+    ----------
+    label : str
+        Legend text.
+    frequency_hz : numpy.ndarray, shape (F,)
+    response : numpy.ndarray, shape (F, 6), complex
+        Q (m, rad per N m).
+    natural_frequency_hz : numpy.ndarray, shape (6,)
+        Undamped natural frequencies, drawn as thin vertical lines.
+
+    """
+
+    label: str
+    frequency_hz: np.ndarray
+    response: np.ndarray
+    natural_frequency_hz: np.ndarray
+
+    @classmethod
+    def from_documents(cls, label: str, frf: dict[str, Any],
+                       modes: dict[str, Any]) -> 'FrfSeries':
+        """Build from ``mount_analysis/frf/1`` and ``mount_analysis/modes/1`` documents."""
+        return cls(label, np.asarray(frf['frequency_hz'], dtype=float),
+                   np.asarray(frf['real'], dtype=float) + 1j * np.asarray(frf['imag']),
+                   np.array([mode['frequency_hz'] for mode in modes['undamped']]))
+
+
+@dataclass(frozen=True)
+class TimeSeries:
+    """
+    One design's time response.
+
+    Attributes
+    ----------
+    label : str
+    t : numpy.ndarray, shape (S,)
+        Time (s).
+    q : numpy.ndarray, shape (S, 6)
+        Displacements (m, rad).
+
+    """
+
+    label: str
+    t: np.ndarray
+    q: np.ndarray
+
+    @classmethod
+    def from_document(cls, label: str, impulse: dict[str, Any]) -> 'TimeSeries':
+        """Build from a ``mount_analysis/impulse/1`` document."""
+        return cls(label, np.asarray(impulse['t'], dtype=float),
+                   np.asarray(impulse['q'], dtype=float))
+
+
+def _styles(count: int) -> Sequence[tuple[str, str]]:
+    if count == 1:
+        return (SINGLE_STYLE,)
+    if count > len(STYLES):
+        raise ValueError(f'at most {len(STYLES)} series per figure, got {count}')
+    return STYLES
+
+
+def _group(dof: int) -> int:
+    return 0 if dof < 3 else 1
+
+
+def _panels(title: str) -> tuple[Figure, np.ndarray]:
+    figure = Figure(figsize=(13.0, 7.5), layout='constrained')
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(2, 3)
+    figure.suptitle(title)
+    return figure, axes.ravel()
+
+
+def _note_zero(axis, labels: Sequence[str], count: int) -> None:
+    if len(labels) == count:  # nothing but round-off in this panel: no scale to read
+        axis.set_yticks([])
+        axis.minorticks_off()
+    if labels:
+        axis.text(0.5, 0.5, '\n'.join(f'{label}: ~0' for label in labels),
+                  transform=axis.transAxes, ha='center', va='center', fontsize=9,
+                  color='0.35')
+
+
+def _legend(figure: Figure, axes: np.ndarray, count: int) -> None:
+    if count > 1:
+        handles, labels = axes[0].get_legend_handles_labels()
+        figure.legend(handles, labels, loc='outside lower center', ncols=count)
+
+
+def frf_figure(series: Sequence[FrfSeries], title: str = 'Response to a unit torque') -> Figure:
+    """
+    Draw the six FRF panels (log magnitude vs frequency) of one or two designs.
+
+    Parameters
+    ----------
+    series : sequence of FrfSeries
+        One design, or two (the first drawn dashed, the second solid).
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    """
+    styles = _styles(len(series))
+    magnitude = [np.abs(s.response) * np.array([FRF_UNITS[_group(j)][0] for j in range(6)])
+                 for s in series]
+    group_max = [max(float(m[:, j].max()) for m in magnitude for j in range(6)
+                     if _group(j) == g) for g in (0, 1)]
+    figure, axes = _panels(title)
+    for j, axis in enumerate(axes):
+        floor = FRF_FLOOR * group_max[_group(j)]
+        zero = []
+        for s, m, (color, style) in zip(series, magnitude, styles):
+            for f_n in s.natural_frequency_hz:
+                axis.axvline(f_n, color=color, linestyle=':', linewidth=0.7, alpha=0.6)
+            if m[:, j].max() <= floor:
+                zero.append(s.label)
+            axis.plot(s.frequency_hz, np.maximum(m[:, j], floor * 1e-3), color=color,
+                      linestyle=style, linewidth=1.4, label=s.label)
+        top = max(max(float(m[:, j].max()) for m in magnitude), 10.0 * floor) * 2.0
+        positive = [float(m[:, j].min()) for m in magnitude if m[:, j].max() > floor]
+        bottom = max(min(positive, default=floor), top * 1e-6, floor) / 2.0
+        axis.set_yscale('log')
+        axis.set_ylim(bottom, top)
+        axis.set_xlim(series[0].frequency_hz[0], series[0].frequency_hz[-1])
+        axis.set_title(f'({"abcdef"[j]}) {DOF_LABELS[j]}')
+        axis.set_xlabel('frequency (Hz)')
+        axis.set_ylabel(f'|{DOF_NAMES[j]}| ({FRF_UNITS[_group(j)][1]})')
+        axis.grid(True, which='major', alpha=0.3)
+        _note_zero(axis, zero, len(series))
+    _legend(figure, axes, len(series))
+    return figure
+
+
+def time_figure(series: Sequence[TimeSeries],
+                title: str = 'Response to a 1 N m s torque impulse') -> Figure:
+    """
+    Draw the six time-response panels of one or two designs.
+
+    Parameters
+    ----------
+    series : sequence of TimeSeries
+        One design, or two (the first drawn dashed, the second solid).
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    """
+    styles = _styles(len(series))
+    values = [s.q * np.array([TIME_UNITS[_group(j)][0] for j in range(6)]) for s in series]
+    group_max = [max(float(np.abs(v[:, j]).max()) for v in values for j in range(6)
+                     if _group(j) == g) for g in (0, 1)]
+    figure, axes = _panels(title)
+    for j, axis in enumerate(axes):
+        floor = TIME_FLOOR * group_max[_group(j)]
+        zero = []
+        for s, v, (color, style) in zip(series, values, styles):
+            if np.abs(v[:, j]).max() <= floor:
+                zero.append(s.label)
+            axis.plot(1e3 * s.t, v[:, j], color=color, linestyle=style, linewidth=1.2,
+                      label=s.label)
+        half = max(max(float(np.abs(v[:, j]).max()) for v in values), 10.0 * floor) * 1.1
+        axis.set_ylim(-half, half)
+        axis.set_xlim(1e3 * series[0].t[0], 1e3 * series[0].t[-1])
+        axis.set_title(f'({"abcdef"[j]}) {DOF_LABELS[j]}')
+        axis.set_xlabel('time (ms)')
+        axis.set_ylabel(f'{DOF_NAMES[j]} ({TIME_UNITS[_group(j)][1]})')
+        axis.grid(True, alpha=0.3)
+        _note_zero(axis, zero, len(series))
+    _legend(figure, axes, len(series))
+    return figure
+
+
+def ked_figure(ked_percent: np.ndarray, frequency_hz: Sequence[float],
+               title: str = 'Kinetic-energy distribution (%)') -> Figure:
+    """
+    Draw the KED as a heat map: one column per mode, one row per dof, values annotated.
+
+    Parameters
+    ----------
+    ked_percent : numpy.ndarray, shape (6, 6)
+        KED (%) per dof (rows) and mode (columns).
+    frequency_hz : sequence of float
+        Undamped natural frequency of each mode (column labels).
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    """
+    ked = np.asarray(ked_percent, dtype=float)
+    figure = Figure(figsize=(8.0, 5.5), layout='constrained')
+    FigureCanvasAgg(figure)
+    axis = figure.subplots()
+    image = axis.imshow(ked, cmap='Blues', vmin=0.0, vmax=100.0, aspect='auto')
+    for j in range(ked.shape[0]):
+        for r in range(ked.shape[1]):
+            axis.text(r, j, fixed(ked[j, r], 1), ha='center', va='center', fontsize=9,
+                      color='white' if ked[j, r] > 55.0 else 'black')
+    axis.set_xticks(range(ked.shape[1]),
+                    [f'{r + 1}\n{f:.1f} Hz' for r, f in enumerate(frequency_hz)])
+    axis.set_yticks(range(ked.shape[0]), DOF_LABELS)
+    axis.set_xlabel('mode')
+    axis.set_title(title)
+    figure.colorbar(image, ax=axis, label='KED (%)')
+    return figure
+
+
+def save_figure(figure: Figure, path: str | os.PathLike) -> None:
+    """
+    Write a figure as PNG.
+
+    Raises
+    ------
+    OSError
+        When the file cannot be written.
+
+    """
+    figure.savefig(path, format='png', dpi=DPI)

@@ -1,0 +1,223 @@
+"""
+Tables of the analysis results, rendered as plain text, Markdown or HTML.
+
+The builders take the versioned JSON documents of :mod:`mount_analysis.documents` (or a
+:class:`~mount_analysis.params.Configuration`), so the command line, the report and the JSON
+output always show the same numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import html
+from typing import Any, Sequence
+
+import numpy as np
+
+from mount_analysis.model import DOF_NAMES
+from mount_analysis.params import Configuration
+
+
+@dataclass(frozen=True)
+class Table:
+    """
+    A table of preformatted cells.
+
+    Attributes
+    ----------
+    headers : tuple of str
+        Column headings.
+    rows : tuple of tuple of str
+        The cells, one tuple per row, as long as ``headers``.
+    numeric : tuple of bool
+        Per column, whether it holds numbers (right-aligned).
+
+    """
+
+    headers: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    numeric: tuple[bool, ...]
+
+    @classmethod
+    def build(cls, headers: Sequence[str], rows: Sequence[Sequence[str]],
+              numeric: Sequence[bool] | None = None) -> 'Table':
+        """Return a table; ``numeric`` defaults to all columns but the first."""
+        if numeric is None:
+            numeric = [False] + [True] * (len(headers) - 1)
+        return cls(tuple(headers), tuple(tuple(row) for row in rows), tuple(numeric))
+
+    def text(self, indent: str = '') -> str:
+        """Return the table as aligned plain text."""
+        widths = [max([len(h)] + [len(row[i]) for row in self.rows])
+                  for i, h in enumerate(self.headers)]
+
+        def line(cells: Sequence[str]) -> str:
+            parts = [cell.rjust(w) if num else cell.ljust(w)
+                     for cell, w, num in zip(cells, widths, self.numeric)]
+            return (indent + '  '.join(parts)).rstrip()
+
+        rule = indent + '  '.join('-' * w for w in widths)
+        return '\n'.join([line(self.headers), rule] + [line(row) for row in self.rows])
+
+    def markdown(self) -> str:
+        """Return the table in GitHub-flavoured Markdown."""
+        def line(cells: Sequence[str]) -> str:
+            return '| ' + ' | '.join(cell.replace('|', '\\|') for cell in cells) + ' |'
+
+        rule = '|' + '|'.join('---:' if num else ':---' for num in self.numeric) + '|'
+        return '\n'.join([line(self.headers), rule] + [line(row) for row in self.rows])
+
+    def html(self) -> str:
+        """Return the table as an HTML ``<table>`` element."""
+        def cells(tag: str, values: Sequence[str]) -> str:
+            return ''.join(
+                f'<{tag} class="{"num" if num else "txt"}">{html.escape(value)}</{tag}>'
+                for value, num in zip(values, self.numeric))
+
+        body = ''.join(f'<tr>{cells("td", row)}</tr>' for row in self.rows)
+        return f'<table><thead><tr>{cells("th", self.headers)}</tr></thead>' \
+               f'<tbody>{body}</tbody></table>'
+
+
+def number(value: float, digits: int = 4) -> str:
+    """Format a number with ``digits`` significant digits (``-`` for NaN)."""
+    if value is None or not np.isfinite(value):
+        return '-'
+    return f'{value:.{digits}g}'
+
+
+def fixed(value: float, decimals: int = 1) -> str:
+    """Format a number with a fixed number of decimals (no ``-0.0``)."""
+    text = f'{value:.{decimals}f}'
+    return text[1:] if text.startswith('-') and float(text) == 0.0 else text
+
+
+def vector(values: Sequence[float], digits: int = 4, scale: float = 1.0) -> str:
+    """Format a short vector as ``[a, b, c]``."""
+    return '[' + ', '.join(number(scale * v, digits) for v in values) + ']'
+
+
+def matrix_table(matrix: Sequence[Sequence[float]]) -> Table:
+    """Return a 6x6 matrix with the degrees of freedom as row and column labels."""
+    rows = [[DOF_NAMES[i]] + [f'{v:.5g}' for v in row] for i, row in enumerate(matrix)]
+    return Table.build([''] + list(DOF_NAMES), rows)
+
+
+def undamped_modes_table(modes: dict[str, Any], ked: bool = True) -> Table:
+    """Return mode, frequency, dominant dof, KED % per dof (optional), TRA alignment."""
+    dofs = DOF_NAMES if ked else ()
+    rows = [[str(r + 1), fixed(mode['frequency_hz'], 2), mode['dominant_dof']]
+            + [fixed(value, 1) for value in mode['ked_percent'][:len(dofs)]]
+            + [fixed(mode['tra_alignment'], 4)]
+            for r, mode in enumerate(modes['undamped'])]
+    headers = ['mode', 'f (Hz)', 'dominant'] + [f'KED {dof} %' for dof in dofs] \
+        + ['TRA align']
+    return Table.build(headers, rows, [True, True, False] + [True] * (len(dofs) + 1))
+
+
+def damped_modes_table(modes: dict[str, Any]) -> Table:
+    """Return natural and damped frequency, damping ratio, complexity, TRA alignment."""
+    rows = [[str(r + 1), fixed(mode['natural_frequency_hz'], 2),
+             fixed(mode['damped_frequency_hz'], 2), fixed(100.0 * mode['damping_ratio'], 2),
+             fixed(mode['complexity'], 4), fixed(mode['tra_alignment'], 4)]
+            for r, mode in enumerate(modes['damped'])]
+    headers = ['mode', 'f_n (Hz)', 'f_d (Hz)', 'zeta %', 'complexity', 'TRA align']
+    return Table.build(headers, rows, [True] * 6)
+
+
+def ked_table(modes: dict[str, Any]) -> Table:
+    """Return the kinetic-energy distribution (%), one row per dof, one column per mode."""
+    undamped = modes['undamped']
+    headers = ['dof'] + [f'mode {r + 1} ({mode["frequency_hz"]:.1f} Hz)'
+                         for r, mode in enumerate(undamped)]
+    rows = [[dof] + [fixed(mode['ked_percent'][j], 1) for mode in undamped]
+            for j, dof in enumerate(DOF_NAMES)]
+    return Table.build(headers, rows)
+
+
+def tra_table(tra: dict[str, Any]) -> Table:
+    """Return the decoupling figures of a ``mount_analysis/tra/1`` document."""
+    tolerance = tra['tolerance']
+    damping_counts = tra['damping_model'] == 'mount'
+
+    def verdict(residual: float, counts: bool = True) -> str:
+        if not counts:
+            return 'not needed (proportional)'
+        return 'ok' if residual < tolerance else 'FAILS'
+
+    rows = [
+        ['stiffness residual, Eq. (30a)', number(tra['stiffness_residual'], 3),
+         f'< {tolerance:g}: {verdict(tra["stiffness_residual"])}'],
+        ['damping residual, Eq. (30b)', number(tra['damping_residual'], 3),
+         f'< {tolerance:g}: {verdict(tra["damping_residual"], damping_counts)}'],
+        ['lambda_k (1/s^2)', number(tra['lambda_k'], 5),
+         f'sqrt(lambda_k)/2pi = {np.sqrt(max(tra["lambda_k"], 0.0)) / (2 * np.pi):.2f} Hz'],
+        ['lambda_c (1/s)', number(tra['lambda_c'], 5), ''],
+        ['TRA mode', str(tra['tra_mode_index'] + 1),
+         f'alignment {tra["tra_mode_alignment"]:.5f}'],
+        ['FRF coupling ratio', number(tra['frf_coupling_ratio'], 3),
+         'max |Q_perp|_M / |Q_TRA|_M over {:g}-{:g} Hz'.format(*tra['band_hz'])],
+        ['TRA direction', vector(tra['tra_direction'], 4), 'x, y, z, theta_x, theta_y, theta_z'],
+    ]
+    return Table.build(['quantity', 'value', 'note'], rows, [False, True, False])
+
+
+def tra_verdict(tra: dict[str, Any]) -> str:
+    """Return ``DECOUPLED`` or ``COUPLED``."""
+    return 'DECOUPLED' if tra['decoupled'] else 'COUPLED'
+
+
+def mounts_table(config: Configuration) -> Table:
+    """Return each mount's position (mm), angles, rates and damper placement."""
+    rows = []
+    for mount in config.system.mounts:
+        damper = '-'
+        if mount.damper_position is not None or mount.damper_orientation_deg is not None:
+            damper = f'{vector(mount.effective_damper_position, 4, 1e3)} mm, ' \
+                     f'{vector(mount.effective_damper_orientation_deg, 4)} deg'
+        rows.append([mount.name, vector(mount.position, 4, 1e3),
+                     vector(mount.orientation_deg, 4), vector(mount.stiffness, 4, 1e-3),
+                     vector(mount.damping, 4), damper])
+    headers = ['mount', 'position (mm)', 'angles (deg)', 'k_a, k_b, k_c (kN/m)',
+               'c_a, c_b, c_c (N s/m)', 'damper at']
+    return Table.build(headers, rows, [False] * 6)
+
+
+def frf_peaks_table(frf: dict[str, Any]) -> Table:
+    """Return the peak magnitude per dof of a ``mount_analysis/frf/1`` document and where."""
+    frequency = np.asarray(frf['frequency_hz'])
+    magnitude = np.abs(np.asarray(frf['real']) + 1j * np.asarray(frf['imag']))
+    rows = []
+    for j, dof in enumerate(DOF_NAMES):
+        peak = int(np.argmax(magnitude[:, j]))
+        unit = 'm/(N m)' if j < 3 else 'rad/(N m)'
+        where = fixed(frequency[peak], 2) if magnitude[peak, j] > 0.0 else '-'
+        rows.append([dof, number(magnitude[peak, j], 4), unit, where])
+    return Table.build(['dof', 'peak |Q|', 'unit', 'at (Hz)'], rows, [False, True, False, True])
+
+
+def mount_force_table(frf: dict[str, Any]) -> Table:
+    """Return each mount's peak transmitted force magnitude (N per N m) per body axis."""
+    frequency = np.asarray(frf['frequency_hz'])
+    rows = []
+    for name, values in frf['mount_force_magnitude'].items():
+        force = np.asarray(values)
+        cells = [name]
+        for axis in range(3):
+            peak = int(np.argmax(force[:, axis]))
+            cells.append(f'{force[peak, axis]:.4g} @ {frequency[peak]:.1f} Hz')
+        rows.append(cells)
+    return Table.build(['mount', 'F_x (N/(N m))', 'F_y (N/(N m))', 'F_z (N/(N m))'], rows)
+
+
+def impulse_peaks_table(impulse: dict[str, Any]) -> Table:
+    """Return the peak |q| per dof of a ``mount_analysis/impulse/1`` document and when."""
+    t = np.asarray(impulse['t'])
+    q = np.abs(np.asarray(impulse['q']))
+    rows = []
+    for j, dof in enumerate(DOF_NAMES):
+        peak = int(np.argmax(q[:, j]))
+        unit = 'm' if j < 3 else 'rad'
+        when = fixed(1e3 * t[peak], 1) if q[peak, j] > 0.0 else '-'
+        rows.append([dof, number(q[peak, j], 4), unit, when])
+    return Table.build(['dof', 'peak |q|', 'unit', 'at (ms)'], rows, [False, True, False, True])
