@@ -1,0 +1,582 @@
+"""
+Tolerance studies on the batched analyses: corners and Monte Carlo, and their statistics.
+
+A study perturbs one nominal design within a tolerance box and runs the batched analyses
+(undamped modes with KED, TRA decoupling status) on every perturbed design at once.
+
+Tolerance box
+-------------
+Each tolerance gives one factor per perturbed quantity, with a unit value u in [-1, 1]:
+
+- stiffness (relative): k <- k (1 + tol u). By default every rate of every mount (k_a, k_b,
+  k_c) is its own factor (3 per mount: 2^(3n) corners, 4096 for 4 mounts); with
+  ``per_mount`` one factor scales the three rates of a mount together (2^n corners).
+- damping (relative, 'mount' damping model only): the same for c_a, c_b, c_c.
+- position (absolute, m): r <- r + tol u, one factor per axis of each mount.
+- angle (absolute, deg): each Euler angle of each mount, one factor each.
+
+A mount whose damper sits at its spring (no separate ``damper_position`` or
+``damper_orientation_deg``) carries its damper along when the spring moves or turns.
+
+Samples
+-------
+- corners: all 2^k combinations of u = +-1 (corner i has u_j = +1 where bit j of i is set).
+- Monte Carlo: u uniform in [-1, 1] (default), or normal with sigma = 1/3 (the tolerance is
+  3 sigma; samples beyond the box are kept). Random samples are drawn in fixed blocks of
+  :data:`SAMPLE_BLOCK` designs; block b uses the generator seeded with the b-th child of
+  ``numpy.random.SeedSequence(seed)`` (``SeedSequence(seed).spawn(b + 1)[b]``), so a sample
+  depends only on the seed and its index: never on the chunk size or on who evaluates it.
+
+A design fails (is counted, not analysed) when a perturbed rate is negative, when its K is
+not positive definite (a rigid-body or unstable mode: smallest w^2 <= 1e-9 of the largest) or
+when a solver breaks down on it. Modes are numbered by ascending frequency in every design.
+
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+import sys
+from typing import Any, Sequence
+
+import numpy as np
+
+from mount_analysis import __version__
+from mount_analysis.modal import undamped_modes
+from mount_analysis.model import DesignArrays, DOF_NAMES, SystemMatrices
+from mount_analysis.params import Configuration
+from mount_analysis.tra import tra_status
+
+SCHEMA = 'mount_analysis/robustness/1'
+SAMPLE_BLOCK = 1000
+DEFAULT_CHUNK_SIZE = 10000
+MAX_CORNER_FACTORS = 20
+DISTRIBUTIONS = ('uniform', 'normal')
+RIGID_MODE_RATIO = 1e-9
+STATIC = np.zeros(1)
+RATE_NAMES = ('a', 'b', 'c')
+AXIS_NAMES = ('x', 'y', 'z')
+ANGLE_NAMES = ('theta', 'phi', 'psi')
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """
+    Half-widths of the tolerance box.
+
+    Attributes
+    ----------
+    stiffness : float
+        Relative stiffness tolerance, 0 to 1 (0.1: +-10 %).
+    position_m : float
+        Mount position tolerance per axis (m).
+    angle_deg : float
+        Mount orientation tolerance per Euler angle (deg).
+    damping : float
+        Relative damping tolerance, 0 to 1.
+    per_mount : bool
+        One stiffness (and damping) scale factor per mount instead of one per rate.
+
+    """
+
+    stiffness: float = 0.1
+    position_m: float = 0.0
+    angle_deg: float = 0.0
+    damping: float = 0.0
+    per_mount: bool = False
+
+    def __post_init__(self) -> None:
+        """Check the ranges."""
+        for name in ('stiffness', 'damping'):
+            value = getattr(self, name)
+            if not 0.0 <= value <= 1.0:
+                raise ValueError(f'{name} tolerance must be in [0, 1], got {value:g}')
+        for name in ('position_m', 'angle_deg'):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f'{name} tolerance must not be negative')
+
+
+@dataclass(frozen=True)
+class Factor:
+    """
+    One perturbed quantity of the tolerance box.
+
+    Attributes
+    ----------
+    name : str
+        E.g. 'm1.k_a', 'm1.stiffness' (per-mount scale), 'm1.position.x', 'm1.angle.theta'.
+    field : str
+        The DesignArrays field: 'stiffness', 'damping', 'position' or 'orientation_deg'.
+    mount : int
+    components : tuple of int
+        Which of the field's three components the factor moves.
+    tolerance : float
+    relative : bool
+        Scale by (1 + tol u) when true, else add tol u.
+
+    """
+
+    name: str
+    field: str
+    mount: int
+    components: tuple[int, ...]
+    tolerance: float
+    relative: bool
+
+
+def tolerance_factors(mount_names: Sequence[str], tolerances: Tolerances,
+                      damping_model: str = 'mount') -> tuple[Factor, ...]:
+    """
+    Return the factors of the tolerance box, in a fixed order (zero tolerances omitted).
+
+    Raises
+    ------
+    ValueError
+        For a damping tolerance when the damping model is not 'mount', or an empty box.
+
+    """
+    if tolerances.damping > 0.0 and damping_model != 'mount':
+        raise ValueError('a damping tolerance needs damping.model mount, '
+                         f'not {damping_model!r}')
+    factors: list[Factor] = []
+    for field_name, letter, tolerance in (('stiffness', 'k', tolerances.stiffness),
+                                          ('damping', 'c', tolerances.damping)):
+        if tolerance <= 0.0:
+            continue
+        for i, mount in enumerate(mount_names):
+            if tolerances.per_mount:
+                factors.append(Factor(f'{mount}.{field_name}', field_name, i, (0, 1, 2),
+                                      tolerance, True))
+            else:
+                factors.extend(Factor(f'{mount}.{letter}_{rate}', field_name, i, (j,),
+                                      tolerance, True) for j, rate in enumerate(RATE_NAMES))
+    for field_name, label, names, tolerance in (
+            ('position', 'position', AXIS_NAMES, tolerances.position_m),
+            ('orientation_deg', 'angle', ANGLE_NAMES, tolerances.angle_deg)):
+        if tolerance <= 0.0:
+            continue
+        for i, mount in enumerate(mount_names):
+            factors.extend(Factor(f'{mount}.{label}.{axis}', field_name, i, (j,), tolerance,
+                                  False) for j, axis in enumerate(names))
+    if not factors:
+        raise ValueError('the tolerance box is empty: give at least one non-zero tolerance')
+    return tuple(factors)
+
+
+@dataclass(frozen=True)
+class StudyPlan:
+    """
+    Everything needed to generate and evaluate any slice of a study (picklable).
+
+    Attributes
+    ----------
+    base : DesignArrays
+        The nominal design (N = 1).
+    factors : tuple of Factor
+    method : {'corners', 'monte_carlo'}
+    samples : int
+        Number of designs (2^k for corners).
+    seed : int
+        Monte Carlo seed (unused by corners).
+    distribution : {'uniform', 'normal'}
+    tra_tolerance : float
+        Largest TRA residual counted as decoupled.
+
+    """
+
+    base: DesignArrays
+    factors: tuple[Factor, ...]
+    method: str
+    samples: int
+    seed: int
+    distribution: str
+    tra_tolerance: float
+
+    def unit_samples(self, start: int, stop: int) -> np.ndarray:
+        """Return the unit factor values u of designs start..stop-1, shape (stop-start, k)."""
+        count = len(self.factors)
+        if self.method == 'corners':
+            index = np.arange(start, stop, dtype=np.int64)[:, None]
+            bits = (index >> np.arange(count, dtype=np.int64)[None, :]) & 1
+            return 2.0 * bits - 1.0
+        first, last = start // SAMPLE_BLOCK, (stop - 1) // SAMPLE_BLOCK
+        blocks = [self._block(b) for b in range(first, last + 1)]
+        offset = start - first * SAMPLE_BLOCK
+        return np.concatenate(blocks)[offset:offset + stop - start]
+
+    def _block(self, block: int) -> np.ndarray:
+        sequence = np.random.SeedSequence(self.seed, spawn_key=(block,))
+        rng = np.random.default_rng(sequence)
+        shape = (SAMPLE_BLOCK, len(self.factors))
+        if self.distribution == 'normal':
+            return rng.normal(0.0, 1.0 / 3.0, shape)
+        return rng.uniform(-1.0, 1.0, shape)
+
+    def designs(self, start: int, stop: int) -> DesignArrays:
+        """Return designs start..stop-1 of the study as one batch."""
+        return perturb(self.base, self.factors, self.unit_samples(start, stop))
+
+    def chunks(self, chunk_size: int) -> list[tuple[int, int]]:
+        """Split the study into (start, stop) ranges of at most ``chunk_size`` designs."""
+        if chunk_size < 1:
+            raise ValueError(f'chunk size must be positive, got {chunk_size}')
+        return [(start, min(start + chunk_size, self.samples))
+                for start in range(0, self.samples, chunk_size)]
+
+
+def make_plan(config: Configuration, tolerances: Tolerances, method: str,
+              samples: int | None = None, seed: int | None = None,
+              distribution: str = 'uniform') -> StudyPlan:
+    """
+    Build a study of a configuration.
+
+    Parameters
+    ----------
+    config : Configuration
+        The nominal design and its TRA tolerance.
+    tolerances : Tolerances
+        The half-widths of the tolerance box.
+    method : {'corners', 'monte_carlo'}
+        Every corner of the box, or random samples.
+    samples : int, optional
+        Monte Carlo sample count (required for 'monte_carlo').
+    seed : int, optional
+        Monte Carlo seed; a fresh random one (reported in the result) when omitted.
+    distribution : {'uniform', 'normal'}
+        Monte Carlo distribution: uniform in the box, or normal with sigma = tolerance / 3.
+
+    Returns
+    -------
+    StudyPlan
+
+    """
+    system = config.system
+    factors = tolerance_factors(system.mount_names, tolerances, system.damping_model)
+    if method == 'corners':
+        if len(factors) > MAX_CORNER_FACTORS:
+            raise ValueError(f'{len(factors)} factors make 2^{len(factors)} corners (at most '
+                             f'2^{MAX_CORNER_FACTORS}): use Monte Carlo samples or per-mount '
+                             'scale factors')
+        samples = 2 ** len(factors)
+    elif method == 'monte_carlo':
+        if samples is None or samples < 1:
+            raise ValueError('a Monte Carlo study needs a positive sample count')
+    else:
+        raise ValueError(f'unknown study method {method!r}')
+    if distribution not in DISTRIBUTIONS:
+        raise ValueError(f'distribution must be one of {", ".join(DISTRIBUTIONS)}')
+    if seed is None:
+        seed = int(np.random.SeedSequence().generate_state(1)[0])
+    if seed < 0:
+        raise ValueError('the seed must not be negative')
+    return StudyPlan(system.design(), factors, method, int(samples), int(seed), distribution,
+                     float(config.settings.tolerance))
+
+
+def perturb(base: DesignArrays, factors: Sequence[Factor], unit: np.ndarray) -> DesignArrays:
+    """
+    Return ``len(unit)`` copies of ``base`` (N = 1) moved by the unit factor values.
+
+    Parameters
+    ----------
+    base : DesignArrays
+        The nominal design (N = 1).
+    factors : sequence of Factor
+        The k factors of the tolerance box.
+    unit : numpy.ndarray, shape (S, k)
+        Unit factor values u of each design.
+
+    Returns
+    -------
+    DesignArrays
+        S designs.
+
+    """
+    designs = base.repeat(unit.shape[0])
+    arrays = {name: getattr(designs, name).copy() for name in
+              ('stiffness', 'damping', 'position', 'orientation_deg', 'damper_position',
+               'damper_orientation_deg')}
+    follower = {'position': 'damper_position', 'orientation_deg': 'damper_orientation_deg'}
+    for j, factor in enumerate(factors):
+        value = factor.tolerance * unit[:, j, None]
+        columns = list(factor.components)
+        if factor.relative:
+            arrays[factor.field][:, factor.mount, columns] *= 1.0 + value
+            continue
+        arrays[factor.field][:, factor.mount, columns] += value
+        damper = follower[factor.field]
+        if np.array_equal(getattr(base, damper)[0, factor.mount],
+                          getattr(base, factor.field)[0, factor.mount]):
+            arrays[damper][:, factor.mount, columns] += value
+    return replace(designs, **arrays)
+
+
+@dataclass(frozen=True)
+class DesignResults:
+    """
+    Per-design results of a study (failed designs hold NaN, -1 and False).
+
+    Attributes
+    ----------
+    valid : numpy.ndarray of bool, shape (S,)
+    frequency_hz : numpy.ndarray, shape (S, 6)
+        Undamped natural frequencies, ascending.
+    ked_purity_percent : numpy.ndarray, shape (S, 6)
+        Largest kinetic-energy entry of each mode (100: a pure single-dof mode).
+    dominant_dof : numpy.ndarray of int, shape (S, 6)
+    stiffness_residual, damping_residual : numpy.ndarray, shape (S,)
+        TRA decoupling residuals of Eqs. (30a,b).
+    static_coupling_ratio : numpy.ndarray, shape (S,)
+        |Q_perp|_M / |Q_par|_M of the static torque deflection K^-1 T.
+    tra_mode_index : numpy.ndarray of int, shape (S,)
+        The mode best aligned with the TRA.
+    tra_mode_alignment : numpy.ndarray, shape (S,)
+    decoupled : numpy.ndarray of bool, shape (S,)
+
+    """
+
+    valid: np.ndarray
+    frequency_hz: np.ndarray
+    ked_purity_percent: np.ndarray
+    dominant_dof: np.ndarray
+    stiffness_residual: np.ndarray
+    damping_residual: np.ndarray
+    static_coupling_ratio: np.ndarray
+    tra_mode_index: np.ndarray
+    tra_mode_alignment: np.ndarray
+    decoupled: np.ndarray
+
+    @classmethod
+    def failed(cls, count: int) -> 'DesignResults':
+        """Return results of ``count`` failed designs."""
+        def nan(*shape: int) -> np.ndarray:
+            return np.full((count,) + shape, np.nan)
+
+        def missing(*shape: int) -> np.ndarray:
+            return np.full((count,) + shape, -1, dtype=np.int64)
+
+        return cls(np.zeros(count, dtype=bool), nan(6), nan(6), missing(6), nan(), nan(),
+                   nan(), missing(), nan(), np.zeros(count, dtype=bool))
+
+    @property
+    def size(self) -> int:
+        """Return the number of designs."""
+        return int(self.valid.shape[0])
+
+    def put(self, index: np.ndarray, other: 'DesignResults') -> None:
+        """Write ``other`` (len(index) designs) into rows ``index`` of these results."""
+        for item in fields(self):
+            getattr(self, item.name)[index] = getattr(other, item.name)
+
+    @staticmethod
+    def concatenate(parts: Sequence['DesignResults']) -> 'DesignResults':
+        """Join per-chunk results in order."""
+        return DesignResults(**{item.name: np.concatenate([getattr(p, item.name) for p in parts])
+                                for item in fields(DesignResults)})
+
+
+def _analyse_matrices(matrices: SystemMatrices, damping_model: str,
+                      tolerance: float) -> DesignResults:
+    """Analyse a batch; rows whose K is not positive definite or give non-finite values fail."""
+    count = matrices.M.shape[0]
+    results = DesignResults.failed(count)
+    modes = undamped_modes(matrices.M, matrices.K)
+    eigenvalues = modes.eigenvalues
+    scale = np.max(np.abs(eigenvalues), axis=-1)
+    good = np.all(np.isfinite(eigenvalues), axis=-1) & (
+        eigenvalues[:, 0] > RIGID_MODE_RATIO * scale)
+    index = np.flatnonzero(good)
+    if index.size == 0:
+        return results
+    chosen = SystemMatrices(matrices.M[index], matrices.K[index], matrices.C[index],
+                            matrices.T[index])
+    ked = modes.ked_percent[index]
+    status = tra_status(chosen, damping_model, tolerance, STATIC,
+                        modes=replace(modes, eigenvalues=eigenvalues[index],
+                                      frequency_hz=modes.frequency_hz[index],
+                                      shapes=modes.shapes[index], ked_percent=ked))
+    part = DesignResults(
+        valid=np.ones(index.size, dtype=bool),
+        frequency_hz=modes.frequency_hz[index],
+        ked_purity_percent=ked.max(axis=-2),
+        dominant_dof=np.argmax(ked, axis=-2),
+        stiffness_residual=status.stiffness_residual,
+        damping_residual=status.damping_residual,
+        static_coupling_ratio=status.coupling_ratio,
+        tra_mode_index=status.mode_index,
+        tra_mode_alignment=status.mode_alignment,
+        decoupled=status.decoupled,
+    )
+    finite = np.all(np.isfinite(part.frequency_hz), axis=-1) & np.isfinite(
+        part.stiffness_residual) & np.isfinite(part.damping_residual)
+    results.put(index[finite], _rows(part, finite))
+    return results
+
+
+def _rows(results: DesignResults, mask: np.ndarray) -> DesignResults:
+    return DesignResults(**{item.name: getattr(results, item.name)[mask]
+                            for item in fields(DesignResults)})
+
+
+def _analyse_robustly(matrices: SystemMatrices, damping_model: str,
+                      tolerance: float) -> DesignResults:
+    """Analyse a batch; when a solver raises, split it in halves to isolate the failures."""
+    try:
+        return _analyse_matrices(matrices, damping_model, tolerance)
+    except np.linalg.LinAlgError:
+        count = matrices.M.shape[0]
+        if count == 1:
+            return DesignResults.failed(1)
+    half = count // 2
+    parts = [_analyse_robustly(SystemMatrices(matrices.M[s], matrices.K[s], matrices.C[s],
+                                              matrices.T[s]), damping_model, tolerance)
+             for s in (slice(0, half), slice(half, count))]
+    return DesignResults.concatenate(parts)
+
+
+def analyse_designs(designs: DesignArrays, tolerance: float) -> DesignResults:
+    """
+    Run the study's analyses on a batch of designs.
+
+    Parameters
+    ----------
+    designs : DesignArrays
+        The batch.
+    tolerance : float
+        Largest TRA residual counted as decoupled.
+
+    Returns
+    -------
+    DesignResults
+
+    """
+    results = DesignResults.failed(designs.size)
+    physical = np.all(designs.stiffness >= 0.0, axis=(1, 2)) & np.all(
+        designs.damping >= 0.0, axis=(1, 2))
+    index = np.flatnonzero(physical)
+    if index.size:
+        matrices = designs.matrices()
+        chosen = SystemMatrices(matrices.M[index], matrices.K[index], matrices.C[index],
+                                matrices.T[index])
+        results.put(index, _analyse_robustly(chosen, designs.damping_model, tolerance))
+    return results
+
+
+def evaluate_chunk(plan: StudyPlan, start: int, stop: int) -> DesignResults:
+    """Generate and analyse designs start..stop-1 of a study (the unit of distributed work)."""
+    return analyse_designs(plan.designs(start, stop), plan.tra_tolerance)
+
+
+def progress_bar(total: int, enabled: bool):
+    """Return a tqdm progress bar on stderr (inert when not enabled or stderr is no tty)."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit='design', unit_scale=True, file=sys.stderr,
+                disable=not (enabled and sys.stderr.isatty()), leave=False)
+
+
+def run_study(plan: StudyPlan, chunk_size: int = DEFAULT_CHUNK_SIZE,
+              progress: bool = False) -> DesignResults:
+    """
+    Evaluate a whole study in this process, chunk by chunk.
+
+    Parameters
+    ----------
+    plan : StudyPlan
+        The study.
+    chunk_size : int
+        Designs per batched evaluation (bounds the memory).
+    progress : bool
+        Show a progress bar on stderr (when it is a terminal).
+
+    Returns
+    -------
+    DesignResults
+        All designs, in sample order.
+
+    """
+    parts = []
+    with progress_bar(plan.samples, progress) as bar:
+        for start, stop in plan.chunks(chunk_size):
+            parts.append(evaluate_chunk(plan, start, stop))
+            bar.update(stop - start)
+    return DesignResults.concatenate(parts)
+
+
+def statistics(values: np.ndarray) -> dict[str, float] | None:
+    """Return min, max, mean, std (population), p5 and p95 of finite values (None if none)."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return None
+    p5, p95 = np.percentile(values, [5.0, 95.0])
+    return {'min': float(values.min()), 'max': float(values.max()),
+            'mean': float(values.mean()), 'std': float(values.std()),
+            'p5': float(p5), 'p95': float(p95)}
+
+
+def robustness_document(plan: StudyPlan, results: DesignResults,
+                        run: dict[str, Any] | None = None) -> dict[str, Any]:
+    """
+    Return ``mount_analysis/robustness/1``: the statistics of a study.
+
+    Parameters
+    ----------
+    plan : StudyPlan
+        The study.
+    results : DesignResults
+        Of every design of the plan, in sample order.
+    run : dict, optional
+        How it was run (engine, chunk size): stored under 'run', outside the statistics.
+
+    Returns
+    -------
+    dict
+
+    """
+    nominal = analyse_designs(plan.base, plan.tra_tolerance)
+    valid = results.valid
+    modes = []
+    for r in range(6):
+        nominal_dof = int(nominal.dominant_dof[0, r])
+        kept = results.dominant_dof[valid, r] == nominal_dof
+        modes.append({
+            'mode': r + 1,
+            'nominal_frequency_hz': float(nominal.frequency_hz[0, r]),
+            'nominal_dominant_dof': DOF_NAMES[nominal_dof] if nominal_dof >= 0 else None,
+            'frequency_hz': statistics(results.frequency_hz[valid, r]),
+            'ked_purity_percent': statistics(results.ked_purity_percent[valid, r]),
+            'nominal_ked_purity_percent': float(nominal.ked_purity_percent[0, r]),
+            'dominant_dof_kept_fraction': float(kept.mean()) if kept.size else None,
+        })
+    count = results.size
+    decoupled = int(np.count_nonzero(results.decoupled))
+    return {
+        'schema': SCHEMA,
+        'version': __version__,
+        'method': plan.method,
+        'distribution': plan.distribution if plan.method == 'monte_carlo' else None,
+        'seed': plan.seed if plan.method == 'monte_carlo' else None,
+        'factors': [{'name': f.name, 'tolerance': f.tolerance,
+                     'kind': 'relative' if f.relative else 'absolute'}
+                    for f in plan.factors],
+        'damping_model': plan.base.damping_model,
+        'tra_tolerance': plan.tra_tolerance,
+        'designs': count,
+        'valid': int(np.count_nonzero(valid)),
+        'failed': int(count - np.count_nonzero(valid)),
+        'dof_names': list(DOF_NAMES),
+        'modes': modes,
+        'tra': {
+            'nominal_stiffness_residual': float(nominal.stiffness_residual[0]),
+            'nominal_damping_residual': float(nominal.damping_residual[0]),
+            'nominal_decoupled': bool(nominal.decoupled[0]),
+            'stiffness_residual': statistics(results.stiffness_residual[valid]),
+            'damping_residual': statistics(results.damping_residual[valid]),
+            'static_coupling_ratio': statistics(results.static_coupling_ratio[valid]),
+            'tra_mode_alignment': statistics(results.tra_mode_alignment[valid]),
+            'decoupled_count': decoupled,
+            'decoupled_fraction': decoupled / count,
+        },
+        'run': dict(run or {}),
+    }
