@@ -65,6 +65,34 @@ def transform_system(system: MountingSystem, transform: np.ndarray) -> MountingS
                    torque_axis=np.linalg.det(s) * (s @ system.torque_axis))
 
 
+def mirror_mounts(system: MountingSystem, axis: int) -> MountingSystem:
+    """
+    Return the system with the mirror images of its mounts added.
+
+    The mirror plane is normal to body axis ``axis``; the pattern is mirror-symmetric, and so
+    is the system when its body is.
+    """
+    mirror = np.diag([-1.0 if i == axis else 1.0 for i in range(3)])
+    images = transform_system(system, mirror).mounts
+    names = 'xyz'[axis]
+    images = tuple(replace(m, name=f'{m.name}_{names}') for m in images)
+    return replace(system, mounts=system.mounts + images)
+
+
+def scale_units(system: MountingSystem, length: float, mass: float) -> MountingSystem:
+    """
+    Return the system in other consistent units (the same second).
+
+    Lengths are multiplied by ``length`` and masses by ``mass``; forces then scale by
+    mass * length, so stiffness and damping rates scale by ``mass``.
+    """
+    mounts = tuple(replace(
+        m, position=length * m.position, damper_position=length * m.effective_damper_position,
+        stiffness=mass * m.stiffness, damping=mass * m.damping) for m in system.mounts)
+    body = Body(mass * system.body.mass, mass * length ** 2 * system.body.inertia)
+    return replace(system, body=body, mounts=mounts)
+
+
 def generalised_transform(transform: np.ndarray) -> np.ndarray:
     """Return the 6x6 map of q for an orthogonal 3x3 map: blockdiag(S, det(S) S)."""
     s = np.asarray(transform, dtype=float)
@@ -149,6 +177,18 @@ def rotation(rng: np.random.Generator) -> Callable[[], np.ndarray]:
 def transformed() -> Callable[[MountingSystem, np.ndarray], MountingSystem]:
     """Return :func:`transform_system` (move a whole system by an orthogonal map)."""
     return transform_system
+
+
+@pytest.fixture
+def mirrored() -> Callable[[MountingSystem, int], MountingSystem]:
+    """Return :func:`mirror_mounts` (add the mirror images of the mounts)."""
+    return mirror_mounts
+
+
+@pytest.fixture
+def rescaled() -> Callable[[MountingSystem, float, float], MountingSystem]:
+    """Return :func:`scale_units` (the same system in other consistent units)."""
+    return scale_units
 
 
 @pytest.fixture
