@@ -782,6 +782,10 @@ class Log:
         What could not be read or decoded, in words.
     start_ns, end_ns : int or None
         Smallest and largest log time of all messages read, None for no messages.
+    bytes_read : int
+        Bytes up to the end of the last complete record (the file size for a complete file).
+    file_size : int
+        Size of the file.
 
     """
 
@@ -795,6 +799,8 @@ class Log:
     problems: list[str] = field(default_factory=list)
     start_ns: Optional[int] = None
     end_ns: Optional[int] = None
+    bytes_read: int = 0
+    file_size: int = 0
 
     @property
     def message_count(self) -> int:
@@ -995,8 +1001,12 @@ def read_log(path: str | os.PathLike, *, topics: Optional[Iterable[str]] = None,
             if progress is not None and offset - reported >= 1 << 20:
                 progress(offset, size)
                 reported = offset
-        if footer and stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-            log.problems.append('the footer is not followed by the closing MCAP magic')
+        if footer:
+            if stream.read(len(MCAP_MAGIC)) == MCAP_MAGIC:
+                offset += len(MCAP_MAGIC)
+            else:
+                log.problems.append('the footer is not followed by the closing MCAP magic')
+    log.bytes_read, log.file_size = offset, size
     if not footer:
         log.truncated = True
         log.problems.append(

@@ -207,6 +207,7 @@ def test_round_trip(tmp_path, compression):
                                   chunk_size=8 * 1024)
     log = read_log(path)
     assert not log.truncated and log.problems == []
+    assert log.bytes_read == log.file_size == os.path.getsize(path)
     assert log.profile == 'ros2'
     assert list(log.channels) == ['/torque', '/response']
     torque, response = log.channels['/torque'], log.channels['/response']
@@ -313,8 +314,14 @@ def test_truncated_copy_keeps_the_complete_chunks(tmp_path):
     truncated.write_bytes(Path(path).read_bytes()[:cut])
 
     log = read_log(truncated)
-    assert log.truncated
-    assert any('truncated' in problem for problem in log.problems)
+    assert log.truncated and log.file_size == cut
+    # Read up to the cut chunk (past the message indexes that follow the last complete one).
+    cut_chunk = chunks[len(complete)]
+    cut_start = cut_chunk.chunk_start_offset
+    assert cut_start <= cut < cut_start + cut_chunk.chunk_length
+    assert log.bytes_read == cut_start
+    # Reported as truncated, not as corrupt.
+    assert len(log.problems) == 1 and 'truncated' in log.problems[0]
     for topic, rows in expected.items():
         got = [(m.log_time_ns, m.publish_time_ns, m.data) for m in log.messages[topic]]
         # Everything of the complete chunks, and nothing past them (the cut chunk is dropped).
@@ -448,7 +455,8 @@ def test_write_error_fails_clearly_and_keeps_what_was_written(tmp_path):
     assert 'failed' in report['again']
     assert os.path.getsize(path) <= limit
     log = read_log(path)
-    assert log.truncated
+    # The file was cut back to its last complete chunk.
+    assert log.truncated and log.bytes_read == log.file_size == os.path.getsize(path)
     # Only whole chunks were kept, and they hold all accepted messages but the lost chunk's.
     count = log.channels['/torque'].count
     assert 0 < count <= report['accepted']
