@@ -24,6 +24,7 @@ from typing import Any, Callable, NoReturn, Sequence
 import numpy as np
 
 from mount_analysis import __version__
+from mount_analysis import cli_robustness
 from mount_analysis import tables
 from mount_analysis.documents import analyse, frf_document, impulse_document
 from mount_analysis.documents import matrices_document, modes_document, tra_document
@@ -387,6 +388,8 @@ COMMANDS: tuple[Command, ...] = (
             run_impulse),
     Command('report', 'design-review report (Markdown + HTML + PNG)', _report_arguments,
             run_report),
+    Command('robustness', cli_robustness.HELP, cli_robustness.add_arguments,
+            cli_robustness.run),
 )
 
 
