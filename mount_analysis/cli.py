@@ -108,10 +108,11 @@ def add_json_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--plot FILE.png`` and ``--compare OTHER.yaml``."""
+    """Add ``--plot FILE.png``, ``--compare OTHER.yaml`` and ``--title``."""
     parser.add_argument('--plot', metavar='FILE.png', help='write the six-panel figure (PNG)')
     parser.add_argument('--compare', metavar='OTHER.yaml',
                         help='overlay a second design in the plot: CONFIG dashed, OTHER solid')
+    parser.add_argument('--title', help='title of the figure (default: what and which designs)')
 
 
 def add_band_arguments(parser: argparse.ArgumentParser) -> None:
@@ -303,8 +304,9 @@ def run_frf(args: argparse.Namespace) -> int:
         series = [FrfSeries.from_documents(label, frf_document(c, frequency),
                                            modes_document(analyse(c)))
                   for label, c in zip(design_labels(*paths), configs)]
-        write_plot(frf_figure(series, 'Response to a unit crank torque: '
-                              + ' vs '.join(s.label for s in series)), args.plot)
+        title = args.title or 'Response to a unit crank torque: ' + ' vs '.join(
+            s.label for s in series)
+        write_plot(frf_figure(series, title), args.plot)
     if args.json:
         print_json(document)
         return EXIT_OK
@@ -338,8 +340,9 @@ def run_impulse(args: argparse.Namespace) -> int:
         configs = [config] + ([load_config(args.compare)] if args.compare else [])
         series = [TimeSeries.from_document(label, impulse_document(c, args.duration, args.dt))
                   for label, c in zip(design_labels(*paths), configs)]
-        write_plot(time_figure(series, 'Response to a 1 N m s torque impulse: '
-                               + ' vs '.join(s.label for s in series)), args.plot)
+        title = args.title or 'Response to a 1 N m s torque impulse: ' + ' vs '.join(
+            s.label for s in series)
+        write_plot(time_figure(series, title), args.plot)
     if args.json:
         print_json(document)
         return EXIT_OK

@@ -15,7 +15,6 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
 
-from mount_analysis.model import DOF_NAMES
 from mount_analysis.tables import fixed
 
 # Per dof: panel label and (scale from SI, unit) of the FRF and of the time response.
@@ -114,7 +113,7 @@ def _note_zero(axis, labels: Sequence[str], count: int) -> None:
         axis.set_yticks([])
         axis.minorticks_off()
     if labels:
-        axis.text(0.5, 0.5, '\n'.join(f'{label}: ~0' for label in labels),
+        axis.text(0.5, 0.8, '\n'.join(f'{label}: ~0' for label in labels),
                   transform=axis.transAxes, ha='center', va='center', fontsize=9,
                   color='0.35')
 
@@ -165,7 +164,7 @@ def frf_figure(series: Sequence[FrfSeries], title: str = 'Response to a unit tor
         axis.set_xlim(series[0].frequency_hz[0], series[0].frequency_hz[-1])
         axis.set_title(f'({"abcdef"[j]}) {DOF_LABELS[j]}')
         axis.set_xlabel('frequency (Hz)')
-        axis.set_ylabel(f'|{DOF_NAMES[j]}| ({FRF_UNITS[_group(j)][1]})')
+        axis.set_ylabel(f'|{DOF_LABELS[j]}| ({FRF_UNITS[_group(j)][1]})')
         axis.grid(True, which='major', alpha=0.3)
         _note_zero(axis, zero, len(series))
     _legend(figure, axes, len(series))
@@ -207,7 +206,7 @@ def time_figure(series: Sequence[TimeSeries],
         axis.set_xlim(1e3 * series[0].t[0], 1e3 * series[0].t[-1])
         axis.set_title(f'({"abcdef"[j]}) {DOF_LABELS[j]}')
         axis.set_xlabel('time (ms)')
-        axis.set_ylabel(f'{DOF_NAMES[j]} ({TIME_UNITS[_group(j)][1]})')
+        axis.set_ylabel(f'{DOF_LABELS[j]} ({TIME_UNITS[_group(j)][1]})')
         axis.grid(True, alpha=0.3)
         _note_zero(axis, zero, len(series))
     _legend(figure, axes, len(series))
