@@ -17,6 +17,7 @@ from typing import Any
 from matplotlib.figure import Figure
 import numpy as np
 
+from mount_analysis.params import ParameterError
 from mount_analysis.studies import (DEFAULT_CHUNK_SIZE, DesignResults, DISTRIBUTIONS,
                                     make_plan, robustness_document, run_study, Tolerances)
 
@@ -113,8 +114,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run a tolerance study (corners or Monte Carlo) of the design's modes and TRA."""
-    from mount_analysis.cli import CliError, EXIT_OK, load_config, print_json
-    from mount_analysis.cli import print_warnings, write_plot
+    # Imported here: cli imports this module. Errors are raised as ParameterError (which
+    # cli.main reports as bad input) rather than cli.CliError, whose class is a different one
+    # when cli runs as ``python -m mount_analysis.cli``.
+    from mount_analysis.cli import EXIT_OK, load_config, print_json, print_warnings
+    from mount_analysis.plots import save_figure
 
     config = load_config(args.config)
     try:
@@ -124,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
         plan = make_plan(config, tolerances, 'corners' if args.corners else 'monte_carlo',
                          args.samples, args.seed, args.distribution)
     except ValueError as error:
-        raise CliError(str(error)) from None
+        raise ParameterError('robustness', str(error)) from None
     progress = not args.quiet
     if args.dask:
         from mount_analysis.distributed import run_study_dask
@@ -132,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             results = run_study_dask(plan, args.dask, args.chunk_size, progress)
         except (RuntimeError, OSError) as error:
-            raise CliError(f'--dask {args.dask}: {error}') from None
+            raise ParameterError(f'--dask {args.dask}', str(error)) from None
         engine = f'dask {args.dask}'
     else:
         results = run_study(plan, args.chunk_size, progress)
@@ -140,7 +144,11 @@ def run(args: argparse.Namespace) -> int:
     document = robustness_document(plan, results,
                                    {'engine': engine, 'chunk_size': args.chunk_size})
     if args.plot:
-        write_plot(robustness_figure(results, document), args.plot)
+        try:
+            save_figure(robustness_figure(results, document), args.plot)
+        except OSError as error:
+            raise ParameterError(f'--plot {args.plot}',
+                                 f'cannot write: {error.strerror or error}') from None
     if args.json:
         print_json(document)
         return EXIT_OK
