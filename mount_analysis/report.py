@@ -143,6 +143,8 @@ def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[
         Paragraph('Peak force each mount transmits to the chassis (body axes):'),
         tables.mount_force_table(frf),
         Heading(2, 'Response to a 1 N m s torque impulse'),
+        Paragraph(f'Free response after the impulse, {impulse["t"][-1]:g} s in steps of '
+                  f'{impulse["t"][1] - impulse["t"][0]:g} s (exact at the steps).'),
         Image(IMPULSE_FILE, 'Impulse response'),
         tables.impulse_peaks_table(impulse),
         Heading(2, 'Warnings'),
