@@ -72,12 +72,14 @@ def eigen_residual(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) 
     image = np.einsum('nij,nj->ni', matrix, direction)
     weighted_image = np.linalg.solve(mass, image[..., None])[..., 0]
     image_norm2 = np.einsum('ni,ni->n', image, weighted_image)
-    direction_norm2 = np.einsum('ni,nij,nj->n', direction, mass, direction)
-    along = np.einsum('ni,ni->n', direction, image)
-    scale = image_norm2 * direction_norm2
-    safe = np.where(scale > 0.0, scale, 1.0)
-    cosine2 = np.where(scale > 0.0, along * along / safe, 1.0)
-    return np.sqrt(np.clip(1.0 - cosine2, 0.0, 1.0))
+    fit = rayleigh_quotient(mass, matrix, direction)
+    # The part of X q that lambda M q leaves, in the M^-1 norm: the sine is formed from it
+    # directly (sqrt(1 - cos^2) would lose everything below ~1e-8 to round-off).
+    rest = image - fit[:, None] * np.einsum('nij,nj->ni', mass, direction)
+    rest_norm2 = np.einsum('ni,ni->n', rest, weighted_image - fit[:, None] * direction)
+    safe = np.where(image_norm2 > 0.0, image_norm2, 1.0)
+    sine2 = np.where(image_norm2 > 0.0, rest_norm2 / safe, 0.0)
+    return np.sqrt(np.clip(sine2, 0.0, 1.0))
 
 
 @dataclass(frozen=True)
