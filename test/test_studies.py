@@ -37,7 +37,7 @@ def hydraulic():
 
 
 def frequencies(system) -> np.ndarray:
-    """Return the undamped natural frequencies (Hz) from scipy's generalised eigh of K, M."""
+    """Return the undamped natural frequencies in Hz, from scipy's generalised eigh."""
     matrices = system.matrices()
     return np.sqrt(scipy.linalg.eigh(matrices.K, matrices.M, eigvals_only=True)) / (2 * np.pi)
 
