@@ -1,0 +1,322 @@
+"""The ``mount_analysis`` ROS 2 node: torque in, simulated response and mount forces out.
+
+Run it as ``ros2 run mount_analysis node [--ros-args --params-file FILE]`` or
+``python -m mount_analysis.node [--ros-args ...]``. Without a parameters file it runs the
+built-in default engine. Interface (SPEC.md section 4):
+
+- subscribes ``torque`` (geometry_msgs/WrenchStamped, [force; torque] about the CG in the body
+  frame; reliable or best-effort per ``torque_qos``, keep-last 1000);
+- publishes ``~/response`` (sensor_msgs/JointState: q, dq/dt and the applied generalised force
+  as effort), ``~/mounts/<name>/force`` (WrenchStamped: what mount <name> puts into the chassis,
+  body frame), ``~/modes`` (std_msgs/String, the modes JSON, transient-local) and
+  ``/diagnostics`` at 1 Hz;
+- services ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset`` (std_srvs/Trigger)
+  and ``~/record`` (std_srvs/SetBool).
+
+Every torque message is simulated exactly (see :mod:`mount_analysis.simulation`). A parameter
+change is validated as a whole (:mod:`mount_analysis.node_parameters`) and applied from the next
+message on; the simulation state is kept.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from typing import Any, Callable
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import SetBool, Trigger
+
+from mount_analysis.documents import analyse, Analysis, modes_document, tra_document
+from mount_analysis.model import DOF_NAMES
+from mount_analysis.node_parameters import NodeParameters, plain, spec_of
+from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
+from mount_analysis.params import ParameterError
+from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
+
+STREAM_DEPTH = 1000
+DIAGNOSTICS_PERIOD_S = 1.0
+STATUS_NAME = 'mount_analysis: TRA decoupling'
+RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
+               'best_effort': ReliabilityPolicy.BEST_EFFORT}
+
+
+def stream_qos(reliability: str = 'reliable') -> QoSProfile:
+    """Return the QoS of the torque, response and mount-force streams (keep-last 1000)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
+                      reliability=RELIABILITY[reliability])
+
+
+def latched_qos() -> QoSProfile:
+    """Return the QoS of ``~/modes``: reliable, transient-local, depth 1."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class ServiceError(RuntimeError):
+    """A request that cannot be answered; its text becomes the response message."""
+
+
+class MountAnalysisNode(Node):
+    """Simulate the mounting system for streamed torque and answer analysis requests.
+
+    Raises
+    ------
+    ParameterError
+        At construction, when the parameters do not make a valid model.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(NODE_NAME, allow_undeclared_parameters=True,
+                         automatically_declare_parameters_from_overrides=False)
+        self._parameter_set = NodeParameters(self)
+        self._config = self._parameter_set.declare_all()
+        self._analysis: Analysis | None = None
+        self._simulation = Simulation(self._config.system.design(), self._config.frame_id)
+        self._response = JointState(name=list(DOF_NAMES))
+        self._response.header.frame_id = self._config.frame_id
+        self._response_publisher = self.create_publisher(JointState, '~/response', stream_qos())
+        self._mount_publishers: dict[str, Any] = {}
+        self._refresh_mount_publishers()
+        self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos())
+        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(WrenchStamped, 'torque', self._on_torque,
+                                 stream_qos(self._config.torque_qos))
+        self.create_service(Trigger, '~/get_modes', self._on_get_modes)
+        self.create_service(Trigger, '~/get_tra_status', self._on_get_tra_status)
+        self.create_service(Trigger, '~/decouple', self._on_decouple)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_service(SetBool, '~/record', self._on_record)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        for warning in self._config.warnings:
+            self.get_logger().warning(warning)
+        self._publish_modes()
+        self.get_logger().info(
+            f'simulating {len(self._config.system.mounts)} mounts '
+            f'({", ".join(self._config.system.mount_names)}), frame {self._config.frame_id!r}, '
+            f'torque QoS {self._config.torque_qos}')
+
+    # -- model ----------------------------------------------------------------------------
+
+    @property
+    def configuration(self) -> Configuration:
+        """Return the model and settings the node runs."""
+        return self._config
+
+    def analysis(self) -> Analysis:
+        """Return the modal and TRA analysis of the running model (cached per model)."""
+        if self._analysis is None:
+            self._analysis = analyse(self._config)
+        return self._analysis
+
+    def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Accept a change only when the whole would-be set makes a valid model."""
+        if self._parameter_set.declaring:
+            return SetParametersResult(successful=True)
+        try:
+            self._parameter_set.validate(parameters)
+        except ParameterError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters: list[Parameter]) -> None:
+        """Rebuild the model after an accepted change; the simulation state is kept."""
+        if self._parameter_set.declaring:
+            return
+        if not any(spec_of(parameter.name) for parameter in parameters):
+            return
+        values = self._parameter_set.values()
+        for parameter in parameters:
+            values[parameter.name] = plain(parameter.value)
+        try:
+            config = configuration_from_parameters(values)
+        except ParameterError:
+            return
+        if config.system.mount_names != self._config.system.mount_names:
+            self._parameter_set.sync_mounts(config.system.mount_names)
+        self._config = config
+        self._analysis = None
+        self._simulation.rebuild(config.system.design(), config.frame_id)
+        self._response.header.frame_id = config.frame_id
+        self._refresh_mount_publishers()
+        for warning in config.warnings:
+            self.get_logger().warning(warning)
+        self._publish_modes()
+
+    def _refresh_mount_publishers(self) -> None:
+        """Create ``~/mounts/<name>/force`` for new mounts and drop those of removed ones."""
+        names = self._config.system.mount_names
+        for name in list(self._mount_publishers):
+            if name not in names:
+                self.destroy_publisher(self._mount_publishers.pop(name)[0])
+        for name in names:
+            if name not in self._mount_publishers:
+                publisher = self.create_publisher(WrenchStamped, f'~/mounts/{name}/force',
+                                                  stream_qos())
+                self._mount_publishers[name] = (publisher, WrenchStamped())
+        self._mount_outputs = [self._mount_publishers[name] for name in names]
+        for _, message in self._mount_outputs:
+            message.header.frame_id = self._config.frame_id
+
+    # -- streaming ------------------------------------------------------------------------
+
+    def _on_torque(self, message: WrenchStamped) -> None:
+        """Simulate one torque message and publish the state at its stamp."""
+        force, torque = message.wrench.force, message.wrench.torque
+        stamp = message.header.stamp
+        result = self._simulation.accept(
+            stamp.sec * 1_000_000_000 + stamp.nanosec, message.header.frame_id,
+            (force.x, force.y, force.z, torque.x, torque.y, torque.z))
+        if isinstance(result, str):
+            self.get_logger().warning(f'dropped a torque message ({result})',
+                                      throttle_duration_sec=5.0)
+            return
+        self._publish_step(stamp, result)
+
+    def _publish_step(self, stamp: Any, result: StepResult) -> None:
+        """Publish ``~/response`` and every ``~/mounts/<name>/force`` for one step."""
+        response = self._response
+        response.header.stamp = stamp
+        response.position = result.position.tolist()
+        response.velocity = result.velocity.tolist()
+        response.effort = result.effort.tolist()
+        self._response_publisher.publish(response)
+        for (publisher, output), row in zip(self._mount_outputs, result.mount_wrenches.tolist()):
+            output.header.stamp = stamp
+            wrench = output.wrench
+            wrench.force.x, wrench.force.y, wrench.force.z = row[0], row[1], row[2]
+            wrench.torque.x, wrench.torque.y, wrench.torque.z = row[3], row[4], row[5]
+            publisher.publish(output)
+
+    # -- outputs --------------------------------------------------------------------------
+
+    def _publish_modes(self) -> None:
+        """Publish the modes JSON on the latched ``~/modes``."""
+        try:
+            text = json.dumps(modes_document(self.analysis()))
+        except Exception as error:  # noqa: B902 - a numerical failure must not stop the node
+            self.get_logger().error(f'modal analysis failed: {error}')
+            return
+        self._modes_publisher.publish(String(data=text))
+
+    def _publish_diagnostics(self) -> None:
+        """Publish the TRA decoupling status and the message counters on /diagnostics."""
+        simulation = self._simulation
+        values = {'messages_simulated': simulation.simulated,
+                  'messages_dropped': simulation.dropped_total}
+        values.update({f'messages_dropped_{reason}': simulation.dropped[reason]
+                       for reason in DROP_REASONS})
+        values['recording'] = 'not available'
+        status = DiagnosticStatus(name=STATUS_NAME, hardware_id=self.get_fully_qualified_name())
+        try:
+            tra = self.analysis().tra
+            frequencies = self.analysis().undamped.frequency_hz[0]
+            values.update({
+                'stiffness_residual': f'{tra.stiffness_residual[0]:.6g}',
+                'damping_residual': f'{tra.damping_residual[0]:.6g}',
+                'tolerance': f'{self._config.settings.tolerance:.6g}',
+                'first_natural_frequency_hz': f'{frequencies[0]:.6g}',
+                'last_natural_frequency_hz': f'{frequencies[-1]:.6g}',
+            })
+            decoupled = bool(tra.decoupled[0])
+            status.level = DiagnosticStatus.OK if decoupled else DiagnosticStatus.WARN
+            status.message = 'roll mode decoupled along the TRA' if decoupled else \
+                'roll mode not decoupled along the TRA'
+        except Exception as error:  # noqa: B902 - report, do not crash
+            status.level = DiagnosticStatus.ERROR
+            status.message = f'analysis failed: {error}'
+        status.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics_publisher.publish(array)
+
+    # -- services -------------------------------------------------------------------------
+
+    def _answer(self, response: Any, produce: Callable[[], Any]) -> Any:
+        """Fill a Trigger/SetBool response from ``produce``; any failure becomes success=false."""
+        try:
+            result = produce()
+        except Exception as error:  # noqa: B902 - the node never dies from a request
+            response.success = False
+            response.message = str(error) or type(error).__name__
+            return response
+        response.success = True
+        response.message = result if isinstance(result, str) else json.dumps(result)
+        return response
+
+    def _on_get_modes(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        """Answer ``~/get_modes`` with ``mount_analysis/modes/1``."""
+        return self._answer(response, lambda: modes_document(self.analysis()))
+
+    def _on_get_tra_status(self, request: Trigger.Request,
+                           response: Trigger.Response) -> Any:
+        """Answer ``~/get_tra_status`` with ``mount_analysis/tra/1``."""
+        return self._answer(response, lambda: tra_document(self.analysis()))
+
+    def _on_decouple(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        """Answer ``~/decouple``; design synthesis comes with mount_analysis.design."""
+        def unavailable() -> None:
+            raise ServiceError('design synthesis is not available yet '
+                               '(mount_analysis.design is not part of this build)')
+
+        return self._answer(response, unavailable)
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        """Return the simulation to rest; the next message starts from rest at its stamp."""
+        def reset() -> str:
+            self._simulation.reset()
+            return 'simulation reset to rest'
+
+        return self._answer(response, reset)
+
+    def _on_record(self, request: SetBool.Request, response: SetBool.Response) -> Any:
+        """Start or stop recording; MCAP recording comes with the recording issue."""
+        def unavailable() -> None:
+            raise ServiceError('recording not available yet')
+
+        return self._answer(response, unavailable)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the node until SIGINT or SIGTERM; return the exit code.
+
+    Returns 0 after a clean shutdown, 1 when the parameters make no valid model and 2 when
+    ROS cannot start (for example an unreadable parameters file).
+    """
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+    except Exception as error:  # noqa: B902 - rcl reports a bad --ros-args as RCLError
+        print(f'[mount_analysis] cannot start ROS: {error}', file=sys.stderr)
+        return 2
+    node = None
+    code = 0
+    try:
+        node = MountAnalysisNode()
+        rclpy.spin(node)
+    except ParameterError as error:
+        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {error}')
+        code = 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,399 @@
+"""Integration tests of the mount_analysis node, run as its own process.
+
+The test talks to the node only through topics, services and parameters. One node process
+serves the whole module (started with config/focalized_hydraulic.yaml, whose damping is
+non-proportional); the shutdown tests start their own.
+"""
+
+import json
+import math
+import signal
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from mount_analysis.documents import analyse, modes_document, tra_document
+from mount_analysis.params import configuration_from_parameters, load_parameters_file
+import numpy as np
+import pytest
+from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
+from rcl_interfaces.srv import SetParametersAtomically
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rostest_utils import CONFIG_DIR, domain_id, RosProcess, start_node, TestClient
+from rostest_utils import wait_for_service_process
+from scipy.linalg import expm
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+pytestmark = pytest.mark.ros
+
+PARAMS_FILE = CONFIG_DIR / 'focalized_hydraulic.yaml'
+NODE = '/mount_analysis'
+MOUNTS = ['m1', 'm2', 'm3', 'm4']
+STREAM_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class Harness:
+    """The test-side node: torque publisher, response and force subscribers, helpers."""
+
+    def __init__(self, client, process):
+        self.client = client
+        self.process = process
+        node = client.node
+        self.torque = node.create_publisher(WrenchStamped, '/torque', STREAM_QOS)
+        self.responses = []
+        self.forces = {name: [] for name in MOUNTS + ['m5']}
+        self.diagnostics = []
+        self.subscriptions = [
+            node.create_subscription(JointState, f'{NODE}/response', self.responses.append,
+                                     STREAM_QOS),
+            node.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append,
+                                     10),
+        ] + [
+            node.create_subscription(WrenchStamped, f'{NODE}/mounts/{name}/force',
+                                     self.forces[name].append, STREAM_QOS)
+            for name in self.forces]
+        assert client.spin_until(lambda: self.torque.get_subscription_count() > 0
+                                 and self.subscriptions[0].get_publisher_count() > 0
+                                 and all(s.get_publisher_count() > 0
+                                         for s in self.subscriptions[2:6]), 20.0)
+
+    def trigger(self, name):
+        """Call a Trigger service of the node and return the response."""
+        return self.client.call(Trigger, f'{NODE}/{name}', Trigger.Request())
+
+    def document(self, name):
+        """Return the parsed JSON of a successful Trigger service."""
+        response = self.trigger(name)
+        assert response.success, response.message
+        return json.loads(response.message)
+
+    def set_atomically(self, values):
+        """Set parameters in one call and return the SetParametersResult."""
+        request = SetParametersAtomically.Request(parameters=[
+            Parameter(name, value=value).to_parameter_msg() for name, value in values.items()])
+        return self.client.call(SetParametersAtomically,
+                                f'{NODE}/set_parameters_atomically', request).result
+
+    def get(self, names):
+        """Return the parameter values (rclpy Parameter objects' values) of ``names``."""
+        response = self.client.call(GetParameters, f'{NODE}/get_parameters',
+                                    GetParameters.Request(names=names))
+        return [parameter_value_to_python(value) for value in response.values]
+
+    def reset(self):
+        """Reset the simulation and forget the messages received so far."""
+        assert self.trigger('reset').success
+        self.client.spin_for(0.1)
+        self.responses.clear()
+        for values in self.forces.values():
+            values.clear()
+
+    def publish(self, stamps_ns, wrenches, frame_id='powertrain'):
+        """Publish one torque message per stamp."""
+        for stamp, wrench in zip(stamps_ns, wrenches):
+            message = WrenchStamped()
+            message.header.stamp.sec, message.header.stamp.nanosec = divmod(int(stamp), 10**9)
+            message.header.frame_id = frame_id
+            f = message.wrench.force
+            t = message.wrench.torque
+            f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in wrench)
+            self.torque.publish(message)
+
+    def wait_responses(self, count, timeout=15.0):
+        """Spin until ``count`` responses (and as many per-mount forces) arrived."""
+        def arrived():
+            return len(self.responses) >= count and all(
+                len(self.forces[name]) >= count for name in MOUNTS)
+
+        assert self.client.spin_until(arrived, timeout), \
+            f'{len(self.responses)} of {count} responses'
+        self.client.spin_for(0.1)
+        assert len(self.responses) == count
+
+    def response_arrays(self):
+        """Return stamps (ns), positions, velocities, efforts of the received responses."""
+        stamps = [r.header.stamp.sec * 10**9 + r.header.stamp.nanosec for r in self.responses]
+        return (stamps, np.array([r.position for r in self.responses]),
+                np.array([r.velocity for r in self.responses]),
+                np.array([r.effort for r in self.responses]))
+
+
+@pytest.fixture(scope='module')
+def harness():
+    """Start the node once for the module and connect the test node to it."""
+    domain = domain_id()
+    process = start_node(domain, PARAMS_FILE)
+    client = TestClient(domain)
+    try:
+        wait_for_service_process(client, f'{NODE}/get_modes', process)
+        yield Harness(client, process)
+        assert process.stop(signal.SIGINT) == 0, process.stderr()
+        assert 'Traceback' not in process.stderr()
+    finally:
+        client.close()
+        process.close()
+
+
+@pytest.fixture
+def model(harness):
+    """Yield the file's configuration and restore the file's parameters afterwards."""
+    flat = load_parameters_file(PARAMS_FILE)
+    yield configuration_from_parameters(flat)
+    result = harness.set_atomically(flat)
+    assert result.successful, result.reason
+
+
+def augmented_step(matrices, dt_s):
+    """Return expm([[A, B], [0, 0]] dt) of the first-order form, computed here."""
+    M, K, C = matrices.M, matrices.K, matrices.C
+    inverse = np.linalg.inv(M)
+    augmented = np.zeros((18, 18))
+    augmented[:6, 6:12] = np.eye(6)
+    augmented[6:12, :6] = -inverse @ K
+    augmented[6:12, 6:12] = -inverse @ C
+    augmented[6:12, 12:] = inverse
+    return expm(augmented * dt_s)
+
+
+def expected_states(models, stamps, wrenches):
+    """Simulate from rest; step k (from stamp k-1 to k) uses models[k]."""
+    states = [np.zeros(12)]
+    for k in range(1, len(stamps)):
+        step = augmented_step(models[k], (stamps[k] - stamps[k - 1]) * 1e-9)
+        states.append(step[:12, :12] @ states[-1] + step[:12, 12:] @ wrenches[k - 1])
+    return np.array(states)
+
+
+def inputs(count, seed, start_s=100):
+    """Return irregular increasing stamps (ns) and random wrenches."""
+    rng = np.random.default_rng(seed)
+    steps = rng.choice([1_000_000, 1_000_000, 2_000_000, 333_333, 1_500_001], size=count - 1)
+    stamps = [int(s) for s in start_s * 10**9 + np.concatenate([[0], np.cumsum(steps)])]
+    wrenches = rng.normal(scale=[40.0, 40.0, 40.0, 30.0, 10.0, 10.0], size=(count, 6))
+    return stamps, wrenches
+
+
+def assert_close_relative(actual, expected, rtol=1e-9):
+    """Assert |actual - expected| <= rtol * max|expected| per column."""
+    scale = np.abs(expected).max(axis=0)
+    excess = np.abs(actual - expected) - rtol * scale
+    assert np.all(excess <= 0.0), f'largest excess {excess.max():.3g}, scale {scale}'
+
+
+def check_against(harness, models, stamps, wrenches):
+    """Check the received responses and mount forces against the independent simulation."""
+    got_stamps, position, velocity, effort = harness.response_arrays()
+    assert got_stamps == stamps
+    expected = expected_states(models, stamps, wrenches)
+    assert_close_relative(position, expected[:, :6])
+    assert_close_relative(velocity, expected[:, 6:])
+    np.testing.assert_array_equal(effort, wrenches)
+    assert [list(r.name) for r in harness.responses[:1]] == [
+        ['x', 'y', 'z', 'theta_x', 'theta_y', 'theta_z']]
+    assert harness.responses[0].header.frame_id == 'powertrain'
+    total = np.zeros((len(stamps), 6))
+    for name in MOUNTS:
+        forces = harness.forces[name]
+        assert [f.header.stamp.sec * 10**9 + f.header.stamp.nanosec for f in forces] == stamps
+        total += np.array([[f.wrench.force.x, f.wrench.force.y, f.wrench.force.z,
+                            f.wrench.torque.x, f.wrench.torque.y, f.wrench.torque.z]
+                           for f in forces])
+    reaction = np.array([m.K @ x[:6] + m.C @ x[6:] for m, x in zip(models, expected)])
+    assert_close_relative(total, reaction)
+
+
+def test_services_match_cli_documents(harness, model):
+    analysis = analyse(model)
+    assert harness.document('get_modes') == json.loads(json.dumps(modes_document(analysis)))
+    assert harness.document('get_tra_status') == json.loads(json.dumps(tra_document(analysis)))
+    assert harness.document('get_modes')['schema'] == 'mount_analysis/modes/1'
+
+
+def test_modes_topic_is_latched(harness, model):
+    received = []
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    subscription = harness.client.node.create_subscription(
+        String, f'{NODE}/modes', received.append, qos)
+    try:
+        assert harness.client.spin_until(lambda: received, 10.0)
+        assert json.loads(received[-1].data) == harness.document('get_modes')
+    finally:
+        harness.client.node.destroy_subscription(subscription)
+
+
+def test_response_matches_independent_simulation(harness, model):
+    harness.reset()
+    stamps, wrenches = inputs(200, seed=11)
+    harness.publish(stamps, wrenches)
+    harness.wait_responses(len(stamps))
+    matrices = model.system.matrices()
+    check_against(harness, [matrices] * len(stamps), stamps, wrenches)
+
+
+def test_bad_change_is_rejected_and_simulation_goes_on(harness, model):
+    harness.reset()
+    stamps, wrenches = inputs(120, seed=12)
+    before = harness.document('get_tra_status')
+    harness.publish(stamps[:60], wrenches[:60])
+    harness.wait_responses(60)
+    result = harness.set_atomically({'mounts.m1.stiffness': [-1.0, 336000.0, 336000.0]})
+    assert not result.successful
+    assert 'mounts.m1.stiffness' in result.reason and 'negative' in result.reason
+    result = harness.set_atomically({'body.mass': 'heavy'})
+    assert not result.successful
+    harness.publish(stamps[60:], wrenches[60:])
+    harness.wait_responses(120)
+    check_against(harness, [model.system.matrices()] * 120, stamps, wrenches)
+    assert harness.document('get_tra_status') == before
+    assert harness.get(['mounts.m1.stiffness'])[0] == [840000.0, 336000.0, 336000.0]
+
+
+def test_runtime_change_takes_effect_in_next_step_and_services(harness, model):
+    harness.reset()
+    stamps, wrenches = inputs(100, seed=13)
+    harness.publish(stamps[:50], wrenches[:50])
+    harness.wait_responses(50)
+    flat = load_parameters_file(PARAMS_FILE)
+    flat['body.mass'] = 65.0
+    flat['mounts.m2.damping'] = [1500.0, 100.0, 100.0]
+    changed = configuration_from_parameters(flat)
+    result = harness.set_atomically({'body.mass': 65.0,
+                                     'mounts.m2.damping': [1500.0, 100.0, 100.0]})
+    assert result.successful, result.reason
+    harness.publish(stamps[50:], wrenches[50:])
+    harness.wait_responses(100)
+    old, new = model.system.matrices(), changed.system.matrices()
+    check_against(harness, [old] * 50 + [new] * 50, stamps, wrenches)
+    assert harness.document('get_modes') == json.loads(
+        json.dumps(modes_document(analyse(changed))))
+
+
+def test_add_and_remove_a_mount_at_runtime(harness, model):
+    rejected = harness.set_atomically({'mount_names': MOUNTS + ['m5']})
+    assert not rejected.successful and 'mounts.m5.position' in rejected.reason
+    rejected = harness.set_atomically({'mounts.m6.position': [0.0, 0.0, 0.0]})
+    assert not rejected.successful and 'm6' in rejected.reason
+    assert harness.get(['mount_names'])[0] == MOUNTS
+    added = {'mount_names': MOUNTS + ['m5'], 'mounts.m5.position': [0.0, 0.0, -0.2],
+             'mounts.m5.stiffness': [200000.0, 80000.0, 80000.0]}
+    result = harness.set_atomically(added)
+    assert result.successful, result.reason
+    flat = dict(load_parameters_file(PARAMS_FILE), **added)
+    assert harness.document('get_modes') == json.loads(
+        json.dumps(modes_document(analyse(configuration_from_parameters(flat)))))
+    assert harness.get(['mounts.m5.orientation_deg'])[0] == [0.0, 0.0, 0.0]
+    described = harness.client.call(
+        DescribeParameters, f'{NODE}/describe_parameters',
+        DescribeParameters.Request(names=['mounts.m5.position'])).descriptors[0]
+    assert '(m)' in described.description and not described.dynamic_typing
+    harness.reset()
+    assert harness.client.spin_until(
+        lambda: harness.subscriptions[-1].get_publisher_count() > 0, 10.0)
+    stamps, wrenches = inputs(30, seed=14)
+    harness.publish(stamps, wrenches)
+    assert harness.client.spin_until(lambda: len(harness.forces['m5']) == 30, 10.0)
+    result = harness.set_atomically({'mount_names': ['m1', 'm2', 'm3', 'm4']})
+    assert result.successful, result.reason
+    names = harness.client.call(GetParameters, f'{NODE}/get_parameters',
+                                GetParameters.Request(names=['mounts.m5.position'])).values
+    assert len(names) == 0 or parameter_value_to_python(names[0]) is None
+    assert harness.document('get_modes') == json.loads(json.dumps(modes_document(analyse(model))))
+
+
+def test_parameters_are_declared_with_descriptors(harness, model):
+    names = ['body.mass', 'mounts.m1.stiffness', 'torque_qos', 'mount_names']
+    descriptors = harness.client.call(
+        DescribeParameters, f'{NODE}/describe_parameters',
+        DescribeParameters.Request(names=names)).descriptors
+    by_name = dict(zip(names, descriptors))
+    assert '(kg)' in by_name['body.mass'].description
+    assert by_name['body.mass'].type == Parameter.Type.DOUBLE.value
+    assert '(N/m)' in by_name['mounts.m1.stiffness'].description
+    assert by_name['mounts.m1.stiffness'].type == Parameter.Type.DOUBLE_ARRAY.value
+    assert by_name['torque_qos'].read_only
+    assert by_name['mount_names'].type == Parameter.Type.STRING_ARRAY.value
+    request = SetParameters.Request(
+        parameters=[Parameter('torque_qos', value='best_effort').to_parameter_msg()])
+    result = harness.client.call(SetParameters, f'{NODE}/set_parameters', request).results[0]
+    assert not result.successful
+
+
+def test_bad_messages_are_dropped_and_counted(harness, model):
+    harness.reset()
+    harness.diagnostics.clear()
+    assert harness.client.spin_until(lambda: harness.diagnostics, 5.0)
+    before = diagnostic_values(harness.diagnostics[-1])
+    base = 200 * 10**9
+    good = [base, base + 10**6, base + 2 * 10**6]
+    zero = [0.0] * 6
+    harness.publish(good[:2], [zero, zero])
+    harness.publish([base + 3 * 10**6], [[0.0, math.nan, 0, 0, 0, 0]])
+    harness.publish([base + 3 * 10**6], [[0.0, 0, 0, math.inf, 0, 0]])
+    harness.publish([base + 10**6], [zero])
+    harness.publish([base], [zero])
+    harness.publish([base + 3 * 10**6], [zero], frame_id='chassis')
+    harness.publish([0], [zero])
+    harness.publish(good[2:], [zero])
+    harness.wait_responses(3)
+
+    def counted():
+        values = diagnostic_values(harness.diagnostics[-1]) if harness.diagnostics else before
+        return (int(values['messages_dropped']) - int(before['messages_dropped']) == 6
+                and int(values['messages_simulated']) - int(before['messages_simulated']) == 3)
+
+    assert harness.client.spin_until(counted, 5.0)
+    after = diagnostic_values(harness.diagnostics[-1])
+    for reason, count in (('non_finite', 2), ('not_later', 2), ('wrong_frame', 1),
+                          ('zero_stamp', 1)):
+        key = f'messages_dropped_{reason}'
+        assert int(after[key]) - int(before[key]) == count, key
+    status = harness.diagnostics[-1].status[0]
+    assert status.name == 'mount_analysis: TRA decoupling'
+    assert float(after['stiffness_residual']) >= 0.0
+    assert 'first_natural_frequency_hz' in after and 'tolerance' in after
+    assert harness.process.returncode is None
+
+
+def diagnostic_values(array):
+    """Return the key-values of the node's diagnostic status."""
+    return {kv.key: kv.value for kv in array.status[0].values}
+
+
+@pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
+def test_signals_end_the_node_cleanly(signum):
+    domain = domain_id(offset=31 + int(signum))
+    process = start_node(domain, PARAMS_FILE)
+    client = TestClient(domain, name='signal_tester')
+    try:
+        wait_for_service_process(client, f'{NODE}/get_modes', process)
+        assert process.stop(signum) == 0
+        assert 'Traceback' not in process.stderr()
+    finally:
+        client.close()
+        process.close()
+
+
+@pytest.mark.parametrize('replace, expected', [
+    (('mass: 50.5', 'mass: -2.0'), 'body.mass'),
+    (('mass: 50.5', 'mass: heavy'), 'body.mass'),
+    (('stiffness: [840000.0, 336000.0, 336000.0]', 'stiffness: [840000.0, 336000.0]'),
+     'mounts.m1.stiffness'),
+])
+def test_bad_parameters_file_exits_with_reason(tmp_path, replace, expected):
+    text = PARAMS_FILE.read_text()
+    assert replace[0] in text
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(text.replace(replace[0], replace[1], 1))
+    process = RosProcess('mount_analysis.node', ['--ros-args', '--params-file', str(bad)],
+                         domain_id(offset=57))
+    try:
+        code = process.wait(timeout=30.0)
+        stderr = process.stderr()
+        assert code != 0
+        assert expected in stderr and 'Traceback' not in stderr
+        assert len([line for line in stderr.splitlines() if 'ERROR' in line]) == 1
+    finally:
+        process.close()
