@@ -282,7 +282,7 @@ def test_bad_files(tmp_path: Path, text: str, rule: str) -> None:
 
 
 def test_round_trip_through_yaml_gives_identical_matrices() -> None:
-    """configuration -> parameters -> YAML -> parameters -> configuration: nothing changes."""
+    """Round trip config -> parameters -> YAML -> parameters -> config: nothing changes."""
     params = changed(damping__model='mount', mounts__front__damper_orientation_deg=[5, 10, 15])
     config = configuration_from_parameters(params)
     flat = parameters_from_configuration(config)
