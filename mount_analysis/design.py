@@ -1,0 +1,495 @@
+"""
+Design variables of decouple and identify: names, bounds, ties, and their batched application.
+
+A design variable is one scalar of the parameter set, named like the flat parameters with an
+element index, or a derived scalar of one mount:
+
+- ``body.mass``, ``body.inertia[i]`` (i = 0..5: Ixx, Iyy, Izz, Ixy, Ixz, Iyz),
+  ``damping.rayleigh[i]`` (alpha, beta);
+- ``mounts.<m>.<field>[i]`` (i = 0..2) with field one of ``position``, ``orientation_deg``,
+  ``stiffness``, ``damping``, ``damper_position``, ``damper_orientation_deg`` (a damper field of
+  a mount without one starts from the spring's value and makes the damper separate);
+- ``mounts.<m>.stiffness_ratio`` (L_k = k_a/k_b; k_a and k_c/k_b stay fixed),
+  ``mounts.<m>.damping_ratio`` (L_c = c_a/c_b; c_a and c_c/c_b stay fixed),
+  ``mounts.<m>.stiffness_scale`` and ``mounts.<m>.damping_scale`` (factors on all three rates,
+  1 for the current design).
+
+A specification string either varies a variable or ties it to another one:
+
+- ``NAME=LOW:HIGH``: vary within absolute bounds (SI units: m, deg, N/m, N s/m, kg, kg m^2);
+  an endpoint written as a signed percentage is relative to the current value
+  (``NAME=-5%:+5%``);
+- ``NAME~5%`` (relative) or ``NAME~0.01`` (absolute): vary within +-that of the current value;
+- ``NAME``: vary within the default range of its kind (:data:`DEFAULT_RANGES`);
+- ``NAME=OTHER`` or ``NAME=-OTHER``: tie NAME to another variable (varied or not), equal or
+  negated; a tied variable is not free and follows its source exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from mount_analysis.model import DesignArrays
+from mount_analysis.params import Configuration, parameters_from_configuration, ParameterError
+
+INERTIA_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+MOUNT_VECTOR_FIELDS = ('position', 'orientation_deg', 'stiffness', 'damping',
+                       'damper_position', 'damper_orientation_deg')
+MOUNT_SCALAR_FIELDS = ('stiffness_ratio', 'damping_ratio', 'stiffness_scale', 'damping_scale')
+UNITS = {
+    'mass': 'kg', 'inertia': 'kg m^2', 'position': 'm', 'damper_position': 'm',
+    'orientation_deg': 'deg', 'damper_orientation_deg': 'deg', 'stiffness': 'N/m',
+    'damping': 'N s/m', 'stiffness_ratio': '1', 'damping_ratio': '1', 'stiffness_scale': '1',
+    'damping_scale': '1',
+}
+# Default range of a variable given by its name alone: ('absolute', half-width) around the
+# current value, or ('factor', f) for [value / f, value * f], or ('relative', fraction).
+DEFAULT_RANGES = {
+    'position': ('absolute', 0.05), 'damper_position': ('absolute', 0.05),
+    'orientation_deg': ('absolute', 10.0), 'damper_orientation_deg': ('absolute', 10.0),
+    'stiffness_ratio': ('factor', 2.0), 'damping_ratio': ('factor', 2.0),
+    'stiffness_scale': ('factor', 2.0), 'damping_scale': ('factor', 2.0),
+    'mass': ('relative', 0.2), 'inertia': ('relative', 0.2), 'stiffness': ('relative', 0.2),
+    'damping': ('relative', 0.2), 'rayleigh': ('relative', 0.2),
+}
+POSITIVE_KINDS = ('mass', 'stiffness_ratio', 'damping_ratio', 'stiffness_scale',
+                  'damping_scale')
+
+_NAME = r'[A-Za-z][A-Za-z0-9_]*'
+_VARIABLE_PATTERNS = (
+    re.compile(r'^body\.(?P<kind>mass)$'),
+    re.compile(r'^body\.(?P<kind>inertia)\[(?P<index>\d+)\]$'),
+    re.compile(r'^damping\.(?P<kind>rayleigh)\[(?P<index>\d+)\]$'),
+    re.compile(rf'^mounts\.(?P<mount>{_NAME})\.(?P<kind>{"|".join(MOUNT_VECTOR_FIELDS)})'
+               r'\[(?P<index>\d+)\]$'),
+    re.compile(rf'^mounts\.(?P<mount>{_NAME})\.(?P<kind>{"|".join(MOUNT_SCALAR_FIELDS)})$'),
+)
+_NUMBER = r'[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?'
+_ENDPOINT = re.compile(rf'^(?P<number>{_NUMBER})(?P<percent>%?)$')
+
+
+class DesignError(ParameterError):
+    """
+    A design-variable specification that cannot be used (a ``ValueError``).
+
+    ``parameter`` holds the offending specification or name, ``rule`` what is wrong with it.
+    """
+
+
+@dataclass(frozen=True)
+class Variable:
+    """
+    One scalar design variable.
+
+    Attributes
+    ----------
+    name : str
+        Its name, e.g. ``mounts.m1.position[2]``.
+    kind : str
+        'mass', 'inertia', 'rayleigh', a mount vector field or a mount scalar field.
+    mount : int or None
+        Index of the mount (mount variables).
+    index : int or None
+        Element index (vector variables).
+    unit : str
+
+    """
+
+    name: str
+    kind: str
+    mount: int | None = None
+    index: int | None = None
+    unit: str = '1'
+
+
+@dataclass(frozen=True)
+class FreeVariable:
+    """A varied variable with its bounds and current value."""
+
+    variable: Variable
+    low: float
+    high: float
+    old: float
+
+    @property
+    def scale(self) -> float:
+        """Return the half-width of the bounds: the unit of change of this variable."""
+        return 0.5 * (self.high - self.low)
+
+
+@dataclass(frozen=True)
+class Tie:
+    """A tied variable: value = sign * (free variable ``source`` or the constant ``constant``)."""
+
+    variable: Variable
+    source_name: str
+    sign: float
+    source: int | None
+    constant: float
+    old: float
+
+
+def parse_variable(name: str, config: Configuration) -> Variable:
+    """
+    Parse a variable name against a configuration.
+
+    Raises
+    ------
+    DesignError
+        Unknown form, unknown mount or element index out of range.
+
+    """
+    name = name.strip()
+    for pattern in _VARIABLE_PATTERNS:
+        match = pattern.match(name)
+        if match:
+            break
+    else:
+        raise DesignError(name, 'is not a design variable (expected e.g. body.mass, '
+                          'body.inertia[0], mounts.<name>.position[2], '
+                          'mounts.<name>.stiffness_ratio)')
+    groups = match.groupdict()
+    kind = groups['kind']
+    mount = None
+    if groups.get('mount') is not None:
+        names = config.system.mount_names
+        if groups['mount'] not in names:
+            raise DesignError(name, f'no mount named {groups["mount"]!r} (mounts: '
+                              f'{", ".join(names)})')
+        mount = names.index(groups['mount'])
+    index = None
+    if groups.get('index') is not None:
+        index = int(groups['index'])
+        length = {'inertia': 6, 'rayleigh': 2}.get(kind, 3)
+        if index >= length:
+            raise DesignError(name, f'element index {index} out of range 0..{length - 1}')
+    unit = UNITS.get(kind, '1/s' if index == 0 else 's')
+    return Variable(name, kind, mount, index, unit)
+
+
+def current_value(variable: Variable, config: Configuration) -> float:
+    """Return the variable's value in the configuration (1 for a scale)."""
+    system = config.system
+    kind = variable.kind
+    if kind == 'mass':
+        return float(system.body.mass)
+    if kind == 'inertia':
+        return float(system.body.components()[variable.index])
+    if kind == 'rayleigh':
+        return float(system.rayleigh[variable.index])
+    mount = system.mounts[variable.mount]
+    if kind in ('stiffness_scale', 'damping_scale'):
+        return 1.0
+    if kind in ('stiffness_ratio', 'damping_ratio'):
+        rates = mount.stiffness if kind == 'stiffness_ratio' else mount.damping
+        if rates[1] <= 0.0:
+            raise DesignError(variable.name, f'is undefined: the mount\'s b rate is '
+                              f'{rates[1]:g}')
+        return float(rates[0] / rates[1])
+    vector = {'damper_position': mount.effective_damper_position,
+              'damper_orientation_deg': mount.effective_damper_orientation_deg}.get(
+        kind, getattr(mount, kind, None))
+    return float(vector[variable.index])
+
+
+def _endpoint(text: str, value: float, spec: str) -> float:
+    match = _ENDPOINT.match(text.strip())
+    if not match:
+        raise DesignError(spec, f'bound {text.strip()!r} is not a number or a percentage')
+    number = float(match['number'])
+    if not match['percent']:
+        return number
+    if value == 0.0:
+        raise DesignError(spec, 'a relative (%) bound needs a non-zero current value; '
+                          'give absolute bounds')
+    return value * (1.0 + number / 100.0)
+
+
+def _default_bounds(variable: Variable, value: float, spec: str) -> tuple[float, float]:
+    mode, amount = DEFAULT_RANGES[variable.kind]
+    if mode == 'absolute':
+        return value - amount, value + amount
+    if mode == 'factor':
+        return value / amount, value * amount
+    if value == 0.0:
+        raise DesignError(spec, 'has no default range at a current value of 0; give bounds')
+    return tuple(sorted((value * (1.0 - amount), value * (1.0 + amount))))
+
+
+def _bounds(spec: str, variable: Variable, value: float, rhs: str | None,
+            plus_minus: str | None) -> tuple[float, float]:
+    if plus_minus is not None:
+        text = plus_minus.strip()
+        if text.endswith('%'):
+            width = abs(_endpoint(text, value, spec) - value)
+        else:
+            width = _endpoint(text, value, spec)
+        if width <= 0.0:
+            raise DesignError(spec, f'the range +-{text} is empty')
+        low, high = value - width, value + width
+    elif rhs is None:
+        low, high = _default_bounds(variable, value, spec)
+    else:
+        low_text, high_text = rhs.split(':', 1)
+        low, high = _endpoint(low_text, value, spec), _endpoint(high_text, value, spec)
+    if not (math.isfinite(low) and math.isfinite(high)):
+        raise DesignError(spec, 'bounds must be finite')
+    if low > high:
+        raise DesignError(spec, f'LOW {low:g} is above HIGH {high:g}')
+    if low == high:
+        raise DesignError(spec, f'the range {low:g}:{high:g} is empty (leave the variable '
+                          'out to keep it fixed)')
+    if variable.kind in POSITIVE_KINDS and low <= 0.0:
+        raise DesignError(spec, f'{variable.kind} must stay positive (LOW {low:g})')
+    return low, high
+
+
+@dataclass(frozen=True)
+class _Spec:
+    text: str
+    name: str
+    rhs: str | None
+    plus_minus: str | None
+
+
+def _split(spec: str) -> _Spec:
+    text = spec.strip()
+    if not text:
+        raise DesignError(repr(spec), 'is empty')
+    if '=' in text:
+        name, rhs = text.split('=', 1)
+        return _Spec(text, name.strip(), rhs.strip(), None)
+    if '~' in text:
+        name, width = text.split('~', 1)
+        return _Spec(text, name.strip(), None, width)
+    return _Spec(text, text, None, None)
+
+
+def _is_tie(rhs: str | None) -> bool:
+    return rhs is not None and ':' not in rhs
+
+
+class DesignProblem:
+    """
+    Free variables, ties and their application to a configuration, for whole batches.
+
+    Parameters
+    ----------
+    config : Configuration
+        The current design.
+    specs : sequence of str
+        Variable specifications (see the module docstring).
+
+    Raises
+    ------
+    DesignError
+        On any unusable specification: unknown names, bad bounds, a variable given twice,
+        ties to themselves, in a cycle, between different units, or of a varied variable.
+
+    """
+
+    def __init__(self, config: Configuration, specs: Sequence[str]) -> None:
+        self.config = config
+        self.base = config.system.design()
+        parsed = [_split(spec) for spec in specs]
+        seen: dict[str, str] = {}
+        for item in parsed:
+            if item.name in seen:
+                raise DesignError(item.name, f'is given twice ({seen[item.name]!r} and '
+                                  f'{item.text!r})')
+            seen[item.name] = item.text
+        free: list[FreeVariable] = []
+        tie_specs: list[tuple[Variable, str, float]] = []
+        for item in parsed:
+            variable = parse_variable(item.name, config)
+            if _is_tie(item.rhs):
+                source = item.rhs
+                sign = 1.0
+                if source[:1] in '+-':
+                    sign = -1.0 if source[0] == '-' else 1.0
+                    source = source[1:].strip()
+                source_variable = parse_variable(source, config)
+                if source_variable.name == variable.name:
+                    raise DesignError(item.text, 'ties a variable to itself')
+                if source_variable.unit != variable.unit:
+                    raise DesignError(item.text, f'ties {variable.unit} to '
+                                      f'{source_variable.unit}')
+                tie_specs.append((variable, source_variable.name, sign))
+            else:
+                value = current_value(variable, config)
+                low, high = _bounds(item.text, variable, value, item.rhs, item.plus_minus)
+                free.append(FreeVariable(variable, low, high, value))
+        self.free: tuple[FreeVariable, ...] = tuple(free)
+        self.ties: tuple[Tie, ...] = self._resolve_ties(tie_specs)
+        self.variables: tuple[Variable, ...] = (
+            tuple(f.variable for f in self.free) + tuple(t.variable for t in self.ties))
+        self._check_combinations()
+
+    def _resolve_ties(self, tie_specs: list[tuple[Variable, str, float]]) -> tuple[Tie, ...]:
+        free_index = {f.variable.name: i for i, f in enumerate(self.free)}
+        direct = {variable.name: (source, sign) for variable, source, sign in tie_specs}
+        ties = []
+        for variable, source, sign in tie_specs:
+            chain = [variable.name]
+            while source in direct:
+                if source in chain:
+                    raise DesignError(variable.name, 'ties form a cycle: '
+                                      + ' = '.join(chain + [source]))
+                chain.append(source)
+                source, extra = direct[source]
+                sign *= extra
+            index = free_index.get(source)
+            constant = 0.0
+            if index is None:
+                constant = current_value(parse_variable(source, self.config), self.config)
+            ties.append(Tie(variable, source, sign, index, constant,
+                            current_value(variable, self.config)))
+        return tuple(ties)
+
+    def _check_combinations(self) -> None:
+        by_mount: dict[tuple[int, str], list[str]] = {}
+        for variable in self.variables:
+            if variable.mount is None:
+                continue
+            if variable.kind in ('stiffness', 'damping') and variable.index in (1, 2):
+                by_mount.setdefault((variable.mount, variable.kind), []).append(variable.name)
+            if variable.kind in ('stiffness_ratio', 'damping_ratio'):
+                rates = variable.kind.split('_')[0]
+                by_mount.setdefault((variable.mount, rates), []).append(variable.name)
+        for names in by_mount.values():
+            if len(names) > 1 and any(name.endswith('_ratio') for name in names):
+                raise DesignError(names[0], 'a rate ratio fixes the b and c rates: do not '
+                                  'also vary ' + ', '.join(names[1:]))
+
+    # -- vectors ---------------------------------------------------------------------------
+
+    @property
+    def size(self) -> int:
+        """Return the number of free variables."""
+        return len(self.free)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Return the lower bounds of the free variables."""
+        return np.array([f.low for f in self.free])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Return the upper bounds of the free variables."""
+        return np.array([f.high for f in self.free])
+
+    @property
+    def old(self) -> np.ndarray:
+        """Return the current values of the free variables."""
+        return np.array([f.old for f in self.free])
+
+    @property
+    def scale(self) -> np.ndarray:
+        """Return the half-widths of the free variables' bounds."""
+        return np.array([f.scale for f in self.free])
+
+    def all_values(self, x: np.ndarray) -> np.ndarray:
+        """Return the values of every variable (free, then tied) for free values x (S, n)."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        columns = [x[:, i] for i in range(self.size)]
+        for tie in self.ties:
+            source = (x[:, tie.source] if tie.source is not None
+                      else np.full(x.shape[0], tie.constant))
+            columns.append(-source if tie.sign < 0.0 else source.copy())
+        return np.stack(columns, axis=-1) if columns else np.zeros((x.shape[0], 0))
+
+    def designs(self, x: np.ndarray) -> DesignArrays:
+        """Return the batch of designs for free values x, shape (S, n)."""
+        values = self.all_values(x)
+        return apply_values(self.base, self.variables, values, self._separate_dampers())
+
+    def _separate_dampers(self) -> frozenset[tuple[int, str]]:
+        """(mount, field) of damper fields that do not follow the spring."""
+        separate = set()
+        for j, mount in enumerate(self.config.system.mounts):
+            if mount.damper_position is not None:
+                separate.add((j, 'damper_position'))
+            if mount.damper_orientation_deg is not None:
+                separate.add((j, 'damper_orientation_deg'))
+        for variable in self.variables:
+            if variable.kind in ('damper_position', 'damper_orientation_deg'):
+                separate.add((variable.mount, variable.kind))
+        return frozenset(separate)
+
+    def parameters(self, x: np.ndarray) -> dict[str, Any]:
+        """Return the full flat parameter mapping of the design with free values x (n,)."""
+        params = parameters_from_configuration(self.config)
+        params.update(self.parameter_changes(x))
+        return params
+
+    def parameter_changes(self, x: np.ndarray) -> dict[str, Any]:
+        """Return the flat parameters (whole values) that the free values x (n,) set."""
+        design = self.designs(np.asarray(x, dtype=float)[None])
+        changes: dict[str, Any] = {}
+        names = self.config.system.mount_names
+        for variable in self.variables:
+            kind = variable.kind
+            if kind == 'mass':
+                changes['body.mass'] = float(design.mass[0])
+            elif kind == 'inertia':
+                changes['body.inertia'] = [float(design.inertia[0][i, j])
+                                           for i, j in INERTIA_ENTRIES]
+            elif kind == 'rayleigh':
+                changes['damping.rayleigh'] = [float(v) for v in design.rayleigh[0]]
+            else:
+                field_name = kind.split('_')[0] if kind in MOUNT_SCALAR_FIELDS else kind
+                name = f'mounts.{names[variable.mount]}.{field_name}'
+                changes[name] = [float(v) for v in
+                                 getattr(design, field_name)[0, variable.mount]]
+        return changes
+
+
+def apply_values(base: DesignArrays, variables: Sequence[Variable], values: np.ndarray,
+                 separate_dampers: frozenset[tuple[int, str]] = frozenset()) -> DesignArrays:
+    """
+    Return a batch of designs: ``base`` (N = 1) with ``values`` (S, len(variables)) set.
+
+    Element variables are set first; dampers that follow their spring (not in
+    ``separate_dampers``) then take the spring's position and orientation; rate ratios then
+    set the b and c rates from the a rate; scales multiply last.
+    """
+    count = values.shape[0]
+    arrays = {name: np.repeat(getattr(base, name), count, axis=0)
+              for name in ('mass', 'inertia', 'rayleigh') + MOUNT_VECTOR_FIELDS}
+    derived = []
+    for k, variable in enumerate(variables):
+        column = values[:, k]
+        kind = variable.kind
+        if kind == 'mass':
+            arrays['mass'][:] = column
+        elif kind == 'inertia':
+            i, j = INERTIA_ENTRIES[variable.index]
+            arrays['inertia'][:, i, j] = column
+            arrays['inertia'][:, j, i] = column
+        elif kind == 'rayleigh':
+            arrays['rayleigh'][:, variable.index] = column
+        elif kind in MOUNT_VECTOR_FIELDS:
+            arrays[kind][:, variable.mount, variable.index] = column
+        else:
+            derived.append((variable, column))
+    for j in range(len(base.mount_names)):
+        for field_name in ('position', 'orientation_deg'):
+            damper = 'damper_' + field_name
+            if (j, damper) not in separate_dampers:
+                arrays[damper][:, j] = arrays[field_name][:, j]
+    for variable, column in sorted(derived, key=lambda item: item[0].kind.endswith('_scale')):
+        rates = arrays[variable.kind.split('_')[0]]
+        j = variable.mount
+        if variable.kind.endswith('_ratio'):
+            base_rates = getattr(base, variable.kind.split('_')[0])[0, j]
+            c_over_b = base_rates[2] / base_rates[1]
+            rates[:, j, 1] = rates[:, j, 0] / column
+            rates[:, j, 2] = rates[:, j, 1] * c_over_b
+        else:
+            rates[:, j] *= column[:, None]
+    return replace(base, torque_axis=np.repeat(base.torque_axis, count, axis=0), **arrays)
