@@ -45,7 +45,16 @@ def rotation_matrix(angles_deg: np.ndarray) -> np.ndarray:
         (-cf * sp, ct * cp - st * sf * sp, st * cp + ct * sf * sp),
         (sf, -st * cf, ct * cf),
     )
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+    return _matrix_from_rows(rows, np.shape(theta))
+
+
+def _matrix_from_rows(rows, shape: tuple[int, ...]) -> np.ndarray:
+    """Return the (..., 3, 3) array whose entry [..., i, j] is rows[i][j] (arrays or 0)."""
+    matrix = np.empty(shape + (3, 3))
+    for i, row in enumerate(rows):
+        for j, value in enumerate(row):
+            matrix[..., i, j] = value
+    return matrix
 
 
 def lever_matrix(position: np.ndarray) -> np.ndarray:
@@ -64,9 +73,8 @@ def lever_matrix(position: np.ndarray) -> np.ndarray:
     """
     r = np.asarray(position, dtype=float)
     rx, ry, rz = np.moveaxis(r, -1, 0)
-    zero = np.zeros_like(rx)
-    rows = ((zero, rz, -ry), (-rz, zero, rx), (ry, -rx, zero))
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+    rows = ((0.0, rz, -ry), (-rz, 0.0, rx), (ry, -rx, 0.0))
+    return _matrix_from_rows(rows, np.shape(rx))
 
 
 def point_transfer_matrix(position: np.ndarray) -> np.ndarray:
@@ -84,8 +92,10 @@ def point_transfer_matrix(position: np.ndarray) -> np.ndarray:
 
     """
     lever = lever_matrix(position)
-    eye = np.broadcast_to(np.eye(3), lever.shape)
-    return np.concatenate([eye, lever], axis=-1)
+    transfer = np.zeros(lever.shape[:-1] + (6,))
+    transfer[..., :, :3] = np.eye(3)
+    transfer[..., :, 3:] = lever
+    return transfer
 
 
 def local_to_body(rates: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
