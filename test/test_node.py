@@ -11,6 +11,7 @@ import signal
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
+from mount_analysis.client import MountAnalysisClient, MountAnalysisClientError
 from mount_analysis.documents import analyse, modes_document, tra_document
 from mount_analysis.params import configuration_from_parameters, load_parameters_file
 import numpy as np
@@ -397,3 +398,54 @@ def test_bad_parameters_file_exits_with_reason(tmp_path, replace, expected):
         assert len([line for line in stderr.splitlines() if 'ERROR' in line]) == 1
     finally:
         process.close()
+
+
+def test_client_returns_documents_and_raises_on_failure(harness, model):
+    client = MountAnalysisClient(harness.client.node, NODE, timeout_s=5.0)
+    try:
+        modes_future = client.get_modes_async()
+        assert harness.client.spin_until(modes_future.done, 10.0)
+        assert modes_future.result() == harness.document('get_modes')
+        status_future = client.get_tra_status_async()
+        assert harness.client.spin_until(status_future.done, 10.0)
+        assert status_future.result()['schema'] == 'mount_analysis/tra/1'
+        failing = client.decouple_async()
+        assert harness.client.spin_until(failing.done, 10.0)
+        with pytest.raises(MountAnalysisClientError, match='decouple'):
+            failing.result()
+        record = client.record_async(True)
+        assert harness.client.spin_until(record.done, 10.0)
+        with pytest.raises(MountAnalysisClientError, match='recording'):
+            record.result()
+        missing = MountAnalysisClient(harness.client.node, '/nobody', timeout_s=0.3)
+        future = missing.get_modes_async()
+        assert harness.client.spin_until(future.done, 5.0)
+        with pytest.raises(MountAnalysisClientError, match='no answer'):
+            future.result()
+        missing.destroy()
+    finally:
+        client.destroy()
+
+
+def test_torque_source_feeds_the_node_with_constant_steps(harness, model):
+    harness.reset()
+    rate, duration = 500.0, 0.6
+    source = RosProcess('mount_analysis.torque_source', [
+        '--ros-args', '-p', 'mode:=harmonic', '-p', f'rate_hz:={rate}',
+        '-p', f'duration:={duration}', '-p', 'amplitude:=20.0', '-p', 'frequency_hz:=40.0'],
+        harness.client.node.context.get_domain_id())
+    try:
+        count = int(rate * duration)
+        assert harness.client.spin_until(
+            lambda: len(harness.responses) >= count and source.returncode is not None, 20.0)
+        assert source.returncode == 0, source.stderr()
+        harness.client.spin_for(0.1)
+        stamps, _, _, effort = harness.response_arrays()
+        assert len(stamps) == count
+        assert set(np.diff(stamps)) == {int(1e9 / rate)}
+        t = np.arange(count) / rate
+        np.testing.assert_allclose(effort[:, 3], 20.0 * np.sin(2 * np.pi * 40.0 * t),
+                                   atol=1e-9)
+        assert np.all(effort[:, [0, 1, 2, 4, 5]] == 0.0)
+    finally:
+        source.close()
