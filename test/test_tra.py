@@ -277,6 +277,27 @@ def test_nonproportionality_index(random_system, rng) -> None:
     assert zero.normalised[0] == 0.0 and zero.sigma[0] == 0.0
 
 
+def test_nonproportionality_index_hand_values() -> None:
+    """Hand values: the Boettcher-Wenzel bound is reached; a small coupling term.
+
+    X = [[0, 1], [1, 0]], Y = [[1, 0], [0, -1]]: |XY - YX| = 2 sqrt 2 = sqrt 2 |X| |Y|.
+    K = diag(1..6), C = K + e (E12 + E21): C K - K C = e (E12 - E21), norm sqrt(2) e.
+    """
+    mass = 3.0 * np.eye(6)[None]
+    x, y = np.zeros((6, 6)), np.zeros((6, 6))
+    x[0, 1] = x[1, 0] = 1.0
+    y[0, 0], y[1, 1] = 1.0, -1.0
+    bound = nonproportionality(mass, x[None], y[None])
+    assert bound.normalised[0] == pytest.approx(1.0, rel=1e-14)
+    assert bound.sigma[0] == pytest.approx(4.0 / 3.0, rel=1e-14)
+    stiffness = np.diag(np.arange(1.0, 7.0))
+    damping = stiffness + 1e-3 * x
+    index = nonproportionality(mass, stiffness[None], damping[None])
+    expected = 1e-3 / (np.linalg.norm(damping) * np.linalg.norm(stiffness))
+    assert index.normalised[0] == pytest.approx(expected, rel=1e-10)
+    assert index.sigma[0] == pytest.approx(2e-3 / 3.0, rel=1e-10)
+
+
 def test_nonproportionality_invariant_to_units_and_rotation(random_system, rescaled,
                                                             rotation, transformed) -> None:
     """The dimensionless index does not depend on units or on the body frame; sigma does."""
