@@ -278,7 +278,8 @@ def test_nonproportionality_index(random_system, rng) -> None:
 
 
 def test_nonproportionality_index_hand_values() -> None:
-    """Hand values: the Boettcher-Wenzel bound is reached; a small coupling term.
+    """
+    Hand values: the Boettcher-Wenzel bound is reached; a small coupling term.
 
     X = [[0, 1], [1, 0]], Y = [[1, 0], [0, -1]]: |XY - YX| = 2 sqrt 2 = sqrt 2 |X| |Y|.
     K = diag(1..6), C = K + e (E12 + E21): C K - K C = e (E12 - E21), norm sqrt(2) e.
