@@ -71,15 +71,20 @@ class ServiceError(RuntimeError):
 class MountAnalysisNode(Node):
     """Simulate the mounting system for streamed torque and answer analysis requests.
 
+    Parameters
+    ----------
+    **node_options
+        Passed to :class:`rclpy.node.Node` (for example ``context``).
+
     Raises
     ------
     ParameterError
         At construction, when the parameters do not make a valid model.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, **node_options: Any) -> None:
         super().__init__(NODE_NAME, allow_undeclared_parameters=True,
-                         automatically_declare_parameters_from_overrides=False)
+                         automatically_declare_parameters_from_overrides=False, **node_options)
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
         self._analysis: Analysis | None = None
