@@ -1,4 +1,5 @@
-"""Benchmark the node: torque messages per second through DDS with none lost, and step cost.
+"""
+Benchmark the node: torque messages per second through DDS with none lost, and step cost.
 
 Run: ``python bench/bench_node_throughput.py [--messages 20000] [--window 200]
 [--params-file FILE]``.

@@ -1,4 +1,5 @@
-"""A small client for the ``mount_analysis`` node's services, for other rclpy nodes.
+"""
+A small client for the ``mount_analysis`` node's services, for other rclpy nodes.
 
 From a plain script (the node is not spinning elsewhere) use the blocking methods::
 
@@ -27,7 +28,8 @@ class MountAnalysisClientError(RuntimeError):
 
 
 class MountAnalysisClient:
-    """Typed access to ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset``.
+    """
+    Typed access to ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset``.
 
     Parameters
     ----------
@@ -37,6 +39,7 @@ class MountAnalysisClient:
         Fully qualified name of the mount_analysis node.
     timeout_s : float
         Time allowed for each call, including waiting for the service (s).
+
     """
 
     def __init__(self, node: Node, target: str = '/mount_analysis',

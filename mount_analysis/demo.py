@@ -1,4 +1,5 @@
-"""The README demo: the node on the built-in engine, driven by the torque source.
+"""
+The README demo: the node on the built-in engine, driven by the torque source.
 
 ``python -m mount_analysis.demo`` (or ``bash scripts/demo.sh``):
 

@@ -1,4 +1,5 @@
-"""The ``mount_analysis`` ROS 2 node: torque in, simulated response and mount forces out.
+"""
+The ``mount_analysis`` ROS 2 node: torque in, simulated response and mount forces out.
 
 Run it as ``ros2 run mount_analysis node [--ros-args --params-file FILE]`` or
 ``python -m mount_analysis.node [--ros-args ...]``. Without a parameters file it runs the
@@ -69,7 +70,8 @@ class ServiceError(RuntimeError):
 
 
 class MountAnalysisNode(Node):
-    """Simulate the mounting system for streamed torque and answer analysis requests.
+    """
+    Simulate the mounting system for streamed torque and answer analysis requests.
 
     Parameters
     ----------
@@ -80,6 +82,7 @@ class MountAnalysisNode(Node):
     ------
     ParameterError
         At construction, when the parameters do not make a valid model.
+
     """
 
     def __init__(self, **node_options: Any) -> None:
@@ -296,7 +299,8 @@ class MountAnalysisNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Run the node until SIGINT or SIGTERM; return the exit code.
+    """
+    Run the node until SIGINT or SIGTERM; return the exit code.
 
     Returns 0 after a clean shutdown, 1 when the parameters make no valid model and 2 when
     ROS cannot start (for example an unreadable parameters file).

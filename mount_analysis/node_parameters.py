@@ -1,4 +1,5 @@
-"""Declare, read and validate the node's ROS 2 parameters (the specs live in params).
+"""
+Declare, read and validate the node's ROS 2 parameters (the specs live in params).
 
 Start-up
     Every parameter of :data:`params.GLOBAL_PARAMETERS`, and :func:`params.mount_specs` of each
@@ -104,12 +105,14 @@ def plain(value: Any) -> Any:
 
 
 def coerce(spec: ParameterSpec, value: Any) -> Any:
-    """Return ``value`` in the spec's ROS type (ints become floats for doubles).
+    """
+    Return ``value`` in the spec's ROS type (ints become floats for doubles).
 
     Raises
     ------
     ParameterError
         When the value has another type altogether.
+
     """
     value = plain(value)
     if value is None:
@@ -146,13 +149,15 @@ def base_parameters(overrides: Mapping[str, Any]) -> dict[str, Any]:
 
 
 class NodeParameters:
-    """The node's parameters: declaration at start-up, validation and mount-set changes.
+    """
+    The node's parameters: declaration at start-up, validation and mount-set changes.
 
     Parameters
     ----------
     node : rclpy.node.Node
         Created with ``allow_undeclared_parameters=True`` and
         ``automatically_declare_parameters_from_overrides=False``.
+
     """
 
     def __init__(self, node: Node) -> None:
@@ -161,12 +166,14 @@ class NodeParameters:
         self.declaring = False
 
     def declare_all(self) -> Configuration:
-        """Declare every parameter from the base set and the overrides; return the model.
+        """
+        Declare every parameter from the base set and the overrides; return the model.
 
         Raises
         ------
         ParameterError
             For a value of the wrong type or a set that breaks a validation rule.
+
         """
         overrides = {name: plain(p.value) for name, p in self._node._parameter_overrides.items()}
         flat = {name: coerce(spec_of(name), value)
@@ -210,7 +217,8 @@ class NodeParameters:
         return {name: plain(self._node.get_parameter(name).value) for name in self.names}
 
     def validate(self, changes: Iterable[Parameter]) -> Configuration | None:
-        """Return the model a change would make, None when it touches none of our parameters.
+        """
+        Return the model a change would make, None when it touches none of our parameters.
 
         No side effects.
 
@@ -218,6 +226,7 @@ class NodeParameters:
         ------
         ParameterError
             Naming the parameter and the broken rule.
+
         """
         values = self.values()
         own_changes = []

@@ -1,4 +1,5 @@
-"""Event-driven exact zero-order-hold simulation of the powertrain; no ROS.
+"""
+Event-driven exact zero-order-hold simulation of the powertrain; no ROS.
 
 :class:`Simulation` is what the node runs for every incoming torque message. A message at
 stamp t_k carrying generalised force f_k (``[force; torque]`` about the CG, body frame):
@@ -38,7 +39,8 @@ NANOSECONDS = 1_000_000_000
 
 @dataclass(frozen=True)
 class StepResult:
-    """The state after one accepted message.
+    """
+    The state after one accepted message.
 
     Attributes
     ----------
@@ -52,6 +54,7 @@ class StepResult:
         Per mount, K_i q + C_i dq/dt: the force (N) and moment about the CG (N m) it puts into
         the chassis, body frame. Their sum is K q + C dq/dt (minus any alpha M Rayleigh part,
         which acts on the body directly).
+
     """
 
     stamp_ns: int
@@ -62,7 +65,8 @@ class StepResult:
 
 
 class Simulation:
-    """Exact ZOH simulation of one design, driven by stamped generalised forces.
+    """
+    Exact ZOH simulation of one design, driven by stamped generalised forces.
 
     Parameters
     ----------
@@ -72,6 +76,7 @@ class Simulation:
         The body frame; incoming messages must name it or no frame.
     cache_size : int
         How many distinct step sizes keep their transition matrix.
+
     """
 
     def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64) -> None:
@@ -83,7 +88,8 @@ class Simulation:
         self.rebuild(design, frame_id)
 
     def rebuild(self, design: DesignArrays, frame_id: str) -> None:
-        """Switch to a new model and frame, keeping the state, the held force and the stamp.
+        """
+        Switch to a new model and frame, keeping the state, the held force and the stamp.
 
         The next accepted message steps with the new model.
         """
@@ -149,7 +155,8 @@ class Simulation:
 
     def accept(self, stamp_ns: int, frame_id: str,
                wrench: Sequence[float]) -> StepResult | str:
-        """Take one message: step and return the new state, or return the drop reason.
+        """
+        Take one message: step and return the new state, or return the drop reason.
 
         Parameters
         ----------
@@ -164,6 +171,7 @@ class Simulation:
         -------
         StepResult or str
             The state at ``stamp_ns``, or one of :data:`DROP_REASONS`.
+
         """
         reason = self.check(stamp_ns, frame_id, wrench)
         if reason is not None:

@@ -1,4 +1,5 @@
-"""Sampled crank-torque signals (N m) for the torque source and for tests; no ROS.
+"""
+Sampled crank-torque signals (N m) for the torque source and for tests; no ROS.
 
 Every generator takes the sample times ``t`` (s, from :func:`sample_times`) or the sample
 count, and returns one torque value per sample. The torque source holds each sample until the
@@ -30,7 +31,8 @@ def harmonic(t: np.ndarray, amplitude: float, frequency_hz: float,
 
 def sweep(t: np.ndarray, amplitude: float, f0_hz: float, f1_hz: float,
           duration_s: float) -> np.ndarray:
-    """Return a linear chirp from ``f0_hz`` at t = 0 to ``f1_hz`` at ``duration_s`` (N m).
+    """
+    Return a linear chirp from ``f0_hz`` at t = 0 to ``f1_hz`` at ``duration_s`` (N m).
 
     The phase is ``2 pi (f0 t + (f1 - f0) t^2 / (2 duration))``, so the instantaneous
     frequency rises linearly.
@@ -43,7 +45,8 @@ def sweep(t: np.ndarray, amplitude: float, f0_hz: float, f1_hz: float,
 
 
 def impulse(count: int, rate_hz: float, impulse_n_m_s: float) -> np.ndarray:
-    """Return an impulse ``impulse_n_m_s`` (N m s) as one sample of height ``impulse * rate``.
+    """
+    Return an impulse ``impulse_n_m_s`` (N m s) as one sample of height ``impulse * rate``.
 
     Held for one sample interval ``1 / rate_hz`` the first sample carries the whole impulse;
     every other sample is zero.
@@ -65,7 +68,8 @@ def firing_order(cylinders: int) -> float:
 
 def engine_order(t: np.ndarray, amplitude: float, rpm: float, cylinders: int,
                  order: float = 0.0, harmonics: int = 1) -> np.ndarray:
-    """Return the fluctuating firing torque of a four-stroke engine (N m).
+    """
+    Return the fluctuating firing torque of a four-stroke engine (N m).
 
     A simple model of the gas torque about its mean: the sum over h = 1 .. ``harmonics`` of
     ``amplitude / h * sin(2 pi h order rpm / 60 t)``. The fundamental ``order`` defaults to the
@@ -91,6 +95,7 @@ def engine_order(t: np.ndarray, amplitude: float, rpm: float, cylinders: int,
     -------
     numpy.ndarray
         Torque per sample (N m).
+
     """
     if harmonics < 1:
         raise ValueError(f'harmonics must be at least 1, got {harmonics!r}')
@@ -104,7 +109,8 @@ def engine_order(t: np.ndarray, amplitude: float, rpm: float, cylinders: int,
 
 
 def signal(mode: str, count: int, rate_hz: float, settings: dict[str, Any]) -> np.ndarray:
-    """Return ``count`` samples of signal ``mode`` at ``rate_hz``.
+    """
+    Return ``count`` samples of signal ``mode`` at ``rate_hz``.
 
     ``settings`` holds the torque source's parameter values: ``amplitude``, ``frequency_hz``
     (harmonic); ``f0_hz``, ``f1_hz``, ``duration`` (sweep); ``impulse`` (impulse); ``rpm``,

@@ -1,4 +1,5 @@
-"""The ``torque_source`` node: publishes a crank-torque signal on ``torque``, then exits.
+"""
+The ``torque_source`` node: publishes a crank-torque signal on ``torque``, then exits.
 
 ``ros2 run mount_analysis torque_source --ros-args -p mode:=engine_order -p rpm:=800.0`` (or
 ``python -m mount_analysis.torque_source ...``). It waits (up to ``wait_for_subscriber_s``) for a
@@ -50,12 +51,14 @@ ACK_TIMEOUT_S = 5.0
 
 
 class TorqueSource(Node):
-    """Publish one torque signal in real time and report when done.
+    """
+    Publish one torque signal in real time and report when done.
 
     Raises
     ------
     ValueError
         At construction, for parameters that make no signal.
+
     """
 
     def __init__(self) -> None:

@@ -1,4 +1,5 @@
-"""Helpers for tests that run ROS 2 processes: isolation, node processes, a test-side client.
+"""
+Helpers for tests that run ROS 2 processes: isolation, node processes, a test-side client.
 
 Isolation: every test process uses ROS_DOMAIN_ID = 1 + pid % 100 (or an offset of it) and
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, and passes both to the processes it starts, so that
@@ -41,7 +42,8 @@ def ros_environment(domain: int) -> dict[str, str]:
 
 
 class RosProcess:
-    """A ``python -m <module>`` child process on its own domain, output kept in files.
+    """
+    A ``python -m <module>`` child process on its own domain, output kept in files.
 
     Parameters
     ----------
@@ -51,6 +53,7 @@ class RosProcess:
         Command-line arguments (``--ros-args ...``).
     domain : int
         ROS domain id.
+
     """
 
     def __init__(self, module: str, arguments: Sequence[str], domain: int) -> None:

@@ -1,4 +1,5 @@
-"""Integration tests of the mount_analysis node, run as its own process.
+"""
+Integration tests of the mount_analysis node, run as its own process.
 
 The test talks to the node only through topics, services and parameters. One node process
 serves the whole module (started with config/focalized_hydraulic.yaml, whose damping is
