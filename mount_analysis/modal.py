@@ -156,7 +156,12 @@ def complex_modes(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) 
     scale = np.max(magnitude, axis=-1, keepdims=True)
     # One pole per mode: largest imaginary parts first (the upper half plane), then the
     # slower of two real poles.
-    rank = np.lexsort((magnitude, -np.round(eigenvalues.imag / scale, 12)), axis=-1)[:, :6]
+    imaginary = np.round(eigenvalues.imag / scale, 12)
+    rank = np.lexsort((magnitude, -imaginary), axis=-1)[:, :6]
+    real = imaginary == 0.0
+    for n in np.flatnonzero(real.sum(axis=-1) > 2):
+        # Two or more overdamped modes: the slowest real poles may belong to one mode.
+        rank[n] = _one_pole_per_mode(eigenvalues[n], vectors[n, :6], real[n])
     poles = np.take_along_axis(eigenvalues, rank, axis=-1)
     shapes = np.take_along_axis(vectors[:, :6, :], rank[:, None, :], axis=-1)
     order = np.argsort(np.abs(poles), axis=-1)
@@ -173,6 +178,41 @@ def complex_modes(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) 
         damping_ratio=-poles.real / np.where(natural == 0.0, 1.0, natural),
         complexity=np.clip(1.0 - bilinear, 0.0, 1.0),
     )
+
+
+def _one_pole_per_mode(eigenvalues: np.ndarray, shapes: np.ndarray,
+                       real: np.ndarray) -> np.ndarray:
+    """
+    Return the indices of one pole per mode of one design with several real pole pairs.
+
+    The upper-half-plane poles are kept; the real poles are paired, slowest first, each with
+    the remaining real pole of the most similar displacement shape (the two poles of an
+    overdamped mode share their shape exactly under proportional damping), and the slower
+    pole of each pair is kept.
+
+    Parameters
+    ----------
+    eigenvalues : numpy.ndarray, shape (12,)
+        Poles of the state-space matrix.
+    shapes : numpy.ndarray, shape (6, 12)
+        Displacement parts of the eigenvectors.
+    real : numpy.ndarray of bool, shape (12,)
+        Which poles count as real.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (6,)
+
+    """
+    kept = list(np.flatnonzero(~real & (eigenvalues.imag > 0.0)))
+    remaining = list(np.flatnonzero(real)[np.argsort(np.abs(eigenvalues[real]))])
+    unit = shapes / np.linalg.norm(shapes, axis=0)
+    while remaining:
+        slow = remaining.pop(0)
+        kept.append(slow)
+        similarity = np.abs(unit[:, remaining].conj().T @ unit[:, slow])
+        remaining.pop(int(np.argmax(similarity)))
+    return np.array(kept)
 
 
 def _normalise_complex(mass: np.ndarray, shapes: np.ndarray) -> np.ndarray:
