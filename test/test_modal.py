@@ -166,6 +166,26 @@ def test_overdamped_mode_keeps_the_slower_real_pole() -> None:
     assert modes.damping_ratio[0][np.isclose(poles, slow)] == pytest.approx(1.0)
 
 
+def test_two_overdamped_modes_keep_one_pole_each() -> None:
+    """
+    Two overdamped modes: each keeps its own slower pole, even when the second mode's
+    slow pole is faster than both poles of the first (w = 10, zeta = 1.01; w = 50,
+    zeta = 1.5: poles -8.7, -11.5 and -19.1, -130.9 rad/s).
+    """
+    omega = np.array([10.0, 50.0, 100.0, 200.0, 300.0, 400.0])
+    zeta = np.array([1.01, 1.5, 0.1, 0.1, 0.1, 0.1])
+    rotation = np.linalg.qr(np.random.default_rng(3).normal(size=(6, 6)))[0]
+    mass = np.eye(6)
+    stiffness = rotation @ np.diag(omega ** 2) @ rotation.T
+    damping = rotation @ np.diag(2 * zeta * omega) @ rotation.T
+    modes = complex_modes(*batch(mass, stiffness, damping))
+    slow = -omega[:2] * (zeta[:2] - np.sqrt(zeta[:2] ** 2 - 1))
+    np.testing.assert_allclose(modes.poles[0, :2], slow, rtol=1e-9)
+    np.testing.assert_allclose(modes.natural_frequency_hz[0, 2:], omega[2:] / 2 / np.pi,
+                               rtol=1e-10)
+    np.testing.assert_allclose(np.diag(mac(modes.shapes[0], rotation)), 1.0, atol=1e-9)
+
+
 def test_modes_unchanged_by_a_rigid_rotation_or_mirror(random_system, rotation,
                                                        transformed) -> None:
     """Rotating (or mirroring) body, mounts, dampers and torque axis changes no mode."""
