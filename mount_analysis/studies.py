@@ -378,28 +378,22 @@ class DesignResults:
 def _analyse_matrices(matrices: SystemMatrices, damping_model: str,
                       tolerance: float) -> DesignResults:
     """Analyse a batch; rows whose K is not positive definite or give non-finite values fail."""
-    count = matrices.M.shape[0]
-    results = DesignResults.failed(count)
     modes = undamped_modes(matrices.M, matrices.K)
     eigenvalues = modes.eigenvalues
     scale = np.max(np.abs(eigenvalues), axis=-1)
     good = np.all(np.isfinite(eigenvalues), axis=-1) & (
         eigenvalues[:, 0] > RIGID_MODE_RATIO * scale)
-    index = np.flatnonzero(good)
-    if index.size == 0:
-        return results
-    chosen = SystemMatrices(matrices.M[index], matrices.K[index], matrices.C[index],
-                            matrices.T[index])
-    ked = modes.ked_percent[index]
-    status = tra_status(chosen, damping_model, tolerance, STATIC,
-                        modes=replace(modes, eigenvalues=eigenvalues[index],
-                                      frequency_hz=modes.frequency_hz[index],
-                                      shapes=modes.shapes[index], ked_percent=ked))
+    if not good.any():
+        return DesignResults.failed(good.size)
+    chosen = _select(matrices, good)
+    modes = replace(modes, **{item.name: _rows_of(getattr(modes, item.name), good)
+                              for item in fields(modes)})
+    status = tra_status(chosen, damping_model, tolerance, STATIC, modes=modes)
     part = DesignResults(
-        valid=np.ones(index.size, dtype=bool),
-        frequency_hz=modes.frequency_hz[index],
-        ked_purity_percent=ked.max(axis=-2),
-        dominant_dof=np.argmax(ked, axis=-2),
+        valid=np.ones(chosen.M.shape[0], dtype=bool),
+        frequency_hz=modes.frequency_hz,
+        ked_purity_percent=modes.ked_percent.max(axis=-2),
+        dominant_dof=np.argmax(modes.ked_percent, axis=-2),
         stiffness_residual=status.stiffness_residual,
         damping_residual=status.damping_residual,
         static_coupling_ratio=status.coupling_ratio,
@@ -409,13 +403,31 @@ def _analyse_matrices(matrices: SystemMatrices, damping_model: str,
     )
     finite = np.all(np.isfinite(part.frequency_hz), axis=-1) & np.isfinite(
         part.stiffness_residual) & np.isfinite(part.damping_residual)
-    results.put(index[finite], _rows(part, finite))
+    return _spread(part, good, finite)
+
+
+def _rows_of(array: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Return the rows of ``array`` where ``mask`` holds (the array itself when all do)."""
+    return array if mask.all() else array[mask]
+
+
+def _select(matrices: SystemMatrices, mask: np.ndarray) -> SystemMatrices:
+    """Return the designs of a batch where ``mask`` holds."""
+    if mask.all():
+        return matrices
+    return SystemMatrices(matrices.M[mask], matrices.K[mask], matrices.C[mask],
+                          matrices.T[mask])
+
+
+def _spread(part: DesignResults, chosen: np.ndarray, keep: np.ndarray) -> DesignResults:
+    """Return results of all rows of ``chosen``: rows kept from ``part``, the others failed."""
+    if chosen.all() and keep.all():
+        return part
+    results = DesignResults.failed(chosen.size)
+    index = np.flatnonzero(chosen)[keep]
+    results.put(index, DesignResults(**{item.name: getattr(part, item.name)[keep]
+                                        for item in fields(DesignResults)}))
     return results
-
-
-def _rows(results: DesignResults, mask: np.ndarray) -> DesignResults:
-    return DesignResults(**{item.name: getattr(results, item.name)[mask]
-                            for item in fields(DesignResults)})
 
 
 def _analyse_robustly(matrices: SystemMatrices, damping_model: str,
@@ -450,16 +462,13 @@ def analyse_designs(designs: DesignArrays, tolerance: float) -> DesignResults:
     DesignResults
 
     """
-    results = DesignResults.failed(designs.size)
     physical = np.all(designs.stiffness >= 0.0, axis=(1, 2)) & np.all(
         designs.damping >= 0.0, axis=(1, 2))
-    index = np.flatnonzero(physical)
-    if index.size:
-        matrices = designs.matrices()
-        chosen = SystemMatrices(matrices.M[index], matrices.K[index], matrices.C[index],
-                                matrices.T[index])
-        results.put(index, _analyse_robustly(chosen, designs.damping_model, tolerance))
-    return results
+    if not physical.any():
+        return DesignResults.failed(designs.size)
+    chosen = _select(designs.matrices(), physical)
+    part = _analyse_robustly(chosen, designs.damping_model, tolerance)
+    return _spread(part, physical, np.ones(chosen.M.shape[0], dtype=bool))
 
 
 def evaluate_chunk(plan: StudyPlan, start: int, stop: int) -> DesignResults:
