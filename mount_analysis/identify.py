@@ -37,7 +37,7 @@ from mount_analysis import __version__
 from mount_analysis.design import DesignError, DesignProblem
 from mount_analysis.modal import complex_modes, mode_alignment, undamped_modes
 from mount_analysis.model import DesignArrays
-from mount_analysis.optimise import CountedResiduals, local_fit
+from mount_analysis.optimise import batched_jacobian, CountedResiduals, local_fit
 from mount_analysis.params import Configuration, parameters_from_configuration
 
 SCHEMA = 'mount_analysis/identify/1'
@@ -46,6 +46,8 @@ BLANKS = ('-', '', 'nan', 'none', 'null', '_')
 MODE_COUNT = 6
 CHANGE_WEIGHT = 1e-3
 BOUND_FRACTION = 1e-6
+POLISH_TOLERANCE = 1e-12
+POORLY_DETERMINED = 1e-3
 
 
 def parse_measurements(values: Sequence[str | float | None], option: str,
@@ -302,7 +304,12 @@ class _Fit:
         lower = (self.problem.lower - self.problem.old) / self.problem.scale
         upper = (self.problem.upper - self.problem.old) / self.problem.scale
         regularised = local_fit(self.residuals(pairing, CHANGE_WEIGHT), start, lower, upper).x
-        return local_fit(self.residuals(pairing, 0.0), regularised, lower, upper).x
+        return local_fit(self.residuals(pairing, 0.0), regularised, lower, upper,
+                         tolerance=POLISH_TOLERANCE).x
+
+    def sensitivity(self, u: np.ndarray, pairing: np.ndarray) -> np.ndarray:
+        """Return the norm of each Jacobian column at u (per unit of scaled change)."""
+        return np.linalg.norm(batched_jacobian(self.residuals(pairing, 0.0), u), axis=0)
 
 
 def _errors(measurements: Measurements, modes: ModalData, pairing: np.ndarray) -> dict[str, Any]:
@@ -360,7 +367,8 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
     -------
     dict
         JSON-ready: ``success``, ``message``, ``frequencies``, ``measured``, ``variables``
-        (name, unit, low, high, old, new, change_percent, at_bound), ``ties``, ``pairing``
+        (name, unit, low, high, old, new, change_percent, at_bound, sensitivity: the norm of
+        the residuals' derivative per bound half-width, poorly_determined), ``ties``, ``pairing``
         (method and, per measured mode, the model mode and the shape alignment),
         ``before``/``after`` (model frequencies, paired values and errors),
         ``changed_parameters``, ``parameters``, ``evaluations``, ``batched_calls``,
@@ -406,6 +414,11 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
     message = (f'rms frequency error {before["rms_frequency_error_percent"]:.3g} % -> '
                f'{after["rms_frequency_error_percent"]:.3g} % (largest '
                f'{after["max_frequency_error_percent"]:.3g} %)')
+    sensitivity = fit.sensitivity(best, pairing)
+    poor = [free.variable.name for free, value in zip(problem.free, sensitivity)
+            if value < POORLY_DETERMINED * sensitivity.max()]
+    if poor:
+        message += '; the measurements hardly depend on ' + ', '.join(poor)
     if not stable:
         message += '; the pairing changed again during the fit: check it'
 
@@ -424,7 +437,7 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
                      'damping_ratio': listed(measurements.damping_ratio),
                      'shapes_given': [bool(v) for v in
                                       np.all(np.isfinite(measurements.shapes), axis=-1)]},
-        'variables': [_variable_entry(free, float(values[i]))
+        'variables': [_variable_entry(free, float(values[i]), float(sensitivity[i]), poor)
                       for i, free in enumerate(problem.free)],
         'ties': [{'name': tie.variable.name, 'source': tie.source_name,
                   'sign': -1 if tie.sign < 0.0 else 1, 'old': tie.old,
@@ -452,10 +465,11 @@ def _finite(value: float) -> float | None:
     return float(value) if np.isfinite(value) else None
 
 
-def _variable_entry(free, new: float) -> dict[str, Any]:
+def _variable_entry(free, new: float, sensitivity: float, poor: list[str]) -> dict[str, Any]:
     width = free.high - free.low
     at_bound = min(new - free.low, free.high - new) <= BOUND_FRACTION * width
     return {'name': free.variable.name, 'unit': free.variable.unit, 'low': free.low,
             'high': free.high, 'old': free.old, 'new': new,
             'change_percent': 100.0 * (new - free.old) / free.old if free.old else None,
-            'at_bound': bool(at_bound)}
+            'at_bound': bool(at_bound), 'sensitivity': sensitivity,
+            'poorly_determined': free.variable.name in poor}

@@ -52,7 +52,7 @@ def batched_jacobian(function: BatchedResiduals, u: np.ndarray,
 
 def local_fit(function: BatchedResiduals, start: np.ndarray, lower: np.ndarray,
               upper: np.ndarray, batched: bool = True,
-              max_evaluations: int | None = None) -> OptimizeResult:
+              max_evaluations: int | None = None, tolerance: float = 1e-8) -> OptimizeResult:
     """
     Minimise the sum of squares of ``function`` within bounds from ``start``.
 
@@ -71,6 +71,8 @@ def local_fit(function: BatchedResiduals, start: np.ndarray, lower: np.ndarray,
         2-point differences, one call per point (the baseline of the benchmark).
     max_evaluations : int, optional
         Limit of residual evaluations (scipy's ``max_nfev``; default 100 n).
+    tolerance : float
+        scipy's ``ftol``, ``xtol`` and ``gtol``.
 
     Returns
     -------
@@ -85,7 +87,8 @@ def local_fit(function: BatchedResiduals, start: np.ndarray, lower: np.ndarray,
 
     jacobian = (lambda u: batched_jacobian(function, u)) if batched else '2-point'
     return least_squares(single, start, jac=jacobian, bounds=(lower, upper), method='trf',
-                         max_nfev=max_evaluations)
+                         max_nfev=max_evaluations, ftol=tolerance, xtol=tolerance,
+                         gtol=tolerance)
 
 
 def global_search(function: BatchedResiduals, lower: np.ndarray, upper: np.ndarray,
