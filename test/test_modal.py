@@ -168,9 +168,10 @@ def test_overdamped_mode_keeps_the_slower_real_pole() -> None:
 
 def test_two_overdamped_modes_keep_one_pole_each() -> None:
     """
-    Two overdamped modes: each keeps its own slower pole, even when the second mode's
-    slow pole is faster than both poles of the first (w = 10, zeta = 1.01; w = 50,
-    zeta = 1.5: poles -8.7, -11.5 and -19.1, -130.9 rad/s).
+    Two overdamped modes: each keeps its own slower pole.
+
+    Even when the second mode's slow pole is faster than both poles of the first (w = 10,
+    zeta = 1.01; w = 50, zeta = 1.5: poles -8.7, -11.5 and -19.1, -130.9 rad/s).
     """
     omega = np.array([10.0, 50.0, 100.0, 200.0, 300.0, 400.0])
     zeta = np.array([1.01, 1.5, 0.1, 0.1, 0.1, 0.1])
