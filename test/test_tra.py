@@ -255,6 +255,9 @@ def test_rayleigh_damping_residual_is_zero(random_system) -> None:
     matrices = exact.matrices()
     direction = status(exact).direction
     assert eigen_residual(matrices.M[None], matrices.C[None], direction)[0] < 1e-12
+    assert status(exact).coupling_ratio[0] < 1e-10
+    undamped = status(replace(exact, damping_model='none'))
+    assert undamped.damping_residual[0] == 0.0 and undamped.decoupled[0]
     random = random_system(damping_model='rayleigh', rayleigh=(1.0, 1e-4))
     assert status(random).damping_residual[0] == 0.0
 
