@@ -149,7 +149,7 @@ def test_mount_forces_in_the_time_domain(random_system, rng) -> None:
               + np.einsum('mij,sj->si', dampers, np.diff(response.q, axis=0)))
     inertia = np.diff(response.velocity, axis=0) @ matrices.M.T
     np.testing.assert_allclose(mounts + inertia, forces * dt, rtol=0,
-                               atol=1e-3 * np.abs(forces * dt).max())
+                               atol=2e-5 * np.abs(forces * dt).max())
 
 
 def test_impulse_response_equals_an_ode_solution(load_config) -> None:
