@@ -275,10 +275,9 @@ class MountAnalysisNode(Node):
         return self._answer(response, lambda: tra_document(self.analysis()))
 
     def _on_decouple(self, request: Trigger.Request, response: Trigger.Response) -> Any:
-        """Answer ``~/decouple``; design synthesis comes with mount_analysis.design."""
+        """Answer ``~/decouple`` (hook: the design-synthesis issue wires decouple in here)."""
         def unavailable() -> None:
-            raise ServiceError('design synthesis is not available yet '
-                               '(mount_analysis.design is not part of this build)')
+            raise ServiceError('design synthesis is not available in the node yet')
 
         return self._answer(response, unavailable)
 

@@ -14,7 +14,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.client import MountAnalysisClient, MountAnalysisClientError
 from mount_analysis.documents import analyse, modes_document, tra_document
-from mount_analysis.params import configuration_from_parameters, load_parameters_file
+from mount_analysis.params import configuration_from_parameters, default_config_path
+from mount_analysis.params import load_configuration, load_parameters_file
 import numpy as np
 import pytest
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
@@ -450,3 +451,53 @@ def test_torque_source_feeds_the_node_with_constant_steps(harness, model):
         assert np.all(effort[:, [0, 1, 2, 4, 5]] == 0.0)
     finally:
         source.close()
+
+
+def test_best_effort_torque_qos_accepts_a_sensor_style_publisher():
+    domain = domain_id(offset=71)
+    process = start_node(domain, PARAMS_FILE, ['-p', 'torque_qos:=best_effort'])
+    client = TestClient(domain, name='qos_tester')
+    try:
+        wait_for_service_process(client, f'{NODE}/get_modes', process)
+        publisher = client.node.create_publisher(
+            WrenchStamped, '/torque',
+            QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        responses = []
+        subscription = client.node.create_subscription(
+            JointState, f'{NODE}/response', responses.append, STREAM_QOS)
+        assert client.spin_until(lambda: publisher.get_subscription_count() > 0
+                                 and subscription.get_publisher_count() > 0, 10.0)
+        client.spin_for(0.3)
+        message = WrenchStamped()
+        for k in range(20):
+            message.header.stamp.sec = 10 + k
+            publisher.publish(message)
+            client.spin_for(0.01)
+        assert client.spin_until(lambda: len(responses) >= 20, 5.0), len(responses)
+        value = client.call(GetParameters, f'{NODE}/get_parameters',
+                            GetParameters.Request(names=['torque_qos'])).values[0]
+        assert parameter_value_to_python(value) == 'best_effort'
+        assert process.stop(signal.SIGINT) == 0
+    finally:
+        client.close()
+        process.close()
+
+
+def test_without_a_parameters_file_the_node_runs_the_default_engine():
+    try:
+        default = default_config_path()
+    except FileNotFoundError:
+        pytest.skip('the default engine (config/v6_diesel.yaml) is not there yet')
+    domain = domain_id(offset=83)
+    process = start_node(domain)
+    client = TestClient(domain, name='default_tester')
+    try:
+        wait_for_service_process(client, f'{NODE}/get_modes', process)
+        response = client.call(Trigger, f'{NODE}/get_modes', Trigger.Request())
+        assert response.success
+        expected = modes_document(analyse(load_configuration(default)))
+        assert json.loads(response.message) == json.loads(json.dumps(expected))
+        assert process.stop(signal.SIGTERM) == 0
+    finally:
+        client.close()
+        process.close()
