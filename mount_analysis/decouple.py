@@ -406,8 +406,24 @@ def apply_result(document: dict[str, Any]) -> dict[str, Any]:
     return {name: change['new'] for name, change in document['changed_parameters'].items()}
 
 
-def result_yaml(document: dict[str, Any]) -> str:
-    """Return the new design of a decouple document as a parameters-file text."""
-    header = (f'# Made by mount-analysis decouple from {document.get("source") or "a design"}:'
-              f'\n# {document["message"]}\n')
+def result_yaml(document: dict[str, Any], command: str = 'decouple') -> str:
+    """
+    Return the new design of a decouple (or identify) document as a parameters-file text.
+
+    Parameters
+    ----------
+    document : dict
+        A ``mount_analysis/decouple/1`` or ``mount_analysis/identify/1`` document.
+    command : str
+        The command named in the header comment.
+
+    Returns
+    -------
+    str
+        A ROS 2 parameters file with a header comment naming the command, the source file
+        and the outcome.
+
+    """
+    header = (f'# Made by mount-analysis {command} from '
+              f'{document.get("source") or "a design"}:\n# {document["message"]}\n')
     return parameters_to_yaml(document['parameters'], header=header)

@@ -1,0 +1,270 @@
+"""
+The ``mount-analysis decouple`` and ``mount-analysis identify`` commands.
+
+``mount-analysis decouple CONFIG [--vary SPEC ...] [--tie NAME=[-]OTHER ...] [--json]
+[--out NEW.yaml]`` and ``mount-analysis identify CONFIG --measured-hz F ... [--measured-zeta Z
+...] [--frequencies undamped|natural|damped] [--shapes SHAPES.json] --vary SPEC ... [--tie
+...] [--json] [--out NEW.yaml]``. The variable specifications are those of
+:mod:`mount_analysis.design`; the solvers are :mod:`mount_analysis.decouple` and
+:mod:`mount_analysis.identify`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from mount_analysis.decouple import decouple_document, result_yaml
+from mount_analysis.identify import FREQUENCY_KINDS, identify_document, load_shapes
+from mount_analysis.params import ParameterError
+
+DECOUPLE_HELP = 'find the smallest design change that decouples the TRA'
+IDENTIFY_HELP = 'fit parameters to measured natural frequencies (model updating)'
+VARY_HELP = ('design variable and bounds: NAME=LOW:HIGH (SI units; a signed %% is relative, '
+             'e.g. NAME=-5%%:+5%%), NAME~5%% or NAME~0.01 (+- around the current value), or '
+             'NAME alone (default range); NAME like mounts.m1.position[2], '
+             'mounts.m1.damper_position[1], mounts.m1.orientation_deg[0], '
+             'mounts.m1.stiffness_ratio, mounts.m1.stiffness_scale, body.inertia[0], body.mass')
+TIE_HELP = ('tie NAME to another variable, equal or negated, e.g. '
+            'mounts.m2.position[1]=-mounts.m1.position[1]')
+
+
+def _variable_arguments(parser: argparse.ArgumentParser, required: bool) -> None:
+    parser.add_argument('--vary', nargs='+', action='extend', default=[], metavar='SPEC',
+                        required=required, help=VARY_HELP)
+    parser.add_argument('--tie', nargs='+', action='extend', default=[], metavar='NAME=EXPR',
+                        help=TIE_HELP)
+    parser.add_argument('--out', metavar='NEW.yaml',
+                        help='write the new design as a full parameters file')
+
+
+def _specs(args: argparse.Namespace) -> list[str]:
+    for spec in args.vary:
+        if '=' in spec and ':' not in spec.split('=', 1)[1]:
+            raise ParameterError(f'--vary {spec}', 'is a tie: give it with --tie')
+    for spec in args.tie:
+        if '=' not in spec or ':' in spec.split('=', 1)[1]:
+            raise ParameterError(f'--tie {spec}', 'must be NAME=OTHER or NAME=-OTHER')
+    if args.tie and not args.vary:
+        raise ParameterError('--tie', 'needs --vary (the variables the ties follow)')
+    return list(args.vary) + list(args.tie)
+
+
+def _write_out(document: dict[str, Any], path: str | None, command: str) -> None:
+    if not path:
+        return
+    try:
+        Path(path).write_text(result_yaml(document, command), encoding='utf-8')
+    except OSError as error:
+        raise ParameterError(f'--out {path}', f'cannot write: {error.strerror or error}') \
+            from None
+
+
+def add_decouple_arguments(parser: argparse.ArgumentParser) -> None:
+    """
+    Add the options of ``decouple`` to its sub-parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's sub-parser.
+
+    """
+    from mount_analysis.cli import add_config_argument, add_json_argument
+
+    add_config_argument(parser)
+    _variable_arguments(parser, required=False)
+    add_json_argument(parser)
+
+
+def run_decouple(args: argparse.Namespace) -> int:
+    """
+    Find the smallest change of the design variables that decouples the TRA.
+
+    Without --vary: decouple.variables of CONFIG, or the defaults (the damper y, z of the
+    most damped mounts for non-proportional damping, else every spring z, +-50 mm). Exit
+    status 0 when decoupled, 1 when not (the best design found is still reported; --out is
+    written only when decoupled), 2 for bad input.
+    """
+    from mount_analysis.cli import EXIT_COUPLED, EXIT_OK, load_config, print_json
+    from mount_analysis.cli import print_warnings
+
+    config = load_config(args.config)
+    specs = _specs(args) or list(config.decouple_variables)
+    document = decouple_document(config, specs, source=args.config)
+    if document['success']:
+        _write_out(document, args.out, 'decouple')
+    if args.json:
+        print_json(document)
+    else:
+        print_warnings(config)
+        print(decouple_summary(document))
+        if args.out:
+            print(f'wrote {args.out}' if document['success']
+                  else f'{args.out} not written: not decoupled')
+    return EXIT_OK if document['success'] else EXIT_COUPLED
+
+
+def _variables_table(document: dict[str, Any], extra: bool = False):
+    from mount_analysis.tables import number, Table
+
+    headers = ['variable', 'unit', 'low', 'high', 'old', 'new']
+    rows = []
+    for v in document['variables']:
+        row = [v['name'], v['unit'], number(v['low'], 5), number(v['high'], 5),
+               number(v['old'], 6), number(v['new'], 6)]
+        if extra:
+            notes = (['at bound'] if v['at_bound'] else []) + (
+                ['poorly determined'] if v['poorly_determined'] else [])
+            change = v['change_percent']
+            row += ['-' if change is None else f'{change:+.2f}', ', '.join(notes)]
+        rows.append(row)
+    if extra:
+        headers += ['change %', 'note']
+    return Table.build(headers, rows, [False, False, True, True, True, True]
+                       + ([True, False] if extra else []))
+
+
+def _ties_text(document: dict[str, Any]) -> list[str]:
+    from mount_analysis.tables import number
+
+    return [f'tied: {t["name"]} = {"-" if t["sign"] < 0 else ""}{t["source"]} '
+            f'({number(t["old"], 6)} -> {number(t["new"], 6)})' for t in document['ties']]
+
+
+def decouple_summary(document: dict[str, Any]) -> str:
+    """Return the readable summary of a ``mount_analysis/decouple/1`` document."""
+    from mount_analysis.tables import number, Table
+
+    before, after = document['before'], document['after'] or {}
+    after_tra = after.get('tra', {})
+    rows = [
+        ['stiffness residual', number(before['tra']['stiffness_residual'], 3),
+         number(after_tra.get('stiffness_residual'), 3)],
+    ]
+    if 'damping' in document['conditions']:
+        rows.append(['damping residual', number(before['tra']['damping_residual'], 3),
+                     number(after_tra.get('damping_residual'), 3)])
+    rows += [
+        ['FRF coupling ratio', number(before['frf_coupling_ratio'], 3),
+         number(after.get('frf_coupling_ratio'), 3)],
+        ['natural frequencies (Hz)',
+         ' '.join(number(f, 4) for f in before['natural_frequencies_hz']),
+         ' '.join(number(f, 4) for f in after.get('natural_frequencies_hz', []))],
+        ['decoupled', 'yes' if before['tra']['decoupled'] else 'no',
+         'yes' if after_tra.get('decoupled') else 'no'],
+    ]
+    comparison = Table.build(['', 'before', 'after'], rows, [False, True, True])
+    lines = [
+        f'decouple {document["source"] or ""}: {document["message"]}',
+        '',
+        _variables_table(document).text(),
+        *_ties_text(document),
+        '',
+        comparison.text(),
+        '',
+        f'{document["evaluations"]} designs evaluated in {document["batched_calls"]} batched '
+        f'calls, {document["time_s"]:.3f} s ({document["method"]})',
+    ]
+    return '\n'.join(lines)
+
+
+def add_identify_arguments(parser: argparse.ArgumentParser) -> None:
+    """
+    Add the options of ``identify`` to its sub-parser.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's sub-parser.
+
+    """
+    from mount_analysis.cli import add_config_argument, add_json_argument
+
+    add_config_argument(parser)
+    parser.add_argument('--measured-hz', nargs='+', required=True, metavar='F',
+                        help='measured natural frequencies (Hz), ascending, one per mode; '
+                             '- or nan for a mode not measured (e.g. 4.17 5.66 6.47 8.76 - '
+                             '12.47)')
+    parser.add_argument('--measured-zeta', nargs='+', metavar='Z',
+                        help='measured damping ratios (fractions), one per --measured-hz '
+                             'entry, - for none; implies --frequencies natural')
+    parser.add_argument('--frequencies', choices=FREQUENCY_KINDS,
+                        help='model frequencies fitted: undamped (real eigensolution, the '
+                             'default), natural (|lambda|/2 pi of the complex modes) or damped '
+                             '(Im lambda/2 pi)')
+    parser.add_argument('--shapes', metavar='SHAPES.json',
+                        help='measured mode shapes for the pairing: a JSON list, one entry '
+                             '(null or [x, y, z, theta_x, theta_y, theta_z]) per measured mode')
+    _variable_arguments(parser, required=True)
+    add_json_argument(parser)
+
+
+def run_identify(args: argparse.Namespace) -> int:
+    """
+    Fit design variables to measured natural frequencies (and damping ratios).
+
+    Measured modes are paired with model modes by shape (--shapes) or by order; a blank (-)
+    skips a mode. Exit status 0, or 2 for bad input.
+    """
+    from mount_analysis.cli import EXIT_OK, load_config, print_json, print_warnings
+
+    config = load_config(args.config)
+    shapes = load_shapes(args.shapes, len(args.measured_hz)) if args.shapes else None
+    document = identify_document(config, _specs(args), args.measured_hz, args.measured_zeta,
+                                 args.frequencies, shapes, source=args.config)
+    _write_out(document, args.out, 'identify')
+    if args.json:
+        print_json(document)
+    else:
+        print_warnings(config)
+        print(identify_summary(document))
+        if args.out:
+            print(f'wrote {args.out}')
+    return EXIT_OK
+
+
+def identify_summary(document: dict[str, Any]) -> str:
+    """Return the readable summary of a ``mount_analysis/identify/1`` document."""
+    from mount_analysis.tables import number, Table
+
+    before, after = document['before'], document['after']
+    measured = document['measured']
+    with_zeta = any(z is not None for z in measured['damping_ratio'])
+    headers = ['measured', 'Hz', 'mode', 'before Hz', 'error %', 'after Hz', 'error %']
+    if with_zeta:
+        headers += ['zeta', 'before', 'after']
+    rows = []
+    for k, pair in enumerate(document['pairing']['pairs']):
+        row = [str(k + 1), number(measured['frequency_hz'][k], 4), str(pair['mode'] + 1),
+               number(before['paired_frequency_hz'][k], 4),
+               _signed(before['frequency_error_percent'][k]),
+               number(after['paired_frequency_hz'][k], 4),
+               _signed(after['frequency_error_percent'][k])]
+        if with_zeta:
+            row += [number(measured['damping_ratio'][k], 3),
+                    number(before['paired_damping_ratio'][k], 3),
+                    number(after['paired_damping_ratio'][k], 3)]
+        rows.append(row)
+    modes = Table.build(headers, rows)
+    pairing = document['pairing']
+    lines = [
+        f'identify {document["source"] or ""} ({document["frequencies"]} frequencies): '
+        f'{document["message"]}',
+        '',
+        modes.text(),
+        f'pairing by {pairing["method"]}' + (', refitted once after the pairing changed'
+                                             if pairing['refits'] else ''),
+        '',
+        _variables_table(document, extra=True).text(),
+        *_ties_text(document),
+        '',
+        f'{document["evaluations"]} designs evaluated in {document["batched_calls"]} batched '
+        f'calls, {document["time_s"]:.3f} s',
+    ]
+    return '\n'.join(lines)
+
+
+def _signed(value: float | None) -> str:
+    return '-' if value is None else f'{value:+.2f}'
