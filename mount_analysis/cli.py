@@ -24,6 +24,7 @@ from typing import Any, Callable, NoReturn, Sequence
 import numpy as np
 
 from mount_analysis import __version__
+from mount_analysis import cli_design
 from mount_analysis import cli_robustness
 from mount_analysis import tables
 from mount_analysis.documents import analyse, frf_document, impulse_document
@@ -393,6 +394,10 @@ COMMANDS: tuple[Command, ...] = (
             run_report),
     Command('robustness', cli_robustness.HELP, cli_robustness.add_arguments,
             cli_robustness.run),
+    Command('decouple', cli_design.DECOUPLE_HELP, cli_design.add_decouple_arguments,
+            cli_design.run_decouple),
+    Command('identify', cli_design.IDENTIFY_HELP, cli_design.add_identify_arguments,
+            cli_design.run_identify),
 )
 
 
