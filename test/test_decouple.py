@@ -169,3 +169,53 @@ def test_bad_variables_raise_value_errors(hydraulic) -> None:
         decouple_document(hydraulic, ['mounts.m5.position[2]=-0.1:0'])
     with pytest.raises(ValueError, match='LOW'):
         decouple_document(hydraulic, ['mounts.m1.position[2]=0:-0.1'])
+
+
+def test_cli_decouple_writes_a_loadable_design(tmp_path: Path, capsys) -> None:
+    """``decouple --out`` writes a file that loads as decoupled; --json is the document."""
+    from mount_analysis.cli import main
+
+    out = tmp_path / 'new.yaml'
+    args = ['decouple', str(CONFIG_DIR / 'focalized_hydraulic.yaml'), '--vary', *DAMPERS[:3],
+            '--tie', DAMPERS[3], '--out', str(out)]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert 'decoupled: stiffness residual' in text and f'wrote {out}' in text
+    config = load_configuration(out)
+    matrices = config.system.design().matrices()
+    assert np.all(tra_conditions(matrices, True).residuals < 0.01)
+    assert main(args[:-2] + ['--json']) == 0
+    document = json.loads(capsys.readouterr().out)
+    assert document['schema'] == 'mount_analysis/decouple/1'
+    assert document['success'] is True
+
+
+def test_cli_decouple_infeasible_exits_1(tmp_path: Path, capsys) -> None:
+    """Not decoupled: exit status 1, the best design reported, no --out file."""
+    from mount_analysis.cli import main
+
+    out = tmp_path / 'new.yaml'
+    args = ['decouple', str(CONFIG_DIR / 'focalized_hydraulic.yaml'),
+            '--vary', 'mounts.m1.damper_position[2]=0:0.01', '--out', str(out)]
+    assert main(args) == 1
+    assert 'not decoupled' in capsys.readouterr().out
+    assert not out.exists()
+
+
+@pytest.mark.parametrize('extra, words', [
+    (['--vary', 'mounts.m9.position[2]=0:1'], "no mount named 'm9'"),
+    (['--vary', 'mounts.m1.position[2]=0:-1'], 'LOW'),
+    (['--vary', 'mounts.m1.position[2]~0.1',
+      '--tie', 'mounts.m2.position[2]=mounts.m2.position[2]'], 'itself'),
+    (['--vary', 'mounts.m1.position[2]~0.1', '--tie', 'mounts.m2.position[2]=-foo'],
+     'not a design variable'),
+    (['--vary', 'mounts.m2.position[2]=mounts.m1.position[2]'], 'give it with --tie'),
+    (['--tie', 'mounts.m2.position[2]=mounts.m1.position[2]'], 'needs --vary'),
+])
+def test_cli_decouple_bad_input_is_one_line(capsys, extra: list, words: str) -> None:
+    """Bad variables: exit status 2 and one line on stderr."""
+    from mount_analysis.cli import main
+
+    assert main(['decouple', str(CONFIG_DIR / 'focalized.yaml'), *extra]) == 2
+    error = capsys.readouterr().err
+    assert error.count('\n') == 1 and words in error

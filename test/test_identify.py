@@ -181,3 +181,42 @@ def test_v6_table_2_measurements() -> None:
     assert document['after']['rms_frequency_error_percent'] < \
         document['before']['rms_frequency_error_percent']
     assert document['time_s'] < 2.0
+
+
+def test_cli_identify(flat: dict, tmp_path: Path, capsys) -> None:
+    """``identify`` prints the fit, writes --out, and --json is the document."""
+    from mount_analysis.cli import main
+
+    frequencies, _, _, _ = measured(perturbed(flat))
+    given = [f'{f:.12g}' for f in frequencies]
+    given[3] = '-'
+    out = tmp_path / 'fitted.yaml'
+    args = ['identify', str(CONFIG_DIR / 'focalized_hydraulic.yaml'), '--measured-hz', *given,
+            '--vary', *INERTIA, 'mounts.m1.orientation_deg[0]=25:35']
+    assert main(args + ['--out', str(out)]) == 0
+    text = capsys.readouterr().out
+    assert 'rms frequency error' in text and 'pairing by order' in text
+    fitted_params = load_parameters_file(out)
+    assert fitted_params['mounts.m1.orientation_deg'][0] == pytest.approx(33.0, rel=1e-4)
+    assert out.read_text().startswith('# Made by mount-analysis identify from')
+    assert main(args + ['--json']) == 0
+    document = json.loads(capsys.readouterr().out)
+    assert document['schema'] == 'mount_analysis/identify/1'
+    assert document['measured']['frequency_hz'][3] is None
+
+
+@pytest.mark.parametrize('extra, words', [
+    (['--measured-hz', '25', 'x', '--vary', 'body.mass~5%'], 'not a number'),
+    (['--measured-hz', '25', '--vary', 'body.mass=60:50'], 'LOW'),
+    (['--measured-hz', '25', '--measured-zeta', '0.1', '0.2', '--vary', 'body.mass~5%'],
+     'needs 1 values'),
+    (['--measured-hz', '25', '--vary', 'body.mass~5%', '--shapes', '/nonexistent.json'],
+     'cannot read measured shapes'),
+])
+def test_cli_identify_bad_input_is_one_line(capsys, extra: list, words: str) -> None:
+    """Bad measurements or variables: exit status 2 and one line on stderr."""
+    from mount_analysis.cli import main
+
+    assert main(['identify', str(CONFIG_DIR / 'focalized.yaml'), *extra]) == 2
+    error = capsys.readouterr().err
+    assert error.count('\n') == 1 and words in error
