@@ -294,6 +294,20 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                  damper_orientation_deg=values['damper_orientation_deg'])
 
 
+def _unknown_parameter_warnings(params: Mapping[str, Any], names: list[str]) -> list[str]:
+    known = set(_GLOBAL)
+    for name in names:
+        known.update(spec.name for spec in mount_specs(name))
+    warnings = []
+    for name in sorted(set(params) - known):
+        parts = name.split('.')
+        if len(parts) == 3 and parts[0] == 'mounts' and parts[1] not in names:
+            warnings.append(f'{name}: mount {parts[1]!r} is not in mount_names; ignored')
+        else:
+            warnings.append(f'{name}: unknown parameter; ignored')
+    return warnings
+
+
 def _check_stiffness(system: MountingSystem, allow_rigid: bool) -> None:
     matrices = system.matrices()
     modes = undamped_modes(matrices.M[None], matrices.K[None])
@@ -355,7 +369,9 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
     if torque_qos not in TORQUE_QOS_CHOICES:
         raise ParameterError('torque_qos', f'must be one of {", ".join(TORQUE_QOS_CHOICES)}, '
                              f'got {torque_qos!r}')
-    mounts = tuple(_mount(params, name, warnings) for name in _mount_names(params))
+    names = _mount_names(params)
+    mounts = tuple(_mount(params, name, warnings) for name in names)
+    warnings.extend(_unknown_parameter_warnings(params, names))
     system = MountingSystem(Body(mass, inertia), mounts, axis, model,
                             (rayleigh[0], rayleigh[1]))
     _check_stiffness(system, allow_rigid)
