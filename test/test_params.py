@@ -316,3 +316,15 @@ def test_unusual_values_warn_but_pass() -> None:
     assert any(w.startswith('body.mass') for w in config.warnings)
     assert any(w.startswith('mounts.left.stiffness') for w in config.warnings)
     assert configuration_from_parameters(base()).warnings == ()
+
+
+def test_unknown_parameters_are_reported_not_silently_dropped() -> None:
+    """A misspelled name and a mount missing from mount_names each give a warning."""
+    params = base()
+    params['tra.tolerence'] = 0.1
+    params['mounts.spare.position'] = [0.0, 0.0, 0.0]
+    config = configuration_from_parameters(params)
+    assert any(w.startswith('tra.tolerence: unknown parameter') for w in config.warnings)
+    assert any(w.startswith('mounts.spare.position') and 'mount_names' in w
+               for w in config.warnings)
+    assert config.settings.tolerance == configuration_from_parameters(base()).settings.tolerance
