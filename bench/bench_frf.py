@@ -1,0 +1,77 @@
+"""
+Frequency response at 10,000 frequencies: one batched solve vs a loop of solves.
+
+Q(w) = (K - w^2 M + j w C)^-1 T for the focalized hydraulic engine (non-proportional damping)
+on 10,000 log-spaced frequencies from 1 to 200 Hz.
+
+- candidate: ``response.frequency_response`` (all frequencies in one batched solve);
+- baseline 1: a Python loop of ``numpy.linalg.solve``, one frequency at a time;
+- baseline 2: a Python loop of ``scipy.linalg.solve``, one frequency at a time;
+- also shown: ``response.modal_frequency_response`` (one 12x12 eigen-decomposition, then a
+  modal sum at every frequency), a batched alternative route, with its error.
+
+Target: batched at least 20x faster than the loop of solves.
+
+Usage: ``python bench/bench_frf.py [--frequencies N] [--repeat R]``
+"""
+
+import argparse
+from pathlib import Path
+
+from benchtools import compare, format_time, machine
+from mount_analysis.params import load_configuration
+from mount_analysis.response import frequency_response, modal_frequency_response
+import numpy as np
+import scipy.linalg
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+TARGET = 20.0
+
+
+def main() -> None:
+    """Print the per-frequency costs and the ratios."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--config', default=str(REPO_ROOT / 'config' / 'focalized_hydraulic.yaml'))
+    parser.add_argument('--frequencies', type=int, default=10000)
+    parser.add_argument('--repeat', type=int, default=5)
+    args = parser.parse_args()
+    matrices = load_configuration(args.config).system.design().matrices()
+    m, k, c, t = matrices.M[0], matrices.K[0], matrices.C[0], matrices.T[0]
+    omega = 2.0 * np.pi * np.geomspace(1.0, 200.0, args.frequencies)
+    count = omega.size
+
+    def batched() -> np.ndarray:
+        return frequency_response(matrices.M, matrices.K, matrices.C, matrices.T, omega)[0]
+
+    def numpy_loop() -> np.ndarray:
+        return np.array([np.linalg.solve(k - w * w * m + 1j * w * c, t) for w in omega])
+
+    def scipy_loop() -> np.ndarray:
+        return np.array([scipy.linalg.solve(k - w * w * m + 1j * w * c, t) for w in omega])
+
+    def modal() -> np.ndarray:
+        return modal_frequency_response(matrices, omega)[0]
+
+    reference = numpy_loop()
+    error = float(np.max(np.abs(batched() - reference)) / np.max(np.abs(reference)))
+    versus_numpy = compare(numpy_loop, count, batched, count, args.repeat)
+    versus_scipy = compare(scipy_loop, count, batched, count, args.repeat)
+    modal_route = compare(numpy_loop, count, modal, count, args.repeat)
+    modal_error = float(np.max(np.abs(modal() - reference)) / np.max(np.abs(reference)))
+    print(f'# bench_frf ({machine()})')
+    print(f'FRF of one design at {count} frequencies; median of {args.repeat} alternating '
+          'rounds')
+    for name, result in (('loop of numpy.linalg.solve', versus_numpy),
+                         ('loop of scipy.linalg.solve', versus_scipy)):
+        met = 'met' if result.ratio >= TARGET else 'NOT met'
+        print(f'batched {format_time(result.candidate_s)}/frequency vs {name} '
+              f'{format_time(result.baseline_s)}/frequency: {result.ratio:.1f}x '
+              f'(target {TARGET:.0f}x: {met})')
+    print(f'agreement with the loop: {error:.1e} (max |difference| / max |Q|)')
+    print(f'modal route {format_time(modal_route.candidate_s)}/frequency vs loop of '
+          f'numpy.linalg.solve {format_time(modal_route.baseline_s)}/frequency: '
+          f'{modal_route.ratio:.1f}x; its error {modal_error:.1e}')
+
+
+if __name__ == '__main__':
+    main()
