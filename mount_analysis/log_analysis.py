@@ -387,7 +387,8 @@ def check(log: Log, tolerance: float = 1e-9) -> dict[str, Any]:
         ``compared`` (responses), ``max_abs_deviation`` (``position`` m/rad, ``velocity``,
         ``effort``, ``mount_wrench``), ``max_relative_deviation`` (per column the largest
         deviation over the largest recorded magnitude, the largest over all columns),
-        ``tolerance``, ``ok`` and ``problems``.
+        ``tolerance``, ``ok``, ``problems`` and ``notes`` (count differences that a cut
+        file explains).
 
     Raises
     ------
@@ -427,9 +428,8 @@ def check(log: Log, tolerance: float = 1e-9) -> dict[str, Any]:
                 results.append(result)
                 mount_names.append(simulation.mount_names)
     compared = min(len(results), len(response))
-    if len(results) != len(response):
-        problems.append(f'{len(results)} torque messages were accepted in the re-simulation '
-                        f'but {len(response)} responses are recorded')
+    notes: list[str] = []
+    _count_problem(len(results), len(response), log.truncated, 'responses', problems, notes)
     deviation = {'position': 0.0, 'velocity': 0.0, 'effort': 0.0, 'mount_wrench': 0.0}
     relative = 0.0
     if compared:
@@ -445,7 +445,7 @@ def check(log: Log, tolerance: float = 1e-9) -> dict[str, Any]:
             problems.append('the re-simulated stamps differ from the recorded response stamps')
             relative = max(relative, 1.0)
     deviation['mount_wrench'], mount_relative = _compare_mounts(log, roles, results,
-                                                                mount_names, problems)
+                                                                mount_names, problems, notes)
     relative = max(relative, mount_relative)
     return {
         'messages': len(torque),
@@ -457,12 +457,26 @@ def check(log: Log, tolerance: float = 1e-9) -> dict[str, Any]:
         'tolerance': tolerance,
         'ok': bool(compared) and relative <= tolerance and not problems,
         'problems': problems,
+        'notes': notes,
     }
 
 
+def _count_problem(simulated: int, recorded: int, truncated: bool, what: str,
+                   problems: list[str], notes: list[str]) -> None:
+    """Report a count mismatch; one message short at the end of a truncated log is normal."""
+    if simulated == recorded:
+        return
+    text = f'{simulated} torque messages were accepted in the re-simulation, {recorded} {what} ' \
+        'are recorded'
+    if truncated and 0 < simulated - recorded <= 1:
+        notes.append(text + ' (the file was cut between them)')
+    else:
+        problems.append(text)
+
+
 def _compare_mounts(log: Log, roles: TopicRoles, results: Sequence[StepResult],
-                    mount_names: Sequence[tuple[str, ...]],
-                    problems: list[str]) -> tuple[float, float]:
+                    mount_names: Sequence[tuple[str, ...]], problems: list[str],
+                    notes: list[str]) -> tuple[float, float]:
     """Compare the simulated mount wrenches with each recorded mount topic, in order."""
     expected: dict[str, list[np.ndarray]] = {}
     for result, names in zip(results, mount_names):
@@ -476,8 +490,8 @@ def _compare_mounts(log: Log, roles: TopicRoles, results: Sequence[StepResult],
             continue
         recorded = [_wrench(m) for _, _, m in log.decoded(topic)]
         count = min(len(rows), len(recorded))
-        if len(rows) != len(recorded):
-            problems.append(f'mount {name}: {len(rows)} simulated, {len(recorded)} recorded')
+        _count_problem(len(rows), len(recorded), log.truncated, f'forces of mount {name}',
+                       problems, notes)
         if count:
             difference = np.array(rows[:count]) - np.array(recorded[:count])
             largest_abs = max(largest_abs, float(np.abs(difference).max()))
