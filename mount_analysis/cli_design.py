@@ -189,11 +189,12 @@ def add_identify_arguments(parser: argparse.ArgumentParser) -> None:
                              '12.47)')
     parser.add_argument('--measured-zeta', nargs='+', metavar='Z',
                         help='measured damping ratios (fractions), one per --measured-hz '
-                             'entry, - for none; implies --frequencies natural')
+                             'entry, - for none; implies --frequencies damped')
     parser.add_argument('--frequencies', choices=FREQUENCY_KINDS,
                         help='model frequencies fitted: undamped (real eigensolution, the '
-                             'default), natural (|lambda|/2 pi of the complex modes) or damped '
-                             '(Im lambda/2 pi)')
+                             'default), damped (Im lambda/2 pi of the complex modes, as the '
+                             'paper\'s Table 2; the default with --measured-zeta) or natural '
+                             '(|lambda|/2 pi)')
     parser.add_argument('--shapes', metavar='SHAPES.json',
                         help='measured mode shapes for the pairing: a JSON list, one entry '
                              '(null or [x, y, z, theta_x, theta_y, theta_z]) per measured mode')

@@ -16,9 +16,10 @@ differences, where measured), each measured mode paired with one model mode:
 The pairing is made on the starting model, kept during the fit, checked on the fitted model
 and, if it changed, the fit is run once more with the new pairing.
 
-The model frequencies are the undamped ones (real eigensolution) by default; ``natural``
-(|lambda| / 2 pi of the complex modes) or ``damped`` (Im lambda / 2 pi) use the damped model
-and are the default ``natural`` when damping ratios are measured.
+The model frequencies are the undamped ones (real eigensolution) by default; ``damped``
+(Im lambda / 2 pi of the complex modes, the paper's "damped (complex eigensolution)" column of
+Table 2, and the default when damping ratios are measured) or ``natural`` (|lambda| / 2 pi) use
+the damped model.
 """
 
 from __future__ import annotations
@@ -300,11 +301,12 @@ class _Fit:
             return np.where(np.isfinite(values), values, 1.0)
         return function
 
-    def fit(self, start: np.ndarray, pairing: np.ndarray) -> np.ndarray:
+    def fit(self, start: np.ndarray, pairing: np.ndarray, batched: bool) -> np.ndarray:
         lower = (self.problem.lower - self.problem.old) / self.problem.scale
         upper = (self.problem.upper - self.problem.old) / self.problem.scale
-        regularised = local_fit(self.residuals(pairing, CHANGE_WEIGHT), start, lower, upper).x
-        return local_fit(self.residuals(pairing, 0.0), regularised, lower, upper,
+        regularised = local_fit(self.residuals(pairing, CHANGE_WEIGHT), start, lower, upper,
+                                batched).x
+        return local_fit(self.residuals(pairing, 0.0), regularised, lower, upper, batched,
                          tolerance=POLISH_TOLERANCE).x
 
     def sensitivity(self, u: np.ndarray, pairing: np.ndarray) -> np.ndarray:
@@ -341,7 +343,7 @@ def _errors(measurements: Measurements, modes: ModalData, pairing: np.ndarray) -
 def identify_document(config: Configuration, variable_specs: Sequence[str],
                       measured_hz: Sequence[Any], measured_zeta: Sequence[Any] | None = None,
                       frequencies: str | None = None, measured_shapes: np.ndarray | None = None,
-                      source: str | None = None) -> dict[str, Any]:
+                      source: str | None = None, batched: bool = True) -> dict[str, Any]:
     """
     Fit the variables to the measurements; return the ``mount_analysis/identify/1`` document.
 
@@ -356,12 +358,14 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
     measured_zeta : sequence, optional
         Measured damping ratios (fractions), same length, blanks allowed.
     frequencies : {'undamped', 'natural', 'damped'}, optional
-        Which model frequencies to fit (module docstring); default 'natural' when damping
+        Which model frequencies to fit (module docstring); default 'damped' when damping
         ratios are given, else 'undamped'.
     measured_shapes : numpy.ndarray, shape (m, 6), optional
         Measured shapes (NaN rows where none) for the pairing by shape.
     source : str, optional
         Where the configuration came from (recorded in the document).
+    batched : bool
+        False uses scipy's one-point-at-a-time finite differences (benchmark baseline).
 
     Returns
     -------
@@ -383,7 +387,7 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
     started = time.perf_counter()
     measurements = Measurements.build(measured_hz, measured_zeta, measured_shapes)
     if frequencies is None:
-        frequencies = 'natural' if measurements.has_damping else 'undamped'
+        frequencies = 'damped' if measurements.has_damping else 'undamped'
     if frequencies not in FREQUENCY_KINDS:
         raise DesignError('--frequencies', f'must be one of {", ".join(FREQUENCY_KINDS)}')
     if frequencies == 'undamped' and measurements.has_damping:
@@ -396,13 +400,13 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
     start = np.zeros(problem.size)
     initial = fit.counter(start)
     pairing, alignment = pair_modes(measurements, initial)
-    best = fit.fit(start, pairing)
+    best = fit.fit(start, pairing, batched)
     final = fit.counter(best)
     new_pairing, new_alignment = pair_modes(measurements, final)
     refits = 0
     if not np.array_equal(new_pairing, pairing):
         pairing, refits = new_pairing, 1
-        best = fit.fit(best, pairing)
+        best = fit.fit(best, pairing, batched)
         final = fit.counter(best)
         new_pairing, new_alignment = pair_modes(measurements, final)
     values = problem.all_values(fit.physical(best)[None])[0]

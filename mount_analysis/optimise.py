@@ -162,4 +162,4 @@ def constrained_fit(change: BatchedResiduals, constraints: BatchedResiduals,
                  'jac': lambda u: batched_jacobian(constraints, u)}
     return minimize(cost, np.clip(start, lower, upper), jac=gradient, method='SLSQP',
                     bounds=list(zip(lower, upper)), constraints=[condition],
-                    options={'maxiter': 100, 'ftol': 1e-12})
+                    options={'maxiter': 100, 'ftol': 1e-10})

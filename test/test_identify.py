@@ -36,7 +36,7 @@ def perturbed(flat: dict) -> dict:
 
 
 def measured(params: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Return undamped frequencies and shapes, damped natural frequencies and damping ratios."""
+    """Return undamped frequencies and shapes, the complex poles (sorted by |s|) and ratios."""
     matrices = configuration_from_parameters(params).system.matrices()
     eigenvalues, shapes = scipy.linalg.eigh(matrices.K, matrices.M)
     undamped = np.sqrt(eigenvalues) / (2 * math.pi)
@@ -45,7 +45,7 @@ def measured(params: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
                                  np.block([[eye, zero], [zero, matrices.M]]))
     poles = poles[poles.imag > 0]
     poles = poles[np.argsort(np.abs(poles))]
-    return undamped, shapes.T, np.abs(poles) / (2 * math.pi), -poles.real / np.abs(poles)
+    return undamped, shapes.T, poles, -poles.real / np.abs(poles)
 
 
 def fitted(document: dict) -> dict:
@@ -74,17 +74,17 @@ def test_recovers_inertia_and_angle_from_undamped_frequencies(flat: dict) -> Non
 
 
 def test_recovers_scales_from_damped_frequencies_and_damping(flat: dict) -> None:
-    """Stiffness and damping scales of one mount from natural frequencies and damping ratios."""
+    """Stiffness and damping scales of one mount from damped frequencies and damping ratios."""
     truth = dict(flat)
     truth['mounts.m3.stiffness'] = [1.08 * v for v in flat['mounts.m3.stiffness']]
     truth['mounts.m1.damping'] = [0.9 * v for v in flat['mounts.m1.damping']]
-    _, _, natural, zeta = measured(truth)
+    _, _, poles, zeta = measured(truth)
     nominal = configuration_from_parameters(flat)
     document = identify_document(
         nominal, ['mounts.m3.stiffness_scale=0.8:1.2', 'mounts.m1.damping_scale=0.5:1.5'],
-        list(natural), list(zeta))
+        list(poles.imag / (2 * math.pi)), list(zeta))
     values = fitted(document)
-    assert document['frequencies'] == 'natural'
+    assert document['frequencies'] == 'damped'
     assert values['mounts.m3.stiffness_scale'] == pytest.approx(1.08, rel=1e-4)
     assert values['mounts.m1.damping_scale'] == pytest.approx(0.9, rel=1e-4)
     new = document['parameters']
@@ -169,18 +169,19 @@ V6 = CONFIG_DIR / 'v6_diesel.yaml'
 
 @pytest.mark.skipif(not V6.is_file(), reason='config/v6_diesel.yaml not there yet')
 def test_v6_table_2_measurements() -> None:
-    """The paper's Table 2: inertia within 5 %, angles within 12 %; the fit improves."""
-    params = load_parameters_file(V6)
-    config = configuration_from_parameters(params)
-    specs = [f'body.inertia[{i}]~5%' for i in range(3)]
-    for name in config.system.mount_names:
-        for i, angle in enumerate(params[f'mounts.{name}.orientation_deg']):
-            if angle != 0.0:
-                specs.append(f'mounts.{name}.orientation_deg[{i}]~12%')
-    document = identify_document(config, specs, ['4.17', '5.66', '6.47', '8.76', '-', '12.47'])
-    assert document['after']['rms_frequency_error_percent'] < \
-        document['before']['rms_frequency_error_percent']
-    assert document['time_s'] < 2.0
+    """The paper's Table 2: inertia within 5 %, angles phi within 12 %; the fit improves."""
+    config = configuration_from_parameters(load_parameters_file(V6))
+    specs = [f'body.inertia[{i}]~5%' for i in range(3)] + [
+        f'mounts.{name}.orientation_deg[1]~12%' for name in config.system.mount_names]
+    for kind in ('undamped', 'damped'):
+        document = identify_document(config, specs,
+                                     ['4.17', '5.66', '6.47', '8.76', '-', '12.47'], None, kind)
+        before, after = document['before'], document['after']
+        assert after['rms_frequency_error_percent'] < before['rms_frequency_error_percent']
+        assert all(v['low'] <= v['new'] <= v['high'] for v in document['variables'])
+        assert document['time_s'] < 2.0
+    # Table 2's damped column is Im(lambda) / 2 pi: 4.43 ... 12.49 Hz with nominal values.
+    assert before['frequency_hz'][5] == pytest.approx(12.49, rel=0.01)
 
 
 def test_cli_identify(flat: dict, tmp_path: Path, capsys) -> None:
