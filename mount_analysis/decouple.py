@@ -261,8 +261,9 @@ def solve(config: Configuration, specs: Sequence[str], batched: bool = True) -> 
         best, method = start, 'none (already decoupled)' if problem.size else 'none'
     else:
         best, method = _search(objective, start, lower, upper, batched)
-    after = objective.conditions(best).residuals[0]
-    return DecoupleOutcome(problem, objective.physical(best), before, after,
+    values = problem.final_values(best)
+    after = tra_conditions(problem.designs(values[None]).matrices(), with_damping).residuals[0]
+    return DecoupleOutcome(problem, values, before, after,
                            bool(np.max(after) < tolerance), method,
                            objective.counter.points, objective.counter.calls,
                            time.perf_counter() - started)

@@ -57,6 +57,7 @@ DEFAULT_RANGES = {
     'mass': ('relative', 0.2), 'inertia': ('relative', 0.2), 'stiffness': ('relative', 0.2),
     'damping': ('relative', 0.2), 'rayleigh': ('relative', 0.2),
 }
+BOUND_SNAP = 1e-9
 POSITIVE_KINDS = ('mass', 'stiffness_ratio', 'damping_ratio', 'stiffness_scale',
                   'damping_scale')
 
@@ -392,6 +393,18 @@ class DesignProblem:
     def scale(self) -> np.ndarray:
         """Return the half-widths of the free variables' bounds."""
         return np.array([f.scale for f in self.free])
+
+    def final_values(self, u: np.ndarray) -> np.ndarray:
+        """
+        Return the free values of a solver's scaled changes u = (x - old) / scale, (n,).
+
+        Values within 1e-9 of the range from a bound (solvers stop just inside bounds) are
+        that bound exactly.
+        """
+        values = np.clip(self.old + u * self.scale, self.lower, self.upper)
+        near = BOUND_SNAP * (self.upper - self.lower)
+        values = np.where(values - self.lower <= near, self.lower, values)
+        return np.where(self.upper - values <= near, self.upper, values)
 
     def all_values(self, x: np.ndarray) -> np.ndarray:
         """Return the values of every variable (free, then tied) for free values x (S, n)."""

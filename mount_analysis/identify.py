@@ -401,17 +401,17 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
     initial = fit.counter(start)
     pairing, alignment = pair_modes(measurements, initial)
     best = fit.fit(start, pairing, batched)
-    final = fit.counter(best)
-    new_pairing, new_alignment = pair_modes(measurements, final)
+    new_pairing, _ = pair_modes(measurements, fit.counter(best))
     refits = 0
     if not np.array_equal(new_pairing, pairing):
         pairing, refits = new_pairing, 1
         best = fit.fit(best, pairing, batched)
-        final = fit.counter(best)
-        new_pairing, new_alignment = pair_modes(measurements, final)
-    values = problem.all_values(fit.physical(best)[None])[0]
+    fitted = problem.final_values(best)
+    final = modal_data(problem.designs(fitted[None]), frequencies)
+    new_pairing, new_alignment = pair_modes(measurements, final)
+    values = problem.all_values(fitted[None])[0]
     old_parameters = parameters_from_configuration(config)
-    changes = problem.parameter_changes(fit.physical(best))
+    changes = problem.parameter_changes(fitted)
     before, after = _errors(measurements, initial, pairing), _errors(measurements, final, pairing)
     method = 'shape' if np.any(np.isfinite(alignment)) else 'order'
     stable = bool(np.array_equal(new_pairing, pairing))
@@ -458,7 +458,7 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
         'changed_parameters': {
             name: {'old': old_parameters[name], 'new': value}
             for name, value in changes.items() if value != old_parameters[name]},
-        'parameters': problem.parameters(fit.physical(best)),
+        'parameters': problem.parameters(fitted),
         'evaluations': fit.counter.points,
         'batched_calls': fit.counter.calls,
         'time_s': time.perf_counter() - started,

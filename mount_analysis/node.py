@@ -138,12 +138,22 @@ class MountAnalysisNode(Node):
             self._parameter_set.validate(parameters)
         except ParameterError as error:
             return SetParametersResult(successful=False, reason=str(error))
+        except Exception as error:  # noqa: B902 - a request must never stop the node
+            return SetParametersResult(successful=False,
+                                       reason=f'{type(error).__name__}: {error}')
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
         """Rebuild the model after an accepted change; the simulation state is kept."""
         if self._parameter_set.declaring:
             return
+        try:
+            self._rebuild(parameters)
+        except Exception as error:  # noqa: B902 - a request must never stop the node
+            self.get_logger().error(f'applying the parameter change failed: {error}')
+
+    def _rebuild(self, parameters: list[Parameter]) -> None:
+        """Switch to the model of the current parameters (after a change)."""
         if not any(spec_of(parameter.name) for parameter in parameters):
             return
         values = self._parameter_set.values()
