@@ -107,7 +107,8 @@ def default_variable_specs(config: Configuration) -> list[str]:
     For the 'mount' damping model with a damping residual above the tolerance: the damper
     positions y and z of the most damped mounts (c_a at least half the largest) within
     +-0.15 m; when the stiffness residual is above the tolerance (or for the other damping
-    models): the z positions of all the springs within +-50 mm.
+    models): the z positions of all the springs within +-50 mm (and then no dampers when all
+    the mounts are equally damped: dampers that follow their springs move with them).
     """
     system = config.system
     with_damping = system.damping_model == 'mount'
@@ -117,12 +118,12 @@ def default_variable_specs(config: Configuration) -> list[str]:
     if not with_damping:
         return springs
     specs = springs if residual[0] >= tolerance else []
-    if residual[1] >= tolerance:
-        damping = np.array([mount.damping[0] for mount in system.mounts])
-        for mount, value in zip(system.mounts, damping):
-            if value >= HIGH_DAMPING_FRACTION * damping.max():
-                specs += [f'mounts.{mount.name}.damper_position[{i}]~{DEFAULT_DAMPER_RANGE_M}'
-                          for i in (1, 2)]
+    damping = np.array([mount.damping[0] for mount in system.mounts])
+    high = [mount.name for mount, value in zip(system.mounts, damping)
+            if value >= HIGH_DAMPING_FRACTION * damping.max()]
+    if residual[1] >= tolerance and not (specs and len(high) == len(system.mounts)):
+        specs += [f'mounts.{name}.damper_position[{i}]~{DEFAULT_DAMPER_RANGE_M}'
+                  for name in high for i in (1, 2)]
     return specs or springs
 
 

@@ -219,3 +219,13 @@ def test_cli_decouple_bad_input_is_one_line(capsys, extra: list, words: str) -> 
     assert main(['decouple', str(CONFIG_DIR / 'focalized.yaml'), *extra]) == 2
     error = capsys.readouterr().err
     assert error.count('\n') == 1 and words in error
+
+
+def test_default_variables_for_equally_damped_mounts(lowered) -> None:
+    """Equal dampers that follow their springs: the defaults move only the springs' z."""
+    document = decouple_document(lowered, [])
+    names = [v['name'] for v in document['variables']]
+    assert names == [f'mounts.{m}.position[2]' for m in MOUNTS]
+    assert document['success'] is True
+    expected = -0.198 * line_slope(840000.0, 336000.0)
+    assert [v['new'] for v in document['variables']] == pytest.approx([expected] * 4, abs=1e-6)
