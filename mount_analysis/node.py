@@ -40,7 +40,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from mount_analysis.documents import analyse, Analysis, modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
-from mount_analysis.node_parameters import NodeParameters, plain, spec_of
+from mount_analysis.node_parameters import NodeParameters, spec_of
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
 from mount_analysis.params import ParameterError
 from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
@@ -156,13 +156,7 @@ class MountAnalysisNode(Node):
         """Switch to the model of the current parameters (after a change)."""
         if not any(spec_of(parameter.name) for parameter in parameters):
             return
-        values = self._parameter_set.values()
-        for parameter in parameters:
-            values[parameter.name] = plain(parameter.value)
-        try:
-            config = configuration_from_parameters(values)
-        except ParameterError:
-            return
+        config = configuration_from_parameters(self._parameter_set.would_be(parameters))
         if config.system.mount_names != self._config.system.mount_names:
             self._parameter_set.sync_mounts(config.system.mount_names)
         self._config = config

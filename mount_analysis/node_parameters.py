@@ -216,6 +216,22 @@ class NodeParameters:
         """Return the current values of the node's own parameters as a flat mapping."""
         return {name: plain(self._node.get_parameter(name).value) for name in self.names}
 
+    def would_be(self, changes: Iterable[Parameter]) -> dict[str, Any]:
+        """
+        Return the whole parameter set after ``changes``, restricted to the listed mounts.
+
+        Parameters of this node's kind that are not declared yet (a new mount's) are taken
+        from ``changes``; names that are no parameters of this node are left out.
+        """
+        values = self.values()
+        for parameter in changes:
+            spec = spec_of(parameter.name)
+            if spec is not None:
+                values[parameter.name] = coerce(spec, parameter.value)
+        listed = values.get('mount_names') or []
+        return {name: value for name, value in values.items()
+                if mount_of(name) is None or mount_of(name)[0] in listed}
+
     def validate(self, changes: Iterable[Parameter]) -> Configuration | None:
         """
         Return the model a change would make, None when it touches none of our parameters.
@@ -228,23 +244,21 @@ class NodeParameters:
             Naming the parameter and the broken rule.
 
         """
-        values = self.values()
-        own_changes = []
+        changes = list(changes)
+        own = []
         for parameter in changes:
-            spec = spec_of(parameter.name)
-            if spec is None:
-                if self._node.has_parameter(parameter.name):
-                    continue
+            if spec_of(parameter.name) is not None:
+                own.append(parameter.name)
+            elif not self._node.has_parameter(parameter.name):
                 raise ParameterError(parameter.name, 'is not a parameter of this node')
-            own_changes.append((spec, parameter))
-            values[parameter.name] = coerce(spec, parameter.value)
-        if not own_changes:
+        if not own:
             return None
+        values = self.would_be(changes)
         listed = values.get('mount_names') or []
-        for spec, parameter in own_changes:
-            found = mount_of(spec.name)
+        for name in own:
+            found = mount_of(name)
             if found is not None and found[0] not in listed:
-                raise ParameterError(spec.name, f'mount {found[0]!r} is not in mount_names (to '
+                raise ParameterError(name, f'mount {found[0]!r} is not in mount_names (to '
                                      'add a mount, set mount_names and its parameters in one '
                                      'set_parameters_atomically call)')
         return configuration_from_parameters(values)
