@@ -41,8 +41,10 @@ from std_srvs.srv import SetBool, Trigger
 from mount_analysis.documents import analyse, Analysis, modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.node_parameters import NodeParameters, spec_of
+from mount_analysis.node_recording import NodeRecorder
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
 from mount_analysis.params import ParameterError
+from mount_analysis.recording import RecordingError
 from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
 
 STREAM_DEPTH = 1000
@@ -99,8 +101,11 @@ class MountAnalysisNode(Node):
         self._refresh_mount_publishers()
         self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos())
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(WrenchStamped, 'torque', self._on_torque,
-                                 stream_qos(self._config.torque_qos))
+        self._torque_subscription = self.create_subscription(
+            WrenchStamped, 'torque', self._on_torque, stream_qos(self._config.torque_qos))
+        self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
+                                       self.analysis, self._recorded_topics())
+        self.create_timer(1.0, self._recording.flush_if_due)
         self.create_service(Trigger, '~/get_modes', self._on_get_modes)
         self.create_service(Trigger, '~/get_tra_status', self._on_get_tra_status)
         self.create_service(Trigger, '~/decouple', self._on_decouple)
@@ -116,6 +121,24 @@ class MountAnalysisNode(Node):
             f'simulating {len(self._config.system.mounts)} mounts '
             f'({", ".join(self._config.system.mount_names)}), frame {self._config.frame_id!r}, '
             f'torque QoS {self._config.torque_qos}')
+        if self._config.record_path:
+            try:
+                self._recording.start(self._config.record_path)
+            except RecordingError:
+                pass  # logged by the recorder and reported in /diagnostics
+
+    def _recorded_topics(self) -> dict[str, str]:
+        """Return the resolved topic names by role, for the recording's metadata."""
+        return {'torque_topic': self._torque_subscription.topic_name,
+                'response_topic': self._response_publisher.topic_name,
+                'mount_force_prefix': self.resolve_topic_name('~/mounts') + '/',
+                'modes_topic': self._modes_publisher.topic_name,
+                'diagnostics_topic': self._diagnostics_publisher.topic_name}
+
+    def destroy_node(self) -> None:
+        """Close the recording (SIGINT, SIGTERM, shutdown), then destroy the node."""
+        self._recording.close()
+        super().destroy_node()
 
     # -- model ----------------------------------------------------------------------------
 
@@ -162,6 +185,7 @@ class MountAnalysisNode(Node):
         self._config = config
         self._analysis = None
         self._simulation.rebuild(config.system.design(), config.frame_id)
+        self._recording.model_changed()
         self._response.header.frame_id = config.frame_id
         self._refresh_mount_publishers()
         for warning in config.warnings:
@@ -187,6 +211,7 @@ class MountAnalysisNode(Node):
 
     def _on_torque(self, message: WrenchStamped) -> None:
         """Simulate one torque message and publish the state at its stamp."""
+        self._recording.record(self._torque_subscription, message)
         force, torque = message.wrench.force, message.wrench.torque
         stamp = message.header.stamp
         result = self._simulation.accept(
@@ -206,12 +231,14 @@ class MountAnalysisNode(Node):
         response.velocity = result.velocity.tolist()
         response.effort = result.effort.tolist()
         self._response_publisher.publish(response)
+        self._recording.record(self._response_publisher, response)
         for (publisher, output), row in zip(self._mount_outputs, result.mount_wrenches.tolist()):
             output.header.stamp = stamp
             wrench = output.wrench
             wrench.force.x, wrench.force.y, wrench.force.z = row[0], row[1], row[2]
             wrench.torque.x, wrench.torque.y, wrench.torque.z = row[3], row[4], row[5]
             publisher.publish(output)
+            self._recording.record(publisher, output)
 
     # -- outputs --------------------------------------------------------------------------
 
@@ -222,7 +249,9 @@ class MountAnalysisNode(Node):
         except Exception as error:  # noqa: B902 - a numerical failure must not stop the node
             self.get_logger().error(f'modal analysis failed: {error}')
             return
-        self._modes_publisher.publish(String(data=text))
+        message = String(data=text)
+        self._modes_publisher.publish(message)
+        self._recording.record(self._modes_publisher, message)
 
     def _publish_diagnostics(self) -> None:
         """Publish the TRA decoupling status and the message counters on /diagnostics."""
@@ -231,7 +260,7 @@ class MountAnalysisNode(Node):
                   'messages_dropped': simulation.dropped_total}
         values.update({f'messages_dropped_{reason}': simulation.dropped[reason]
                        for reason in DROP_REASONS})
-        values['recording'] = 'not available'
+        values.update(self._recording.diagnostic_values())
         status = DiagnosticStatus(name=STATUS_NAME, hardware_id=self.get_fully_qualified_name())
         try:
             tra = self.analysis().tra
@@ -254,6 +283,7 @@ class MountAnalysisNode(Node):
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_publisher.publish(array)
+        self._recording.record(self._diagnostics_publisher, array)
 
     # -- services -------------------------------------------------------------------------
 
@@ -289,16 +319,19 @@ class MountAnalysisNode(Node):
         """Return the simulation to rest; the next message starts from rest at its stamp."""
         def reset() -> str:
             self._simulation.reset()
+            self._recording.reset()
             return 'simulation reset to rest'
 
         return self._answer(response, reset)
 
     def _on_record(self, request: SetBool.Request, response: SetBool.Response) -> Any:
-        """Start or stop recording; MCAP recording comes with the recording issue."""
-        def unavailable() -> None:
-            raise ServiceError('recording not available yet')
+        """Start (true: to ``record.path``) or stop (false) recording; say which file."""
+        def toggle() -> str:
+            if request.data:
+                return f'recording to {self._recording.start()}'
+            return self._recording.stop()
 
-        return self._answer(response, unavailable)
+        return self._answer(response, toggle)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,0 +1,333 @@
+"""
+The node's MCAP recording: rclpy messages in, a self-describing log out.
+
+:class:`NodeRecorder` is all the node knows of recording.  The node calls
+
+- :meth:`NodeRecorder.start` at start-up (``record.path``) and from ``~/record`` true,
+  :meth:`NodeRecorder.stop` from ``~/record`` false, :meth:`NodeRecorder.close` at shutdown;
+- :meth:`NodeRecorder.record` with the publisher or subscription and the message, where a
+  message is received (the torque, before it is simulated) or published;
+- :meth:`NodeRecorder.model_changed` after an accepted parameter change and
+  :meth:`NodeRecorder.reset` after ``~/reset``;
+- :meth:`NodeRecorder.flush_if_due` from a 1 Hz timer;
+- :meth:`NodeRecorder.diagnostic_values` for ``/diagnostics``.
+
+Each topic gets a channel the first time a message of it is recorded: schema ``pkg/msg/Type``
+(``ros2msg``, the full concatenated definition), message encoding ``cdr`` (the bytes of
+``rclpy.serialization.serialize_message``), channel metadata ``offered_qos_profiles`` from the
+entity's QoS.  Log time is the node clock when the message is recorded (the receive time),
+publish time its header stamp (the log time for messages without a header).  The metadata
+records (:mod:`mount_analysis.log_analysis` describes them) carry the package version, the
+topics by role, the full parameter set with the modes and TRA documents at the start and after
+every accepted change, and the resets.  The last message of a transient-local publisher
+(``~/modes``) is recorded again at every start, as a late-joining subscriber would get it.
+
+Errors: a path that cannot be written, a full disk or any other I/O error is logged once as an
+error, kept for diagnostics (:attr:`NodeRecorder.last_error`, ``recording: failed``) and stops
+the recording; the file keeps everything written before the error, and the node goes on
+simulating.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Callable, Mapping, Optional
+
+import rclpy.logging
+from rclpy.qos import DurabilityPolicy
+from rclpy.serialization import serialize_message
+
+from mount_analysis import __version__
+from mount_analysis.documents import Analysis, modes_document, tra_document
+from mount_analysis.log_analysis import INFO_RECORD, info_metadata, MODEL_RECORD
+from mount_analysis.log_analysis import model_metadata, RESET_RECORD
+from mount_analysis.params import Configuration
+from mount_analysis.recording import McapRecorder, offered_qos_profiles_yaml, RecordingError
+from mount_analysis.simulation import Simulation
+
+MAX_CHUNK_AGE_S = 0.5
+
+
+def type_name(message_type: Any) -> str:
+    """
+    Return ``pkg/msg/Type`` of an rclpy message class.
+
+    Parameters
+    ----------
+    message_type : type
+        A generated message class, e.g. ``sensor_msgs.msg.JointState``.
+
+    Returns
+    -------
+    str
+        e.g. ``sensor_msgs/msg/JointState``.
+
+    """
+    return f'{message_type.__module__.split(".")[0]}/msg/{message_type.__name__}'
+
+
+def _header_stamp_ns(message: Any) -> Optional[int]:
+    header = getattr(message, 'header', None)
+    stamp = getattr(header, 'stamp', None)
+    if stamp is None:
+        return None
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _numbered(path: str, count: int) -> str:
+    stem, extension = os.path.splitext(path)
+    return f'{stem}_{count}{extension or ".mcap"}'
+
+
+class NodeRecorder:
+    """
+    Record the node's topics and model to MCAP files, one file per start.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node: its logger, clock and name are used.
+    simulation : Simulation
+        The node's simulation (its state is stored at every start).
+    configuration : callable
+        Returns the running :class:`~mount_analysis.params.Configuration`.
+    analysis : callable
+        Returns the running model's :class:`~mount_analysis.documents.Analysis`.
+    topics : mapping of str to str
+        Topic names by role for the ``mount_analysis/info`` record: ``torque_topic``,
+        ``response_topic``, ``mount_force_prefix``, ``modes_topic``, ``diagnostics_topic``.
+
+    """
+
+    def __init__(self, node: Any, simulation: Simulation,
+                 configuration: Callable[[], Configuration], analysis: Callable[[], Analysis],
+                 topics: Mapping[str, str]) -> None:
+        self._node = node
+        self._simulation = simulation
+        self._configuration = configuration
+        self._analysis = analysis
+        self._topics = dict(topics)
+        self._recorder: Optional[McapRecorder] = None
+        self._channels: dict[str, int] = {}
+        self._latched: dict[str, tuple[Any, Any]] = {}
+        self._used_files: set[str] = set()
+        self.files: list[str] = []
+        self.last_error = ''
+
+    # -- state -----------------------------------------------------------------------------
+
+    @property
+    def active(self) -> bool:
+        """Whether a recording is running."""
+        return self._recorder is not None
+
+    @property
+    def failed(self) -> bool:
+        """Whether the last recording (or its start) failed; cleared by a good start."""
+        return bool(self.last_error)
+
+    @property
+    def path(self) -> str:
+        """Return the file being written, or the last one ('' before the first)."""
+        return self.files[-1] if self.files else ''
+
+    def diagnostic_values(self) -> dict[str, str]:
+        """Return the recording's key-values for ``/diagnostics``."""
+        state = 'on' if self.active else ('failed' if self.failed else 'off')
+        recorder = self._recorder
+        return {
+            'recording': state,
+            'recording_file': self.path,
+            'recording_messages': str(recorder.message_count if recorder else 0),
+            'recording_error': self.last_error,
+        }
+
+    def _now_ns(self) -> int:
+        return self._node.get_clock().now().nanoseconds
+
+    def _logger(self) -> Any:
+        if self._node.context.ok():
+            return self._node.get_logger()
+        # After shutdown (SIGINT, SIGTERM) the node's logger can no longer reach /rosout.
+        return rclpy.logging.get_logger(f'{self._node.get_name()}.recording')
+
+    # -- start and stop --------------------------------------------------------------------
+
+    def _target(self, path: str) -> str:
+        """Return the file or directory to record to; a file of this run gets a new name."""
+        target = os.path.abspath(os.path.expanduser(path or os.getcwd()))
+        if os.path.isdir(target) or target not in self._used_files:
+            return target
+        count = 2
+        while _numbered(target, count) in self._used_files or os.path.exists(
+                _numbered(target, count)):
+            count += 1
+        return _numbered(target, count)
+
+    def start(self, path: Optional[str] = None) -> str:
+        """
+        Start a new recording and write the model metadata; return the file.
+
+        Parameters
+        ----------
+        path : str, optional
+            A file or a directory (a time-stamped file is made in it); default the running
+            ``record.path``, or the working directory when that is empty.  A file already
+            recorded to by this node is not overwritten: ``NAME_2.mcap``, ... is used.
+
+        Returns
+        -------
+        str
+            The file being written (also when it was already recording).
+
+        Raises
+        ------
+        RecordingError
+            When the file cannot be made or written; logged and kept in :attr:`last_error`.
+
+        """
+        if self._recorder is not None:
+            return self._recorder.path
+        target = self._target(self._configuration().record_path if path is None else path)
+        try:
+            recorder = McapRecorder(target, max_chunk_age_s=MAX_CHUNK_AGE_S)
+        except RecordingError as error:
+            self._report(error, target)
+            raise
+        self._recorder = recorder
+        self._channels = {}
+        self.files.append(recorder.path)
+        self._used_files.add(recorder.path)
+        try:
+            recorder.add_metadata(INFO_RECORD, info_metadata(
+                __version__, self._node.get_fully_qualified_name(), self._now_ns(),
+                self._topics))
+            self._write_model('start', with_state=True)
+            for entity, message in list(self._latched.values()):
+                self._write(entity, message)
+        except RecordingError as error:
+            self._fail(error)
+            raise
+        self.last_error = ''
+        self._logger().info(f'recording to {recorder.path}')
+        return recorder.path
+
+    def stop(self) -> str:
+        """
+        Finish and close the running recording; return a one-line result.
+
+        Returns
+        -------
+        str
+            What was recorded where, or that nothing was being recorded.
+
+        """
+        recorder = self._recorder
+        if recorder is None:
+            return 'not recording'
+        self._recorder = None
+        try:
+            recorder.close()
+        except RecordingError as error:
+            self._report(error, recorder.path)
+            return f'recording stopped with an error: {error.strerror}'
+        text = f'recorded {recorder.message_count} messages to {recorder.path}'
+        self._logger().info(text)
+        return text
+
+    def close(self) -> None:
+        """Finish the running recording at shutdown (no-op when not recording)."""
+        self.stop()
+
+    def flush_if_due(self) -> None:
+        """Write out the current chunk when it is old enough (call at 1 Hz)."""
+        if self._recorder is not None:
+            try:
+                self._recorder.flush_if_due()
+            except RecordingError as error:
+                self._fail(error)
+
+    # -- content ---------------------------------------------------------------------------
+
+    def record(self, entity: Any, message: Any) -> None:
+        """
+        Record one message received or published by ``entity``.
+
+        Parameters
+        ----------
+        entity : rclpy.publisher.Publisher or rclpy.subscription.Subscription
+            Gives the topic name (resolved, after remapping), the type and the QoS.
+        message : object
+            The rclpy message.
+
+        """
+        qos = entity.qos_profile
+        if getattr(qos, 'durability', None) == DurabilityPolicy.TRANSIENT_LOCAL:
+            self._latched[entity.topic_name] = (entity, message)
+        if self._recorder is None:
+            return
+        try:
+            self._write(entity, message)
+        except RecordingError as error:
+            self._fail(error)
+
+    def _write(self, entity: Any, message: Any) -> None:
+        recorder = self._recorder
+        topic = entity.topic_name
+        channel = self._channels.get(topic)
+        if channel is None:
+            channel = recorder.add_channel(
+                topic, type_name(entity.msg_type),
+                offered_qos_profiles_yaml=offered_qos_profiles_yaml([entity.qos_profile]))
+            self._channels[topic] = channel
+        log_time = self._now_ns()
+        stamp = _header_stamp_ns(message)
+        recorder.write(channel, serialize_message(message), log_time,
+                       log_time if stamp is None else stamp)
+
+    def model_changed(self) -> None:
+        """Record the model after an accepted parameter change (no-op when not recording)."""
+        if self._recorder is not None:
+            try:
+                self._write_model('parameter_change', with_state=False)
+            except RecordingError as error:
+                self._fail(error)
+
+    def reset(self) -> None:
+        """Record a ``~/reset`` of the simulation (no-op when not recording)."""
+        if self._recorder is not None:
+            try:
+                self._recorder.add_metadata(RESET_RECORD, {'time_ns': str(self._now_ns())})
+            except RecordingError as error:
+                self._fail(error)
+
+    def _documents(self) -> dict[str, Any]:
+        try:
+            analysis = self._analysis()
+            return {'modes': modes_document(analysis), 'tra': tra_document(analysis)}
+        except Exception as error:  # noqa: B902 - a numerical failure must not stop recording
+            return {'modes': {'error': str(error)}, 'tra': {'error': str(error)}}
+
+    def _write_model(self, reason: str, with_state: bool) -> None:
+        record = model_metadata(self._configuration(), self._documents(), self._now_ns(),
+                                reason, __version__,
+                                self._simulation if with_state else None)
+        self._recorder.add_metadata(MODEL_RECORD, record)
+
+    # -- errors ----------------------------------------------------------------------------
+
+    def _report(self, error: RecordingError, target: str) -> None:
+        self.last_error = str(error.strerror or error)
+        self._logger().error(f'recording to {target} failed: {self.last_error}; the node '
+                             'keeps simulating without recording')
+
+    def _fail(self, error: RecordingError) -> None:
+        """Stop the recording after an I/O error; the file keeps what was written."""
+        recorder, self._recorder = self._recorder, None
+        path = recorder.path if recorder is not None else ''
+        self._report(error, path)
+        if recorder is not None:
+            try:
+                recorder.close()
+            except RecordingError:
+                pass
