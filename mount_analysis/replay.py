@@ -70,7 +70,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         The ``replay`` parser or the CLI's ``replay`` sub-parser.
 
     """
-    parser.add_argument('file', metavar='FILE.mcap', help='MCAP log recorded by the node')
+    parser.add_argument('file', metavar='FILE.mcap',
+                        help='MCAP log recorded by the node; it holds the model, so no CONFIG '
+                             'parameters file is needed')
     parser.add_argument('--json', action='store_true',
                         help='print one JSON document (mount_analysis/replay/1) instead of text')
     parser.add_argument('--check', action='store_true',
