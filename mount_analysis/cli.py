@@ -26,6 +26,7 @@ import numpy as np
 from mount_analysis import __version__
 from mount_analysis import cli_design
 from mount_analysis import cli_robustness
+from mount_analysis import replay
 from mount_analysis import tables
 from mount_analysis.documents import analyse, frf_document, impulse_document
 from mount_analysis.documents import matrices_document, modes_document, tra_document
@@ -398,6 +399,7 @@ COMMANDS: tuple[Command, ...] = (
             cli_design.run_decouple),
     Command('identify', cli_design.IDENTIFY_HELP, cli_design.add_identify_arguments,
             cli_design.run_identify),
+    Command('replay', replay.HELP, replay.add_arguments, replay.run),
 )
 
 
