@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 from typing import Any, Callable
 
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 import rclpy.task
 from std_srvs.srv import SetBool, Trigger
@@ -135,8 +136,24 @@ class MountAnalysisClient:
     # -- blocking (plain scripts only) ----------------------------------------------------
 
     def _wait(self, future: rclpy.task.Future) -> Any:
-        """Spin the node until ``future`` is done and return its result (raises its error)."""
-        rclpy.spin_until_future_complete(self._node, future, timeout_sec=self.timeout_s + 1.0)
+        """
+        Spin the node until ``future`` is done and return its result (raises its error).
+
+        Uses the node's executor when it has one, else a temporary executor on the node's
+        context.
+        """
+        timeout = self.timeout_s + 1.0
+        executor = self._node.executor
+        if executor is not None:
+            executor.spin_until_future_complete(future, timeout_sec=timeout)
+        else:
+            executor = SingleThreadedExecutor(context=self._node.context)
+            executor.add_node(self._node)
+            try:
+                executor.spin_until_future_complete(future, timeout_sec=timeout)
+            finally:
+                executor.remove_node(self._node)
+                executor.shutdown()
         if not future.done():
             future.cancel()
             raise MountAnalysisClientError(f'{self.target}: no answer within '

@@ -415,10 +415,11 @@ def test_client_returns_documents_and_raises_on_failure(harness, model):
         assert harness.client.spin_until(failing.done, 10.0)
         with pytest.raises(MountAnalysisClientError, match='decouple'):
             failing.result()
-        record = client.record_async(True)
-        assert harness.client.spin_until(record.done, 10.0)
-        with pytest.raises(MountAnalysisClientError, match='recording'):
-            record.result()
+        assert client.record(False) == 'not recording'
+        assert client.get_tra_status() == harness.document('get_tra_status')
+        assert 'reset' in client.reset()
+        with pytest.raises(MountAnalysisClientError, match='decouple'):
+            client.decouple()
         missing = MountAnalysisClient(harness.client.node, '/nobody', timeout_s=0.3)
         future = missing.get_modes_async()
         assert harness.client.spin_until(future.done, 5.0)
@@ -501,3 +502,18 @@ def test_without_a_parameters_file_the_node_runs_the_default_engine():
     finally:
         client.close()
         process.close()
+
+
+@pytest.mark.parametrize('arguments, code, text', [
+    (['-p', 'mode:=square'], 1, 'mode'),
+    (['-p', 'rate_hz:=100'], 1, 'rate_hz'),
+    (['-p', 'wait_for_subscriber_s:=0.2', '-p', 'duration:=0.05'], 0, 'no subscriber'),
+])
+def test_torque_source_exit_codes(arguments, code, text):
+    source = RosProcess('mount_analysis.torque_source', ['--ros-args', *arguments],
+                        domain_id(offset=91))
+    try:
+        assert source.wait(timeout=20.0) == code
+        assert text in source.stderr() and 'Traceback' not in source.stderr()
+    finally:
+        source.close()
