@@ -29,6 +29,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -50,6 +51,10 @@ from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
 STREAM_DEPTH = 1000
 DIAGNOSTICS_PERIOD_S = 1.0
 STATUS_NAME = 'mount_analysis: TRA decoupling'
+# Publishers without QoS-event handlers: each handler is one more entity in every executor
+# wait, which is what limits the message rate. The torque subscription and ~/response keep
+# rclpy's default handlers (incompatible-QoS warnings).
+QUIET = PublisherEventCallbacks(use_default_callbacks=False)
 RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
                'best_effort': ReliabilityPolicy.BEST_EFFORT}
 
@@ -99,8 +104,10 @@ class MountAnalysisNode(Node):
         self._response_publisher = self.create_publisher(JointState, '~/response', stream_qos())
         self._mount_publishers: dict[str, Any] = {}
         self._refresh_mount_publishers()
-        self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos())
-        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos(),
+                                                      event_callbacks=QUIET)
+        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
+                                                            event_callbacks=QUIET)
         self._torque_subscription = self.create_subscription(
             WrenchStamped, 'torque', self._on_torque, stream_qos(self._config.torque_qos))
         self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
@@ -201,7 +208,7 @@ class MountAnalysisNode(Node):
         for name in names:
             if name not in self._mount_publishers:
                 publisher = self.create_publisher(WrenchStamped, f'~/mounts/{name}/force',
-                                                  stream_qos())
+                                                  stream_qos(), event_callbacks=QUIET)
                 self._mount_publishers[name] = (publisher, WrenchStamped())
         self._mount_outputs = [self._mount_publishers[name] for name in names]
         for _, message in self._mount_outputs:
