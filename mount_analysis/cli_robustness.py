@@ -270,4 +270,3 @@ def robustness_figure(results: DesignResults, document: dict[str, Any]) -> Figur
                     f'({document["method"].replace("_", " ")}), {document["failed"]} failed, '
                     f'{100.0 * fraction:.2f} % decoupled')
     return figure
-

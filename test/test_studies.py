@@ -10,7 +10,6 @@ import json
 from pathlib import Path
 
 from mount_analysis import cli, studies
-from mount_analysis.model import DesignArrays
 from mount_analysis.params import load_configuration
 from mount_analysis.studies import analyse_designs, make_plan, robustness_document
 from mount_analysis.studies import run_study, Tolerances
