@@ -5,6 +5,8 @@ The study is split into batched chunks; each chunk is one task that calls
 :func:`mount_analysis.studies.evaluate_chunk` on a worker. Samples depend only on the seed and
 their index (see :mod:`mount_analysis.studies`), so the statistics equal those of the
 in-process run whatever the chunk size, the scheduler or the order in which chunks finish.
+The workers of a remote cluster need mount_analysis (and numpy, scipy) installed; the study
+plan is sent to them once (scattered), each task returns the per-design results of its chunk.
 
 """
 
