@@ -110,6 +110,12 @@ def callback_us(path: Path) -> float:
         rclpy.try_shutdown(context=context)
 
 
+def cpu_seconds(pid: int) -> float:
+    """Return the CPU time (user + system, s) a process has used so far (Linux /proc)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def throughput(path: Path, messages: int, window: int) -> dict[str, float]:
     """Run the node as a process and measure closed-loop messages per second."""
     domain = 1 + os.getpid() % 100
@@ -139,6 +145,7 @@ def throughput(path: Path, messages: int, window: int) -> dict[str, float]:
             if time.monotonic() > deadline or process.poll() is not None:
                 raise RuntimeError('the node did not come up')
         executor.spin_once(timeout_sec=0.5)
+        cpu_before = cpu_seconds(process.pid)
         message = WrenchStamped()
         message.header.frame_id = 'powertrain'
         base = 10**9
@@ -154,10 +161,12 @@ def throughput(path: Path, messages: int, window: int) -> dict[str, float]:
                 sent += 1
             executor.spin_once(timeout_sec=0.01)
         elapsed = time.perf_counter() - start
+        node_cpu = cpu_seconds(process.pid) - cpu_before
         expected = [base + k * 1_000_000 for k in range(messages)]
         return {'messages': messages, 'received': len(received),
                 'in_order_none_lost': received == expected,
-                'messages_per_s': len(received) / elapsed, 'seconds': elapsed}
+                'messages_per_s': len(received) / elapsed, 'seconds': elapsed,
+                'node_cpu_us_per_message': node_cpu / max(len(received), 1) * 1e6}
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
@@ -186,7 +195,8 @@ def main() -> int:
     print(f'DDS loopback, reliable, window {arguments.window}: {result["received"]} of '
           f'{result["messages"]} responses in {result["seconds"]:.2f} s = '
           f'{result["messages_per_s"]:.0f} msgs/s; every stamp back once and in order: '
-          f'{result["in_order_none_lost"]}')
+          f'{result["in_order_none_lost"]}; node CPU {result["node_cpu_us_per_message"]:.0f} us '
+          'per message')
     return 0 if result['in_order_none_lost'] else 1
 
 

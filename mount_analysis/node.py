@@ -49,6 +49,7 @@ from mount_analysis.recording import RecordingError
 from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
 
 STREAM_DEPTH = 1000
+DRAIN_LIMIT = 100
 DIAGNOSTICS_PERIOD_S = 1.0
 STATUS_NAME = 'mount_analysis: TRA decoupling'
 # Publishers without QoS-event handlers: each handler is one more entity in every executor
@@ -217,6 +218,23 @@ class MountAnalysisNode(Node):
     # -- streaming ------------------------------------------------------------------------
 
     def _on_torque(self, message: WrenchStamped) -> None:
+        """
+        Simulate a torque message, then the ones already queued behind it (up to a limit).
+
+        Taking the queued messages here, instead of one per executor wake-up, saves the
+        executor's wait-set rebuild per message; the limit keeps services and timers served.
+        """
+        self._simulate(message)
+        subscription = self._torque_subscription
+        for _ in range(DRAIN_LIMIT):
+            with subscription.handle:
+                taken = subscription.handle.take_message(subscription.msg_type,
+                                                         subscription.raw)
+            if taken is None:
+                return
+            self._simulate(taken[0])
+
+    def _simulate(self, message: WrenchStamped) -> None:
         """Simulate one torque message and publish the state at its stamp."""
         self._recording.record(self._torque_subscription, message)
         force, torque = message.wrench.force, message.wrench.torque
@@ -363,6 +381,10 @@ def main(args: list[str] | None = None) -> int:
         code = 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:  # noqa: B902 - re-raised unless a signal stopped ROS
+        if rclpy.ok():
+            raise
+        # SIGINT or SIGTERM shut ROS down while the node was being made: a clean stop too.
     finally:
         if node is not None:
             node.destroy_node()

@@ -367,12 +367,14 @@ def diagnostic_values(array):
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM])
 def test_signals_end_the_node_cleanly(signum):
+    """SIGINT and SIGTERM end a running node with exit code 0 and no traceback."""
     domain = domain_id(offset=31 + int(signum))
     process = start_node(domain, PARAMS_FILE)
     client = TestClient(domain, name='signal_tester')
     try:
         wait_for_service_process(client, f'{NODE}/get_modes', process)
-        assert process.stop(signum) == 0
+        assert client.spin_until(lambda: 'simulating' in process.stderr(), 10.0)
+        assert process.stop(signum) == 0, process.stderr()
         assert 'Traceback' not in process.stderr()
     finally:
         client.close()
