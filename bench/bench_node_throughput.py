@@ -31,7 +31,7 @@ sys.path.insert(0, str(REPO_ROOT))
 
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from mount_analysis.params import default_config_path, load_configuration  # noqa: E402
-from mount_analysis.response import zoh_discretise  # noqa: E402
+from mount_analysis.response import state_space, zoh_discretise  # noqa: E402
 from mount_analysis.simulation import Simulation  # noqa: E402
 import rclpy  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -74,7 +74,8 @@ def compute_figures(path: Path) -> dict[str, float]:
 
     matrix = simulation.transition(1_000_000)
     vector = np.zeros(18)
-    system, inputs = simulation._system, simulation._inputs
+    matrices = config.system.matrices()
+    system, inputs = state_space(matrices.M, matrices.K, matrices.C)
     figures = {
         'accept_us': per_call_us(accept, 20000),
         'matmul_us': per_call_us(lambda: matrix @ vector, 20000),

@@ -29,6 +29,7 @@ from typing import Any
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.srv import GetParameters
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -141,6 +142,7 @@ def run(arguments: argparse.Namespace) -> None:
                                    start_new_session=True)
     rclpy.init(domain_id=domain)
     node = rclpy.create_node(f'mount_analysis_demo_{os.getpid()}')
+    source = None
     try:
         names = mount_names(node, process, log_path)
         mount = names[0]
@@ -179,6 +181,9 @@ def run(arguments: argparse.Namespace) -> None:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+        if source is not None and source.poll() is None:
+            source.send_signal(signal.SIGINT)
+            source.wait(timeout=10.0)
         if process.poll() is None:
             process.send_signal(signal.SIGINT)
             try:
@@ -219,6 +224,9 @@ def main(args: list[str] | None = None) -> int:
     except (DemoError, MountAnalysisClientError) as error:
         print(f'demo failed: {error}', file=sys.stderr)
         return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        print('demo interrupted', file=sys.stderr)
+        return 130
     return 0
 
 

@@ -208,8 +208,8 @@ class NodeParameters:
             if value == []:
                 self._node.set_parameters([Parameter(spec.name, kind, [])])
         else:
-            self._node.declare_parameter(spec.name, Parameter(spec.name, kind, value).value,
-                                         descriptor(spec), ignore_override=True)
+            self._node.declare_parameter(spec.name, value, descriptor(spec),
+                                         ignore_override=True)
         self.names.add(spec.name)
 
     def values(self) -> dict[str, Any]:
