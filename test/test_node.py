@@ -519,3 +519,18 @@ def test_torque_source_exit_codes(arguments, code, text):
         assert text in source.stderr() and 'Traceback' not in source.stderr()
     finally:
         source.close()
+
+
+def test_frame_id_change_applies_to_inputs_and_outputs(harness, model):
+    harness.reset()
+    result = harness.set_atomically({'frame_id': 'engine'})
+    assert result.successful, result.reason
+    stamps, wrenches = inputs(4, seed=15)
+    harness.publish(stamps[:2], wrenches[:2], frame_id='engine')
+    harness.publish(stamps[2:3], wrenches[2:3], frame_id='powertrain')
+    harness.publish(stamps[3:], wrenches[3:], frame_id='')
+    assert harness.client.spin_until(lambda: len(harness.responses) == 3, 10.0)
+    harness.client.spin_for(0.2)
+    assert len(harness.responses) == 3
+    assert {r.header.frame_id for r in harness.responses} == {'engine'}
+    assert {f.header.frame_id for f in harness.forces['m1']} == {'engine'}
