@@ -24,9 +24,8 @@ A message is dropped, counted per reason and leaves the state untouched when
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
 import math
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -37,8 +36,7 @@ DROP_REASONS = ('wrong_frame', 'non_finite', 'zero_stamp', 'not_later')
 NANOSECONDS = 1_000_000_000
 
 
-@dataclass(frozen=True)
-class StepResult:
+class StepResult(NamedTuple):
     """
     The state after one accepted message.
 
@@ -178,14 +176,13 @@ class Simulation:
             self.dropped[reason] += 1
             return reason
         buffer = self._state_and_force
-        if self._previous_ns is not None:
-            buffer[:12] = self.transition(stamp_ns - self._previous_ns) @ buffer
+        if self._previous_ns is None:
+            state = buffer[:12].copy()
+        else:
+            state = self.transition(stamp_ns - self._previous_ns) @ buffer
+            buffer[:12] = state
         buffer[12:] = wrench
         self._previous_ns = stamp_ns
         self.simulated += 1
-        return StepResult(
-            stamp_ns=stamp_ns,
-            position=buffer[:6].copy(),
-            velocity=buffer[6:12].copy(),
-            effort=buffer[12:].copy(),
-            mount_wrenches=(self._mount_map @ buffer[:12]).reshape(self._mount_count, 6))
+        return StepResult(stamp_ns, state[:6], state[6:], buffer[12:].copy(),
+                          (self._mount_map @ state).reshape(self._mount_count, 6))
