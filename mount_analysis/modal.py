@@ -47,15 +47,42 @@ class UndampedModes:
         return np.argmax(self.ked_percent, axis=1)
 
 
-def mass_cholesky(mass: np.ndarray) -> np.ndarray:
-    """Return the lower Cholesky factor L of M = L L^T (batched)."""
-    return np.linalg.cholesky(mass)
+def _once_if_shared(matrices: np.ndarray, function) -> np.ndarray:
+    """
+    Apply a per-matrix ``function`` to a batch, once when every matrix equals the first.
+
+    Tolerance studies vary the mounts and keep the body, so the mass matrix is usually the
+    same for the whole batch: factorising it once saves a LAPACK call per design.
+    """
+    if matrices.shape[0] > 1 and np.array_equal(
+            matrices, np.broadcast_to(matrices[:1], matrices.shape)):
+        return np.broadcast_to(function(matrices[:1]), matrices.shape)
+    return function(matrices)
 
 
-def mass_normalised(matrix: np.ndarray, chol: np.ndarray) -> np.ndarray:
+def column_forms(left: np.ndarray, matrix: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Return left[:, r]^T X right[:, r] for every column r (batched), shape (N, m)."""
+    return (left * (matrix @ right)).sum(axis=-2)
+
+
+def vector_forms(left: np.ndarray, matrix: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Return left^T X right for vectors of shape (N, 6) (batched), shape (N,)."""
+    return (left * (matrix @ right[..., None])[..., 0]).sum(axis=-1)
+
+
+def inverse_mass_cholesky(mass: np.ndarray) -> np.ndarray:
+    """Return L^-1 for the lower Cholesky factor L of M = L L^T (batched)."""
+    return _once_if_shared(mass, lambda m: np.linalg.inv(np.linalg.cholesky(m)))
+
+
+def mass_inverse(mass: np.ndarray) -> np.ndarray:
+    """Return M^-1 (batched)."""
+    return _once_if_shared(mass, np.linalg.inv)
+
+
+def mass_normalised(matrix: np.ndarray, inverse_chol: np.ndarray) -> np.ndarray:
     """Return L^-1 X L^-T, the mass-normalised form of a symmetric matrix X (batched)."""
-    half = np.linalg.solve(chol, matrix)
-    return np.linalg.solve(chol, np.swapaxes(half, -1, -2))
+    return inverse_chol @ matrix @ np.swapaxes(inverse_chol, -1, -2)
 
 
 def kinetic_energy_distribution(mass: np.ndarray, shapes: np.ndarray) -> np.ndarray:
@@ -81,9 +108,9 @@ def undamped_modes(mass: np.ndarray, stiffness: np.ndarray) -> UndampedModes:
     UndampedModes
 
     """
-    chol = mass_cholesky(mass)
-    eigenvalues, vectors = np.linalg.eigh(mass_normalised(stiffness, chol))
-    shapes = np.linalg.solve(np.swapaxes(chol, -1, -2), vectors)
+    inverse_chol = inverse_mass_cholesky(mass)
+    eigenvalues, vectors = np.linalg.eigh(mass_normalised(stiffness, inverse_chol))
+    shapes = np.swapaxes(inverse_chol, -1, -2) @ vectors
     ked = kinetic_energy_distribution(mass, shapes)
     dominant = np.argmax(ked, axis=-2)
     sign = np.sign(np.take_along_axis(shapes, dominant[:, None, :], axis=-2))
@@ -169,7 +196,7 @@ def complex_modes(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) 
     shapes = np.take_along_axis(shapes, order[:, None, :], axis=-1)
     shapes = _normalise_complex(mass, shapes)
     natural = np.abs(poles)
-    bilinear = np.abs(np.einsum('nir,nij,njr->nr', shapes, mass, shapes))
+    bilinear = np.abs(column_forms(shapes, mass, shapes))
     return ComplexModes(
         poles=poles,
         shapes=shapes,
@@ -217,7 +244,7 @@ def _one_pole_per_mode(eigenvalues: np.ndarray, shapes: np.ndarray,
 
 def _normalise_complex(mass: np.ndarray, shapes: np.ndarray) -> np.ndarray:
     """Scale complex shapes to u^H M u = 1 with the largest kinetic-energy entry real positive."""
-    norm = np.sqrt(np.einsum('nir,nij,njr->nr', shapes.conj(), mass, shapes).real)
+    norm = np.sqrt(column_forms(shapes.conj(), mass, shapes).real)
     shapes = shapes / norm[:, None, :]
     energy = np.abs(shapes.conj() * (mass @ shapes))
     dominant = np.argmax(energy, axis=-2)
@@ -245,6 +272,6 @@ def mode_alignment(mass: np.ndarray, shapes: np.ndarray, direction: np.ndarray) 
     """
     weighted = mass @ direction[..., None]
     projection = np.abs(np.einsum('nir,ni->nr', shapes.conj(), weighted[..., 0]))
-    shape_norm = np.sqrt(np.einsum('nir,nij,njr->nr', shapes.conj(), mass, shapes).real)
+    shape_norm = np.sqrt(column_forms(shapes.conj(), mass, shapes).real)
     direction_norm = np.sqrt(np.einsum('ni,ni->n', direction, weighted[..., 0]))
     return np.clip(projection / (shape_norm * direction_norm[:, None]), 0.0, 1.0)

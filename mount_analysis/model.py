@@ -120,6 +120,36 @@ def local_to_body(rates: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
     return _symmetric((theta * diagonal[..., None, :]) @ np.swapaxes(theta, -1, -2))
 
 
+def element_basis(angles_deg: np.ndarray, position: np.ndarray) -> np.ndarray:
+    """
+    Return the rank-one matrices g g^T of an element's three axes, g = T^T (axis of Theta).
+
+    An element with principal rates (a, b, c) contributes a g_r g_r^T + b g_p g_p^T +
+    c g_q g_q^T (Eq. 10), so its matrix is linear in the rates.
+
+    Parameters
+    ----------
+    angles_deg : array_like, shape (..., 3)
+        Euler angles (deg).
+    position : array_like, shape (..., 3)
+        Element position (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 6, 6)
+        The matrices of the p, q and r axes, in that order.
+
+    """
+    axes = np.swapaxes(rotation_matrix(angles_deg), -1, -2) @ point_transfer_matrix(position)
+    return axes[..., :, None] * axes[..., None, :]
+
+
+def _weighted(rates: np.ndarray, basis: np.ndarray) -> np.ndarray:
+    """Return sum over the axes of rate * basis; the (p, q, r) axes carry the rates (b, c, a)."""
+    return np.einsum('...a,...aij->...ij', np.asarray(rates, dtype=float)[..., [1, 2, 0]],
+                     basis)
+
+
 def element_matrix(rates: np.ndarray, angles_deg: np.ndarray,
                    position: np.ndarray) -> np.ndarray:
     """
@@ -127,17 +157,50 @@ def element_matrix(rates: np.ndarray, angles_deg: np.ndarray,
 
     Parameters
     ----------
-    rates, angles_deg, position : array_like, shape (..., 3)
-        Principal rates (a, b, c), Euler angles (deg) and elastic-centre position (m).
+    rates : array_like, shape (..., 3)
+        Principal rates (a, b, c): along the compression axis r, then along p and q.
+    angles_deg : array_like, shape (..., 3)
+        Euler angles (deg).
+    position : array_like, shape (..., 3)
+        Elastic-centre position (m).
 
     Returns
     -------
     numpy.ndarray, shape (..., 6, 6)
 
     """
-    transfer = point_transfer_matrix(position)
-    body_rates = local_to_body(rates, angles_deg)
-    return _symmetric(np.swapaxes(transfer, -1, -2) @ body_rates @ transfer)
+    return _weighted(rates, element_basis(angles_deg, position))
+
+
+def batch_element_matrices(rates: np.ndarray, angles_deg: np.ndarray,
+                           position: np.ndarray) -> np.ndarray:
+    """
+    Return :func:`element_matrix` for a batch (N, n, 3), with the geometry done once if shared.
+
+    When every design has the same angles and positions (a stiffness or damping study), the
+    basis of :func:`element_basis` is the same for all designs: only the weighting by the
+    rates is done per design. The result is the same, to the bit, as design by design.
+
+    Parameters
+    ----------
+    rates : numpy.ndarray, shape (N, n, 3)
+        Principal rates (a, b, c) of each element of each design.
+    angles_deg : numpy.ndarray, shape (N, n, 3)
+        Euler angles (deg).
+    position : numpy.ndarray, shape (N, n, 3)
+        Element positions (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, n, 6, 6)
+
+    """
+    shared = rates.shape[0] > 1 and all(
+        np.array_equal(array, np.broadcast_to(array[:1], array.shape))
+        for array in (angles_deg, position))
+    if not shared:
+        return element_matrix(rates, angles_deg, position)
+    return _weighted(rates, element_basis(angles_deg[0], position[0])[None])
 
 
 def _symmetric(matrix: np.ndarray) -> np.ndarray:
@@ -384,7 +447,7 @@ class DesignArrays:
         K_i q is also the wrench (force; moment about the CG) that spring i puts into the
         chassis, in the body frame.
         """
-        return element_matrix(self.stiffness, self.orientation_deg, self.position)
+        return batch_element_matrices(self.stiffness, self.orientation_deg, self.position)
 
     def mount_damping_matrices(self) -> np.ndarray:
         """
@@ -395,7 +458,7 @@ class DesignArrays:
         (beta K_i); the alpha M part acts on the body directly and goes through no mount.
         """
         if self.damping_model == 'mount':
-            return element_matrix(self.damping, self.damper_orientation_deg,
+            return batch_element_matrices(self.damping, self.damper_orientation_deg,
                                   self.damper_position)
         if self.damping_model == 'rayleigh':
             return self.rayleigh[:, 1, None, None, None] * self.mount_stiffness_matrices()

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mount_analysis.modal import (mass_cholesky, mass_normalised, mode_alignment,
-                                  undamped_modes, UndampedModes)
+from mount_analysis.modal import (inverse_mass_cholesky, mass_inverse, mass_normalised,
+                                  mode_alignment, undamped_modes, UndampedModes,
+                                  vector_forms)
 from mount_analysis.model import SystemMatrices
 from mount_analysis.response import frequency_response
 
@@ -35,16 +36,14 @@ def tra_direction(mass: np.ndarray, torque: np.ndarray) -> np.ndarray:
     numpy.ndarray, shape (N, 6)
 
     """
-    direction = np.linalg.solve(mass, torque[..., None])[..., 0]
-    norm = np.sqrt(np.einsum('ni,nij,nj->n', direction, mass, direction))
+    direction = (mass_inverse(mass) @ torque[..., None])[..., 0]
+    norm = np.sqrt(vector_forms(direction, mass, direction))
     return direction / norm[:, None]
 
 
 def rayleigh_quotient(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """Return q^T X q / q^T M q: the best-fit lambda of X q = lambda M q, shape (N,)."""
-    numerator = np.einsum('ni,nij,nj->n', direction, matrix, direction)
-    denominator = np.einsum('ni,nij,nj->n', direction, mass, direction)
-    return numerator / denominator
+    return vector_forms(direction, matrix, direction) / vector_forms(direction, mass, direction)
 
 
 def eigen_residual(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -70,7 +69,7 @@ def eigen_residual(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) 
 
     """
     image = np.einsum('nij,nj->ni', matrix, direction)
-    weighted_image = np.linalg.solve(mass, image[..., None])[..., 0]
+    weighted_image = (mass_inverse(mass) @ image[..., None])[..., 0]
     image_norm2 = np.einsum('ni,ni->n', image, weighted_image)
     fit = rayleigh_quotient(mass, matrix, direction)
     # The part of X q that lambda M q leaves, in the M^-1 norm: the sine is formed from it
@@ -106,12 +105,12 @@ class NonProportionality:
 def nonproportionality(mass: np.ndarray, stiffness: np.ndarray,
                        damping: np.ndarray) -> NonProportionality:
     """Return the non-proportionality index of Eq. (31) and its dimensionless form (batched)."""
-    commutator = (damping @ np.linalg.solve(mass, stiffness)
-                  - stiffness @ np.linalg.solve(mass, damping))
+    inverse = mass_inverse(mass)
+    commutator = damping @ inverse @ stiffness - stiffness @ inverse @ damping
     sigma = np.abs(commutator).sum(axis=(-2, -1))
-    chol = mass_cholesky(mass)
-    stiffness_n = mass_normalised(stiffness, chol)
-    damping_n = mass_normalised(damping, chol)
+    inverse_chol = inverse_mass_cholesky(mass)
+    stiffness_n = mass_normalised(stiffness, inverse_chol)
+    damping_n = mass_normalised(damping, inverse_chol)
     normalised_commutator = damping_n @ stiffness_n - stiffness_n @ damping_n
     scale = np.sqrt(2.0) * np.linalg.norm(damping_n, axis=(-2, -1)) * np.linalg.norm(
         stiffness_n, axis=(-2, -1))
