@@ -459,7 +459,7 @@ class DesignArrays:
         """
         if self.damping_model == 'mount':
             return batch_element_matrices(self.damping, self.damper_orientation_deg,
-                                  self.damper_position)
+                                          self.damper_position)
         if self.damping_model == 'rayleigh':
             return self.rayleigh[:, 1, None, None, None] * self.mount_stiffness_matrices()
         if self.damping_model == 'none':
