@@ -75,7 +75,8 @@ class Harness:
     def set_atomically(self, values):
         """Set parameters in one call and return the SetParametersResult."""
         request = SetParametersAtomically.Request(parameters=[
-            Parameter(name, value=value).to_parameter_msg() for name, value in values.items()])
+            (value if isinstance(value, Parameter) else Parameter(name, value=value))
+            .to_parameter_msg() for name, value in values.items()])
         return self.client.call(SetParametersAtomically,
                                 f'{NODE}/set_parameters_atomically', request).result
 
@@ -534,3 +535,30 @@ def test_frame_id_change_applies_to_inputs_and_outputs(harness, model):
     assert len(harness.responses) == 3
     assert {r.header.frame_id for r in harness.responses} == {'engine'}
     assert {f.header.frame_id for f in harness.forces['m1']} == {'engine'}
+
+
+@pytest.mark.parametrize('values, named', [
+    ({'mount_names': Parameter('mount_names', Parameter.Type.STRING_ARRAY, [])},
+     'mount_names'),
+    ({'mount_names': ['m1', 'm1', 'm2', 'm3']}, 'mount_names'),
+    ({'mount_names': ['m1', 'bad name']}, 'mount_names'),
+    ({'body.inertia': [1.0, 2.0]}, 'body.inertia'),
+    ({'body.inertia': [1.0, 1.0, 5.0, 0.0, 0.0, 0.0]}, 'body.inertia'),
+    ({'excitation.torque_axis': [0.0, 0.0, 0.0]}, 'excitation.torque_axis'),
+    ({'damping.model': 'viscous'}, 'damping.model'),
+    ({'tra.tolerance': 0.0}, 'tra.tolerance'),
+    ({'analysis.band_hz': [50.0, 1.0]}, 'analysis.band_hz'),
+    ({'mounts.m1.damper_position': [0.1]}, 'mounts.m1.damper_position'),
+    ({'mounts.m1.stiffness': [0.0, 0.0, 0.0], 'mounts.m2.stiffness': [0.0, 0.0, 0.0],
+      'mounts.m3.stiffness': [0.0, 0.0, 0.0], 'mounts.m4.stiffness': [0.0, 0.0, 0.0]},
+     'mounts'),
+    ({'mounts.m1.colour': 'red'}, 'mounts.m1.colour'),
+    ({'no_such_parameter': 1.0}, 'no_such_parameter'),
+])
+def test_invalid_changes_are_rejected_naming_the_parameter(harness, model, values, named):
+    before = harness.document('get_modes')
+    result = harness.set_atomically(values)
+    assert not result.successful
+    assert result.reason.startswith(named), result.reason
+    assert harness.document('get_modes') == before
+    assert harness.process.returncode is None
