@@ -562,3 +562,21 @@ def test_invalid_changes_are_rejected_naming_the_parameter(harness, model, value
     assert result.reason.startswith(named), result.reason
     assert harness.document('get_modes') == before
     assert harness.process.returncode is None
+
+
+def test_modes_are_republished_when_the_model_changes(harness, model):
+    received = []
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    subscription = harness.client.node.create_subscription(
+        String, f'{NODE}/modes', received.append, qos)
+    try:
+        assert harness.client.spin_until(lambda: received, 10.0)
+        first = json.loads(received[-1].data)
+        assert harness.set_atomically({'body.mass': 70.0}).successful
+        assert harness.client.spin_until(lambda: len(received) >= 2, 10.0)
+        second = json.loads(received[-1].data)
+        assert second == harness.document('get_modes')
+        assert second['undamped'][0]['frequency_hz'] < first['undamped'][0]['frequency_hz']
+    finally:
+        harness.client.node.destroy_subscription(subscription)
