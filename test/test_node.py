@@ -10,7 +10,7 @@ import json
 import math
 import signal
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.client import MountAnalysisClient, MountAnalysisClientError
 from mount_analysis.documents import analyse, modes_document, tra_document
@@ -356,6 +356,10 @@ def test_bad_messages_are_dropped_and_counted(harness, model):
         assert int(after[key]) - int(before[key]) == count, key
     status = harness.diagnostics[-1].status[0]
     assert status.name == 'mount_analysis: TRA decoupling'
+    tra = harness.document('get_tra_status')
+    assert status.level == (DiagnosticStatus.OK if tra['decoupled'] else DiagnosticStatus.WARN)
+    assert float(after['stiffness_residual']) == pytest.approx(tra['stiffness_residual'],
+                                                               rel=1e-5)
     assert float(after['stiffness_residual']) >= 0.0
     assert 'first_natural_frequency_hz' in after and 'tolerance' in after
     assert harness.process.returncode is None
