@@ -4,11 +4,13 @@ Frequency response at 10,000 frequencies: one batched solve vs a loop of solves.
 Q(w) = (K - w^2 M + j w C)^-1 T for the focalized hydraulic engine (non-proportional damping)
 on 10,000 log-spaced frequencies from 1 to 200 Hz.
 
-- candidate: ``response.frequency_response`` (all frequencies in one batched solve);
+- candidate: ``response.frequency_response`` with its default method ('auto': for this many
+  frequencies one eigen-decomposition of the state matrix and a batched modal sum, guarded by
+  the eigenvector condition number; a batched LU solve otherwise);
 - baseline 1: a Python loop of ``numpy.linalg.solve``, one frequency at a time;
 - baseline 2: a Python loop of ``scipy.linalg.solve``, one frequency at a time;
-- also shown: ``response.modal_frequency_response`` (one 12x12 eigen-decomposition, then a
-  modal sum at every frequency), a batched alternative route, with its error.
+- also shown: the batched LU solve (``method='solve'``, what 'auto' falls back to for a
+  nearly defective system), with its error.
 
 Target: batched at least 20x faster than the loop of solves.
 
@@ -20,7 +22,7 @@ from pathlib import Path
 
 from benchtools import compare, format_time, machine
 from mount_analysis.params import load_configuration
-from mount_analysis.response import frequency_response, modal_frequency_response
+from mount_analysis.response import frequency_response
 import numpy as np
 import scipy.linalg
 
@@ -49,15 +51,16 @@ def main() -> None:
     def scipy_loop() -> np.ndarray:
         return np.array([scipy.linalg.solve(k - w * w * m + 1j * w * c, t) for w in omega])
 
-    def modal() -> np.ndarray:
-        return modal_frequency_response(matrices, omega)[0]
+    def direct() -> np.ndarray:
+        return frequency_response(matrices.M, matrices.K, matrices.C, matrices.T, omega,
+                                  method='solve')[0]
 
     reference = numpy_loop()
     error = float(np.max(np.abs(batched() - reference)) / np.max(np.abs(reference)))
     versus_numpy = compare(numpy_loop, count, batched, count, args.repeat)
     versus_scipy = compare(scipy_loop, count, batched, count, args.repeat)
-    modal_route = compare(numpy_loop, count, modal, count, args.repeat)
-    modal_error = float(np.max(np.abs(modal() - reference)) / np.max(np.abs(reference)))
+    solve_route = compare(numpy_loop, count, direct, count, args.repeat)
+    solve_error = float(np.max(np.abs(direct() - reference)) / np.max(np.abs(reference)))
     print(f'# bench_frf ({machine()})')
     print(f'FRF of one design at {count} frequencies; median of {args.repeat} alternating '
           'rounds')
@@ -68,9 +71,9 @@ def main() -> None:
               f'{format_time(result.baseline_s)}/frequency: {result.ratio:.1f}x '
               f'(target {TARGET:.0f}x: {met})')
     print(f'agreement with the loop: {error:.1e} (max |difference| / max |Q|)')
-    print(f'modal route {format_time(modal_route.candidate_s)}/frequency vs loop of '
-          f'numpy.linalg.solve {format_time(modal_route.baseline_s)}/frequency: '
-          f'{modal_route.ratio:.1f}x; its error {modal_error:.1e}')
+    print(f'batched LU solve {format_time(solve_route.candidate_s)}/frequency vs loop of '
+          f'numpy.linalg.solve {format_time(solve_route.baseline_s)}/frequency: '
+          f'{solve_route.ratio:.1f}x; its error {solve_error:.1e}')
 
 
 if __name__ == '__main__':

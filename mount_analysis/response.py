@@ -23,10 +23,14 @@ def dynamic_stiffness(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarr
     return (stiffness[:, None] - w * w * mass[:, None]) + 1j * w * damping[:, None]
 
 
+MODAL_ROUTE_MIN_FREQUENCIES = 256
+MODAL_ROUTE_MAX_CONDITION = 1e8
+
+
 def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
-                       force: np.ndarray, omega: np.ndarray) -> np.ndarray:
+                       force: np.ndarray, omega: np.ndarray, method: str = 'auto') -> np.ndarray:
     """
-    Return Q(w) = (K - w^2 M + j w C)^-1 f in one batched solve.
+    Return Q(w) = (K - w^2 M + j w C)^-1 f for every design and frequency.
 
     Parameters
     ----------
@@ -40,15 +44,46 @@ def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndar
         Generalised force amplitude (e.g. the unit torque vector T).
     omega : numpy.ndarray, shape (F,)
         Angular frequencies (rad/s).
+    method : {'auto', 'solve', 'modal'}
+        'solve': one batched LU solve per frequency. 'modal': one eigen-decomposition of the
+        12x12 state matrix per design, then the modal sum at every frequency (see
+        :func:`modal_frequency_response`); its error grows with the condition number of the
+        eigenvector matrix. 'auto' takes 'modal' for at least 256 frequencies when every
+        design's eigenvector matrix has a condition number below 1e8, else 'solve'.
 
     Returns
     -------
     numpy.ndarray, shape (N, F, 6), complex
 
     """
+    omega = np.asarray(omega, dtype=float)
+    if method not in ('auto', 'solve', 'modal'):
+        raise ValueError(f'unknown method {method!r}: expected auto, solve or modal')
+    if method == 'modal' or (method == 'auto' and omega.size >= MODAL_ROUTE_MIN_FREQUENCIES):
+        decomposition = _modal_decomposition(mass, stiffness, damping, force)
+        if method == 'modal' or np.all(decomposition[2] < MODAL_ROUTE_MAX_CONDITION):
+            return _modal_sum(decomposition, omega)
     matrix = dynamic_stiffness(mass, stiffness, damping, omega)
     rhs = np.broadcast_to(force[:, None, :, None], matrix.shape[:-1] + (1,)).astype(complex)
     return np.linalg.solve(matrix, rhs)[..., 0]
+
+
+def _modal_decomposition(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
+                         force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                     np.ndarray]:
+    """Return the poles, displacement rows of V, the condition of V and V^-1 B f (batched)."""
+    system, inputs = state_space(mass, stiffness, damping)
+    poles, vectors = np.linalg.eig(system)
+    participation = np.linalg.solve(vectors, (inputs @ force[..., None]).astype(complex))
+    return poles, vectors[:, :6, :], np.linalg.cond(vectors), participation[..., 0]
+
+
+def _modal_sum(decomposition: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+               omega: np.ndarray) -> np.ndarray:
+    """Return sum_r V[:6, r] p_r / (j w - s_r) for every frequency, shape (N, F, 6)."""
+    poles, displacement, _, participation = decomposition
+    weights = participation[:, None, :] / (1j * omega[None, :, None] - poles[:, None, :])
+    return weights @ np.swapaxes(displacement, -1, -2)
 
 
 def mount_wrench_response(mount_stiffness: np.ndarray, mount_damping: np.ndarray,
@@ -80,9 +115,9 @@ def modal_frequency_response(matrices: SystemMatrices, omega: np.ndarray) -> np.
     """
     Return Q(w) as the sum over the 12 poles of the state-space modal expansion.
 
-    An independent route to :func:`frequency_response` (used to check it): with
-    A = V diag(s) V^-1 the first-order system matrix, Q(w) = sum_r V[:6, r] (V^-1 B f)[r]
-    / (j w - s_r).
+    With A = V diag(s) V^-1 the first-order system matrix, Q(w) = sum_r V[:6, r]
+    (V^-1 B f)[r] / (j w - s_r). It equals :func:`frequency_response` with method 'modal';
+    for a few frequencies it is an independent check of the direct solve.
 
     Parameters
     ----------
@@ -96,12 +131,8 @@ def modal_frequency_response(matrices: SystemMatrices, omega: np.ndarray) -> np.
     numpy.ndarray, shape (N, F, 6), complex
 
     """
-    system, inputs = state_space(matrices.M, matrices.K, matrices.C)
-    poles, vectors = np.linalg.eig(system)
-    participation = np.linalg.solve(vectors, (inputs @ matrices.T[..., None]).astype(complex))
-    denominator = 1j * np.asarray(omega)[None, :, None] - poles[:, None, :]
-    return np.einsum('nir,nr,nfr->nfi', vectors[:, :6, :], participation[..., 0],
-                     1.0 / denominator)
+    return frequency_response(matrices.M, matrices.K, matrices.C, matrices.T, omega,
+                              method='modal')
 
 
 def state_space(mass: np.ndarray, stiffness: np.ndarray,

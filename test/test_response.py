@@ -294,3 +294,32 @@ def test_batched_frf_equals_one_at_a_time(random_system) -> None:
                                                single.mount_damping_matrices(), alone, OMEGA)
         np.testing.assert_allclose(wrenches[n], alone_wrenches[0], rtol=1e-11,
                                    atol=1e-14 * np.abs(alone_wrenches).max())
+
+
+def test_frf_modal_route_for_many_frequencies_equals_the_direct_solve(random_system) -> None:
+    """With many frequencies 'auto' takes the modal sum, which agrees with per-point solves."""
+    systems = [random_system(separate_dampers=True) for _ in range(3)]
+    matrices = DesignArrays.from_systems(systems).matrices()
+    omega = 2.0 * np.pi * np.geomspace(0.1, 300.0, 2000)
+    fast = frequency_response(matrices.M, matrices.K, matrices.C, matrices.T, omega)
+    for n in range(3):
+        for f in (0, 777, 1999):
+            direct = np.linalg.solve(
+                matrices.K[n] - omega[f] ** 2 * matrices.M[n] + 1j * omega[f] * matrices.C[n],
+                matrices.T[n])
+            np.testing.assert_allclose(fast[n, f], direct, rtol=0, atol=1e-11 * np.abs(
+                fast[n]).max())
+
+
+def test_frf_falls_back_to_the_solve_for_a_defective_system() -> None:
+    """A critically damped (defective) mode makes 'auto' use the direct solve, exactly."""
+    mass = np.eye(6)[None]
+    stiffness = np.diag([1.0, 4.0, 9.0, 16.0, 25.0, 36.0])[None]
+    damping = np.diag(2.0 * np.sqrt(np.diag(stiffness[0])))[None]
+    torque = np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]])
+    omega = np.linspace(0.1, 10.0, 300)
+    auto = frequency_response(mass, stiffness, damping, torque, omega)
+    solve = frequency_response(mass, stiffness, damping, torque, omega, method='solve')
+    np.testing.assert_array_equal(auto, solve)
+    exact = 1.0 / (16.0 - omega ** 2 + 8j * omega)
+    np.testing.assert_allclose(auto[0, :, 3], exact, rtol=1e-12)
