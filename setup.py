@@ -87,8 +87,10 @@ setup(
             'flake8>=7,<8',
             'pydocstyle>=6.3',
             'colcon-common-extensions',
+            # The chunked tolerance study is tested on an in-process dask cluster.
+            'dask[distributed]>=2024.1',
         ],
-        'dask': ['dask[distributed]'],
+        'dask': ['dask[distributed]>=2024.1'],
     },
     zip_safe=True,
     maintainer='mount_analysis maintainers',
