@@ -68,7 +68,7 @@ setup(
         'scipy',
         'pyyaml',
         'matplotlib',
-        'mcap',
+        'mcap>=1.6',  # Writer.flush(), used to bound chunks in time
         'mcap-ros2-support',
         'tqdm',
     ],
