@@ -39,6 +39,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
+from mount_analysis.decouple import apply_result, decouple_document
 from mount_analysis.documents import analyse, Analysis, modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.node_parameters import NodeParameters, spec_of
@@ -74,7 +75,7 @@ def latched_qos() -> QoSProfile:
 
 
 class ServiceError(RuntimeError):
-    """A request that cannot be answered; its text becomes the response message."""
+    """A service request that cannot be carried out (answered with success=false)."""
 
 
 class MountAnalysisNode(Node):
@@ -334,11 +335,32 @@ class MountAnalysisNode(Node):
         return self._answer(response, lambda: tra_document(self.analysis()))
 
     def _on_decouple(self, request: Trigger.Request, response: Trigger.Response) -> Any:
-        """Answer ``~/decouple`` (hook: the design-synthesis issue wires decouple in here)."""
-        def unavailable() -> None:
-            raise ServiceError('design synthesis is not available in the node yet')
+        """
+        Answer ``~/decouple`` with ``mount_analysis/decouple/1`` for ``decouple.variables``.
 
-        return self._answer(response, unavailable)
+        With ``decouple.apply`` true, a successful result is applied through the node's own
+        parameters (atomically), so get_parameters, the services, the simulation and the
+        recording all see it; the document's ``applied`` says whether it was.
+        success is false when no design meets the tolerance, with the best residual found.
+        """
+        def run() -> str:
+            config = self._config
+            document = decouple_document(config, list(config.decouple_variables),
+                                         source=f'node {self.get_fully_qualified_name()}')
+            document['applied'] = False
+            if config.decouple_apply and document['success']:
+                changes = [Parameter(name, value=value)
+                           for name, value in apply_result(document).items()]
+                result = self.set_parameters_atomically(changes)
+                if not result.successful:
+                    raise ServiceError(f'decouple found a design but applying it was '
+                                       f'rejected: {result.reason}')
+                document['applied'] = True
+            if not document['success']:
+                raise ServiceError(json.dumps(document))
+            return json.dumps(document)
+
+        return self._answer(response, run)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         """Return the simulation to rest; the next message starts from rest at its stamp."""

@@ -418,15 +418,21 @@ def test_client_returns_documents_and_raises_on_failure(harness, model):
         status_future = client.get_tra_status_async()
         assert harness.client.spin_until(status_future.done, 10.0)
         assert status_future.result()['schema'] == 'mount_analysis/tra/1'
-        failing = client.decouple_async()
-        assert harness.client.spin_until(failing.done, 10.0)
-        with pytest.raises(MountAnalysisClientError, match='decouple'):
-            failing.result()
+        decoupled = client.decouple_async()
+        assert harness.client.spin_until(decoupled.done, 30.0)
+        assert decoupled.result()['schema'] == 'mount_analysis/decouple/1'
+        assert decoupled.result()['success'] and not decoupled.result()['applied']
         assert client.record(False) == 'not recording'
         assert client.get_tra_status() == harness.document('get_tra_status')
         assert 'reset' in client.reset()
-        with pytest.raises(MountAnalysisClientError, match='decouple'):
+        infeasible = harness.set_atomically(
+            {'decouple.variables': ['mounts.m1.damper_position[2]=-0.03:-0.02']})
+        assert infeasible.successful, infeasible.reason
+        with pytest.raises(MountAnalysisClientError, match='not decoupled within the bounds'):
             client.decouple()
+        restored = harness.set_atomically({'decouple.variables': Parameter(
+            'decouple.variables', Parameter.Type.STRING_ARRAY, [])})
+        assert restored.successful, restored.reason
         missing = MountAnalysisClient(harness.client.node, '/nobody', timeout_s=0.3)
         future = missing.get_modes_async()
         assert harness.client.spin_until(future.done, 5.0)
