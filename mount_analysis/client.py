@@ -139,12 +139,13 @@ class MountAnalysisClient:
         """
         Spin the node until ``future`` is done and return its result (raises its error).
 
-        Uses the node's executor when it has one, else a temporary executor on the node's
-        context.
+        Uses the node's executor when the node is in it, else a temporary executor on the
+        node's context. (``rclpy.spin_once(node)`` leaves ``node.executor`` pointing at the
+        global executor after it has removed the node from it.)
         """
         timeout = self.timeout_s + 1.0
         executor = self._node.executor
-        if executor is not None:
+        if executor is not None and self._node in executor.get_nodes():
             executor.spin_until_future_complete(future, timeout_sec=timeout)
         else:
             executor = SingleThreadedExecutor(context=self._node.context)

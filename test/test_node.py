@@ -20,6 +20,8 @@ import numpy as np
 import pytest
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
 from rcl_interfaces.srv import SetParametersAtomically
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rostest_utils import CONFIG_DIR, domain_id, RosProcess, start_node, TestClient
@@ -590,3 +592,18 @@ def test_modes_are_republished_when_the_model_changes(harness, model):
         assert second['undamped'][0]['frequency_hz'] < first['undamped'][0]['frequency_hz']
     finally:
         harness.client.node.destroy_subscription(subscription)
+
+
+def test_client_blocking_call_after_the_node_left_an_executor(harness):
+    """A node that rclpy.spin_once used (and left) still gets blocking answers."""
+    node = rclpy.create_node('spun_once_client', context=harness.client.context)
+    other = SingleThreadedExecutor(context=harness.client.context)
+    try:
+        other.add_node(node)
+        other.spin_once(timeout_sec=0.01)
+        other.remove_node(node)
+        client = MountAnalysisClient(node, NODE, timeout_s=5.0)
+        assert client.get_modes()['schema'] == 'mount_analysis/modes/1'
+    finally:
+        other.shutdown()
+        node.destroy_node()
