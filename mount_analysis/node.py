@@ -22,6 +22,7 @@ message on; the simulation state is kept.
 from __future__ import annotations
 
 import json
+import signal
 import sys
 from typing import Any, Callable
 
@@ -388,6 +389,10 @@ def main(args: list[str] | None = None) -> int:
     Returns 0 after a clean shutdown, 1 when the parameters make no valid model and 2 when
     ROS cannot start (for example an unreadable parameters file).
     """
+    # rclpy's handlers stop the spin on SIGINT and SIGTERM and then call the previous handler;
+    # Python's own would raise KeyboardInterrupt anywhere in a callback, e.g. inside the MCAP
+    # writer, leaving the recording inconsistent, so it is replaced by one that does nothing.
+    signal.signal(signal.SIGINT, lambda signum, frame: None)
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     except Exception as error:  # noqa: B902 - rcl reports a bad --ros-args as RCLError
