@@ -16,6 +16,7 @@ import signal
 import subprocess
 import sys
 import time
+import types
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
@@ -353,59 +354,82 @@ def test_publish_republishes_with_the_recorded_timing(tmp_path):
     assert abs(span - expected) < 0.25 * expected, span
 
 
-FULL_DISK_SCRIPT = '''
-import json, resource, sys, types
-from rclpy.qos import QoSProfile
-from sensor_msgs.msg import JointState
-from mount_analysis.node_recording import NodeRecorder
-from mount_analysis.params import load_configuration
-from mount_analysis.documents import analyse
-from mount_analysis.simulation import Simulation
+class FakeClock:
+    """A node clock that advances 1 us per reading."""
 
-class Clock:
     def __init__(self):
         self.ns = 10**18
+
     def now(self):
         self.ns += 1000
         return types.SimpleNamespace(nanoseconds=self.ns)
 
-class Logger:
+
+class FakeLogger:
+    """Collects error messages."""
+
     def __init__(self):
         self.errors = []
+
     def info(self, text):
         pass
+
     def error(self, text):
         self.errors.append(text)
 
+
 class FakeNode:
+    """What NodeRecorder uses of a node, without ROS."""
+
     context = types.SimpleNamespace(ok=lambda: True)
+
     def __init__(self):
-        self.clock, self.logger = Clock(), Logger()
+        self.clock, self.logger = FakeClock(), FakeLogger()
+
     def get_clock(self):
         return self.clock
+
     def get_logger(self):
         return self.logger
-    def get_fully_qualified_name(self):
-        return '/mount_analysis'
-    def get_name(self):
-        return 'mount_analysis'
 
-config = load_configuration(sys.argv[1])
-node = FakeNode()
-simulation = Simulation(config.system.design(), config.frame_id)
-recorder = NodeRecorder(node, simulation, lambda: config, lambda: analyse(config), {})
+    def get_fully_qualified_name(self):
+        return NODE
+
+    def get_name(self):
+        return NODE[1:]
+
+
+def fake_recorder():
+    """Return a NodeRecorder of the test engine on a FakeNode, and the node."""
+    from mount_analysis.node_recording import NodeRecorder
+    from mount_analysis.simulation import Simulation
+
+    config = load_configuration(PARAMS_FILE)
+    node = FakeNode()
+    simulation = Simulation(config.system.design(), config.frame_id)
+    return NodeRecorder(node, simulation, lambda: config, lambda: analyse(config), {}), node
+
+
+RESPONSE_ENTITY = types.SimpleNamespace(topic_name=f'{NODE}/response', msg_type=JointState,
+                                        qos_profile=QoSProfile(depth=1000))
+
+FULL_DISK_SCRIPT = '''
+import json, resource, sys
+sys.path.insert(0, sys.argv[1])
+from sensor_msgs.msg import JointState
+from test_node_recording import fake_recorder, RESPONSE_ENTITY
+
+recorder, node = fake_recorder()
 recorder.start(sys.argv[2])
 resource.setrlimit(resource.RLIMIT_FSIZE, (int(sys.argv[3]), int(sys.argv[3])))
-entity = types.SimpleNamespace(topic_name='/mount_analysis/response', msg_type=JointState,
-                               qos_profile=QoSProfile(depth=1000))
 sent = 0
 while recorder.active and sent < 200000:
     message = JointState(position=[float(sent)] * 6)
     message.header.stamp.sec = 1 + sent
-    recorder.record(entity, message)
+    recorder.record(RESPONSE_ENTITY, message)
     sent += 1
 for _ in range(10):
-    recorder.record(entity, JointState())
+    recorder.record(RESPONSE_ENTITY, JointState())
 recorder.flush_if_due()
 recorder.close()
 print(json.dumps({'sent': sent, 'errors': node.logger.errors,
@@ -413,11 +437,29 @@ print(json.dumps({'sent': sent, 'errors': node.logger.errors,
 '''
 
 
+def test_restart_on_a_file_path_makes_a_new_file(tmp_path):
+    recorder, _ = fake_recorder()
+    target = tmp_path / 'run.mcap'
+    assert recorder.start(str(target)) == str(target)
+    recorder.record(RESPONSE_ENTITY, JointState(position=[1.0] * 6))
+    assert 'recorded 1 messages' in recorder.stop()
+    second = recorder.start(str(target))
+    assert second == str(tmp_path / 'run_2.mcap')
+    recorder.record(RESPONSE_ENTITY, JointState(position=[2.0] * 6))
+    recorder.close()
+    assert recorder.diagnostic_values()['recording'] == 'off'
+    for path, value in ((target, 1.0), (second, 2.0)):
+        log = read_log(path)
+        assert not log.truncated
+        assert [m.position[0] for _, _, m in log.decoded(f'{NODE}/response')] == [value]
+
+
 def test_full_disk_stops_recording_and_keeps_what_was_written(tmp_path):
     path = tmp_path / 'full.mcap'
     limit = 400_000
     result = subprocess.run(
-        [sys.executable, '-c', FULL_DISK_SCRIPT, str(PARAMS_FILE), str(path), str(limit)],
+        [sys.executable, '-c', FULL_DISK_SCRIPT, str(Path(__file__).parent), str(path),
+         str(limit)],
         capture_output=True, text=True, timeout=60,
         env=dict(os.environ, PYTHONPATH=str(CONFIG_DIR.parent)))
     assert result.returncode == 0, result.stderr
