@@ -254,8 +254,14 @@ def message_class(type_name: str) -> Any:
     if len(parts) != 3 or parts[1] != 'msg':
         raise LookupError(f'{type_name!r} is not a message type name pkg/msg/Type')
     try:
+        from rosidl_runtime_py.utilities import get_message
+    except ImportError:  # not in the PyPI wheels: import pkg.msg directly
+        get_message = None
+    try:
+        if get_message is not None:
+            return get_message(type_name)
         return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
-    except (ImportError, AttributeError) as error:
+    except (ImportError, AttributeError, ValueError) as error:
         raise LookupError(f'message type {type_name} is not installed: {error}') from None
 
 
