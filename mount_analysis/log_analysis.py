@@ -678,7 +678,8 @@ def estimate_frf(log: Log, band_hz: Optional[tuple[float, float]] = None,
                           f'{len(response)} on {roles.response or "no response topic"}')
     matrices = records[0].config.system.design().matrices()
     torque_vector = matrices.T[0]
-    stamps = np.array([_stamp_ns(m) for _, _, m in response], dtype=float) / NANOSECONDS
+    stamps_ns = np.array([_stamp_ns(m) for _, _, m in response], dtype=np.int64)
+    stamps = (stamps_ns - stamps_ns[0]).astype(float) / NANOSECONDS
     effort = np.array([list(m.effort) for _, _, m in response])
     position = np.array([list(m.position) for _, _, m in response])
     u = effort @ torque_vector / float(torque_vector @ torque_vector)
