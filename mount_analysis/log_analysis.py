@@ -346,10 +346,7 @@ def _seeded_simulation(record: ModelRecord) -> Simulation:
     simulation = Simulation(record.config.system.design(), record.config.frame_id)
     state = record.simulation_state
     if state and state.get('previous_stamp_ns') is not None:
-        # Simulation has no public restore: its buffer is [q, dq/dt, held force].
-        simulation._state_and_force[:12] = state['state']
-        simulation._state_and_force[12:] = state['held_force']
-        simulation._previous_ns = int(state['previous_stamp_ns'])
+        simulation.restore(state['state'], state['held_force'], state['previous_stamp_ns'])
     return simulation
 
 

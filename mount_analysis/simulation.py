@@ -108,6 +108,17 @@ class Simulation:
         self._state_and_force[:] = 0.0
         self._previous_ns = None
 
+    def restore(self, state: Sequence[float], held_force: Sequence[float],
+                previous_stamp_ns: int) -> None:
+        """
+        Continue from a known point: state [q, dq/dt] (12,), held force (6,) and its stamp.
+
+        Used to re-simulate a log whose recording started mid-run.
+        """
+        self._state_and_force[:12] = state
+        self._state_and_force[12:] = held_force
+        self._previous_ns = int(previous_stamp_ns)
+
     @property
     def state(self) -> np.ndarray:
         """Return a copy of the state [q, dq/dt] (12,)."""
