@@ -97,7 +97,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--topics', nargs='+', metavar='TOPIC',
                         help='--publish only these topics (default: all)')
     parser.add_argument('--delay', type=float, default=1.0, metavar='S',
-                        help='--publish: wait this long for subscribers to match (default 1 s)')
+                        help='--publish: wait up to this long for every topic to have a '
+                        'subscriber before starting (default 1 s)')
     parser.add_argument('--no-progress', action='store_true',
                         help='no progress bar on stderr')
 
@@ -311,7 +312,7 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
     topics : sequence of str, optional
         The topics to republish; default all whose type is installed.
     delay : float
-        Seconds to wait after creating the publishers, for subscribers to match.
+        Longest wait, after creating the publishers, for every topic to have a subscriber.
     ros_args : sequence of str
         ``--ros-args ...`` for rclpy.
 
@@ -344,7 +345,8 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
                     return EXIT_UNUSABLE
                 _warn(f'{topic} is not republished: {error}')
         end = time.monotonic() + max(delay, 0.0)
-        while time.monotonic() < end:
+        while time.monotonic() < end and not all(
+                publisher.get_subscription_count() > 0 for publisher in publishers.values()):
             rclpy.spin_once(node, timeout_sec=0.05)
         sent = _send(log, publishers, rate)
         for publisher in publishers.values():

@@ -336,10 +336,10 @@ def test_publish_republishes_with_the_recorded_timing(tmp_path):
         JointState, f'{NODE}/response',
         lambda message: received.append((time.monotonic(), message)), STREAM_QOS)
     player = RosProcess('mount_analysis.replay',
-                        [str(path), '--publish', '--rate', '2', '--delay', '2'], domain)
+                        [str(path), '--publish', '--rate', '2', '--delay', '15'], domain)
     try:
         assert client.spin_until(lambda: len(received) == count or player.returncode is not None,
-                                 20.0)
+                                 30.0)
         client.spin_until(lambda: player.returncode is not None, 10.0)
         client.spin_for(0.2)
         player_output = player.stdout() + player.stderr()
