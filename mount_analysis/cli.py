@@ -27,6 +27,7 @@ from mount_analysis import __version__
 from mount_analysis import cli_design
 from mount_analysis import cli_robustness
 from mount_analysis import replay
+from mount_analysis.argtypes import point_count, positive_float
 from mount_analysis import tables
 from mount_analysis.documents import analyse, frf_document, impulse_document
 from mount_analysis.documents import matrices_document, modes_document, tra_document
@@ -73,28 +74,6 @@ class Command:
 
 
 # -- shared helpers -----------------------------------------------------------------------
-
-
-def positive_float(text: str) -> float:
-    """Parse a finite positive number (an ``argparse`` type)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f'must be a positive number, got {text!r}')
-    return value
-
-
-def point_count(text: str) -> int:
-    """Parse a number of frequencies, 2 to 100000 (an ``argparse`` type)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
-    if not 2 <= value <= 100000:
-        raise argparse.ArgumentTypeError(f'must be 2 to 100000, got {value}')
-    return value
 
 
 def add_config_argument(parser: argparse.ArgumentParser) -> None:

@@ -11,58 +11,19 @@ the sampling and what counts as a failed design.
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
 from matplotlib.figure import Figure
 import numpy as np
 
+from mount_analysis.argtypes import fraction, non_negative_float, non_negative_int
+from mount_analysis.argtypes import positive_int
 from mount_analysis.params import ParameterError
 from mount_analysis.studies import (DEFAULT_CHUNK_SIZE, DesignResults, DISTRIBUTIONS,
                                     make_plan, robustness_document, run_study, Tolerances)
 
 HISTOGRAM_BINS = 40
 HELP = 'tolerance study (corners or Monte Carlo) of the modes and the TRA'
-
-
-def _fraction(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not 0.0 <= value < 1.0:
-        raise argparse.ArgumentTypeError(f'must be in [0, 1), got {text!r}')
-    return value
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not math.isfinite(value) or value < 0.0:
-        raise argparse.ArgumentTypeError(f'must be a non-negative number, got {text!r}')
-    return value
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'must be a positive integer, got {value}')
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f'must not be negative, got {value}')
-    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -78,15 +39,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from mount_analysis.cli import add_config_argument, add_json_argument
 
     add_config_argument(parser)
-    parser.add_argument('--tolerance', type=_fraction, required=True, metavar='F',
+    parser.add_argument('--tolerance', type=fraction, required=True, metavar='F',
                         help='relative stiffness tolerance, e.g. 0.1 for +-10 %% on every '
                              'k_a, k_b, k_c of every mount')
     method = parser.add_mutually_exclusive_group(required=True)
     method.add_argument('--corners', action='store_true',
                         help='every corner of the tolerance box (2^factors designs)')
-    method.add_argument('--samples', type=_count, metavar='N',
+    method.add_argument('--samples', type=positive_int, metavar='N',
                         help='Monte Carlo study of N random designs')
-    parser.add_argument('--seed', type=_seed, metavar='S',
+    parser.add_argument('--seed', type=non_negative_int, metavar='S',
                         help='Monte Carlo seed (default: random, reported in the output)')
     parser.add_argument('--distribution', choices=DISTRIBUTIONS, default='uniform',
                         help='Monte Carlo: uniform in the box (default) or normal with '
@@ -94,11 +55,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--per-mount', action='store_true',
                         help='one stiffness (and damping) scale per mount instead of one '
                              'per rate (2^n corners instead of 2^(3n))')
-    parser.add_argument('--position-tolerance', type=_non_negative, default=0.0, metavar='M',
+    parser.add_argument('--position-tolerance', type=non_negative_float, default=0.0, metavar='M',
                         help='mount position tolerance per axis (m, default 0)')
-    parser.add_argument('--angle-tolerance', type=_non_negative, default=0.0, metavar='DEG',
+    parser.add_argument('--angle-tolerance', type=non_negative_float, default=0.0, metavar='DEG',
                         help='mount orientation tolerance per Euler angle (deg, default 0)')
-    parser.add_argument('--damping-tolerance', type=_fraction, default=0.0, metavar='F',
+    parser.add_argument('--damping-tolerance', type=fraction, default=0.0, metavar='F',
                         help='relative tolerance on every c_a, c_b, c_c (default 0; needs '
                              'damping.model mount)')
     add_json_argument(parser)
@@ -107,7 +68,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--dask', metavar='ADDRESS',
                         help='run the chunks on a dask scheduler (tcp://host:8786), or '
                              '"local" for an in-process cluster; needs mount_analysis[dask]')
-    parser.add_argument('--chunk-size', type=_count, default=DEFAULT_CHUNK_SIZE, metavar='N',
+    parser.add_argument('--chunk-size', type=positive_int, default=DEFAULT_CHUNK_SIZE, metavar='N',
                         help=f'designs per batched evaluation (default {DEFAULT_CHUNK_SIZE})')
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
 
@@ -265,8 +226,8 @@ def robustness_figure(results: DesignResults, document: dict[str, Any]) -> Figur
         axis.set_title(label)
         axis.set_xlabel('residual (sine of an angle)')
         axis.legend(fontsize='small')
-    fraction = document['tra']['decoupled_fraction']
+    decoupled_fraction = document['tra']['decoupled_fraction']
     figure.suptitle(f'Tolerance study: {document["designs"]} designs '
                     f'({document["method"].replace("_", " ")}), {document["failed"]} failed, '
-                    f'{100.0 * fraction:.2f} % decoupled')
+                    f'{100.0 * decoupled_fraction:.2f} % decoupled')
     return figure

@@ -37,6 +37,7 @@ from typing import Any, Optional, Sequence
 
 import yaml
 
+from mount_analysis.argtypes import positive_float
 from mount_analysis.log_analysis import check, estimate_frf, frf_comparison_figure
 from mount_analysis.log_analysis import ReplayError, summary
 from mount_analysis.recording import Log, LogError, read_log
@@ -48,16 +49,6 @@ EXIT_MISMATCH = 1
 EXIT_UNUSABLE = 2
 PROGRESS_MIN_BYTES = 16 * 1024 * 1024
 DEFAULT_DEPTH = 1000
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f'must be a positive number, got {text!r}')
-    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -78,21 +69,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--check', action='store_true',
                         help='re-simulate the recorded torque through the recorded model and '
                              'report the largest deviation from the recorded response')
-    parser.add_argument('--tolerance', type=_positive, default=1e-9, metavar='REL',
+    parser.add_argument('--tolerance', type=positive_float, default=1e-9, metavar='REL',
                         help='largest relative deviation --check accepts (default 1e-9)')
     parser.add_argument('--frf', metavar='PLOT.png',
                         help='estimate the torque-to-response FRF (H1, coherence), compare it '
                              'with the model and write the six-panel plot')
-    parser.add_argument('--f-min', type=_positive, metavar='HZ',
+    parser.add_argument('--f-min', type=positive_float, metavar='HZ',
                         help='lowest frequency of --frf (default: analysis.band_hz of the log)')
-    parser.add_argument('--f-max', type=_positive, metavar='HZ',
+    parser.add_argument('--f-max', type=positive_float, metavar='HZ',
                         help='highest frequency of --frf (default: analysis.band_hz of the log)')
     parser.add_argument('--segment', type=int, metavar='N',
                         help='samples per Welch segment of --frf (default: a power of two '
                              'giving at least four segments)')
     parser.add_argument('--publish', action='store_true',
                         help='republish the recorded topics with their timing (needs ROS)')
-    parser.add_argument('--rate', type=_positive, default=1.0, metavar='R',
+    parser.add_argument('--rate', type=positive_float, default=1.0, metavar='R',
                         help='--publish speed factor (2: twice as fast; default 1)')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC',
                         help='--publish only these topics (default: all)')
