@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import signal
 import sys
+import threading
 from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -31,7 +32,7 @@ from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -53,6 +54,7 @@ from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
 STREAM_DEPTH = 1000
 DRAIN_LIMIT = 100
 DIAGNOSTICS_PERIOD_S = 1.0
+SIGNAL_POLL_S = 0.1
 STATUS_NAME = 'mount_analysis: TRA decoupling'
 # Publishers without QoS-event handlers: each handler is one more entity in every executor
 # wait, which is what limits the message rate. The torque subscription and ~/response keep
@@ -389,12 +391,16 @@ def main(args: list[str] | None = None) -> int:
     Returns 0 after a clean shutdown, 1 when the parameters make no valid model and 2 when
     ROS cannot start (for example an unreadable parameters file).
     """
-    # rclpy's handlers stop the spin on SIGINT and SIGTERM and then call the previous handler;
-    # Python's own would raise KeyboardInterrupt anywhere in a callback, e.g. inside the MCAP
-    # writer, leaving the recording inconsistent, so it is replaced by one that does nothing.
-    signal.signal(signal.SIGINT, lambda signum, frame: None)
+    # SIGINT and SIGTERM only ask the spin loop below to stop. The callback running then
+    # finishes: a step publishes its response and all its mount forces and the recording
+    # stays consistent. (rclpy's own handlers shut the context down at once, under a running
+    # callback, whose next publish then fails; Python's SIGINT handler would raise
+    # KeyboardInterrupt anywhere, e.g. inside the MCAP writer.)
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda signum, frame: stop.set())
+    signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
     try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as error:  # noqa: B902 - rcl reports a bad --ros-args as RCLError
         print(f'[mount_analysis] cannot start ROS: {error}', file=sys.stderr)
         return 2
@@ -402,7 +408,10 @@ def main(args: list[str] | None = None) -> int:
     code = 0
     try:
         node = MountAnalysisNode()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=SIGNAL_POLL_S)
     except ParameterError as error:
         rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {error}')
         code = 1
