@@ -10,9 +10,11 @@ Sustainable rate (``fault_utils.SUSTAINABLE_RATE_HZ`` = 2000 messages/s), measur
 with the node, the publisher and the counting process on them: publishing as fast as possible
 (about 65,000 messages/s) the node got 1,395 of 30,000 (the keep-last 1000 queues overflow);
 at 5000/s 19,329 of 30,000; at 3000/s and 2500/s none or a few tens lost per 30,000-100,000,
-depending on the other load on the machine; at 2000/s none lost, the node process using about
-0.19 ms of CPU per message (40 % of one core). A stall of the node shorter than 0.5 s is
-absorbed by the 1000-deep queue at that rate.
+depending on the other load on the machine (a quiet machine took 30,000 at 4000/s without a
+loss once the node took queued messages in one wake-up); at 2000/s none lost, also with other
+test runs loading the machine, the node process using about 0.19 ms of CPU per message (40 %
+of one core). A stall of the node shorter than 0.5 s is absorbed by the 1000-deep queue at
+that rate. bench/soak.py streams at that rate for 10 minutes.
 """
 
 from __future__ import annotations
