@@ -3,9 +3,10 @@ A service-calling client process for the concurrency test.
 
 Run as ``python test/service_calls.py --calls N [--node /mount_analysis]`` with ROS_DOMAIN_ID
 and ROS_AUTOMATIC_DISCOVERY_RANGE set. It calls ``~/get_modes`` and ``~/get_tra_status`` of the
-node in turn, ``N`` times each, one call at a time, and prints one JSON line on stdout::
+node in turn, ``N`` times each, one call at a time (a call not answered within ``--timeout``
+seconds is sent again, up to ``--retries`` times), and prints one JSON line on stdout::
 
-    {"answers": [[service, success, message, seconds], ...], "error": ""}
+    {"answers": [[service, success, message, seconds, retries], ...], "error": ""}
 
 ``error`` tells what went wrong (a service not available, a call not answered in time).
 """
@@ -18,13 +19,17 @@ import os
 import sys
 import time
 
+DISCOVERY_S = 20.0
+
 
 def main(arguments: list[str] | None = None) -> int:
     """Make the calls and print the answers; return 0 when every call was answered."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--calls', type=int, default=20)
     parser.add_argument('--node', default='/mount_analysis')
-    parser.add_argument('--timeout', type=float, default=15.0)
+    parser.add_argument('--timeout', type=float, default=15.0, help='seconds per attempt')
+    parser.add_argument('--retries', type=int, default=0,
+                        help='requests sent again after an attempt timed out')
     options = parser.parse_args(arguments)
 
     import rclpy
@@ -51,19 +56,26 @@ def main(arguments: list[str] | None = None) -> int:
         clients = {name: node.create_client(Trigger, f'{options.node}/{name}')
                    for name in ('get_modes', 'get_tra_status')}
         if not spin_until(lambda: all(c.service_is_ready() for c in clients.values()),
-                          options.timeout):
+                          DISCOVERY_S):
             error = 'the services are not available'
         for _ in range(options.calls if not error else 0):
             for name, client in clients.items():
                 start = time.monotonic()
-                future = client.call_async(Trigger.Request())
-                if not spin_until(future.done, options.timeout):
-                    error = f'{name} did not answer within {options.timeout} s ' \
-                        f'(after {len(answers)} answers)'
+                futures = []
+                for _ in range(1 + options.retries):
+                    futures.append(client.call_async(Trigger.Request()))
+                    if spin_until(lambda: any(f.done() for f in futures), options.timeout):
+                        break
+                done = [f for f in futures if f.done()]
+                if not done:
+                    error = f'{name} did not answer within {options.timeout} s, ' \
+                        f'{len(futures)} times (after {len(answers)} answers)'
                     break
-                response = future.result()
+                response = done[0].result()
                 answers.append([name, response.success, response.message,
-                                time.monotonic() - start])
+                                time.monotonic() - start, len(futures) - 1])
+                for future in futures:
+                    client.remove_pending_request(future)
             if error:
                 break
     finally:

@@ -260,13 +260,18 @@ SERVICE_CALLS = Path(__file__).resolve().parent / 'service_calls.py'
 
 
 class ServiceCaller:
-    """A client process (``test/service_calls.py``) calling get_modes and get_tra_status."""
+    """
+    A client process (``test/service_calls.py``) calling get_modes and get_tra_status.
+
+    A call not answered within 3 s is sent again (up to twice; the services are idempotent).
+    """
 
     def __init__(self, domain: int, calls: int, directory: Path, index: int) -> None:
         self.output = directory / f'calls_{index}.json'
         with open(self.output, 'w') as stdout:
             self.process = subprocess.Popen(
-                [sys.executable, str(SERVICE_CALLS), '--calls', str(calls)],
+                [sys.executable, str(SERVICE_CALLS), '--calls', str(calls), '--timeout', '3',
+                 '--retries', '2'],
                 env=ros_environment(domain), stdout=stdout, stderr=subprocess.STDOUT,
                 start_new_session=True)
 
@@ -312,9 +317,13 @@ def test_concurrent_service_calls_while_streaming(rig, tmp_path):
     for result in results:
         assert result['error'] == ''
         assert len(result['answers']) == 40
-        for name, success, message, _ in result['answers']:
+        for name, success, message, _, _ in result['answers']:
             assert success, message
             assert json.loads(message) == (modes if name == 'get_modes' else tra)
+    # Fast DDS now and then loses a service answer between processes (about 1 call in 1600
+    # here; ros2/rmw#372): the clients send a call again after 3 s without an answer.
+    resent = sum(answer[4] for result in results for answer in result['answers'])
+    assert resent <= 4, f'{resent} of 160 calls were sent again'
     sent = summary['sent']
     assert sent > 0 and summary['acked']
     assert rig.counter.stamps == expected_stamps(sent, start)
