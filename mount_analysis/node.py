@@ -44,7 +44,7 @@ from std_srvs.srv import SetBool, Trigger
 from mount_analysis.decouple import apply_result, decouple_document
 from mount_analysis.documents import analyse, Analysis, modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
-from mount_analysis.node_parameters import NodeParameters, spec_of
+from mount_analysis.node_parameters import NodeParameters, spec_of, widen_numbers
 from mount_analysis.node_recording import NodeRecorder
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
 from mount_analysis.params import ParameterError
@@ -124,6 +124,7 @@ class MountAnalysisNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/record', self._on_record)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
+        self.add_pre_set_parameters_callback(widen_numbers)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         for warning in self._config.warnings:

@@ -21,7 +21,9 @@ Runtime changes
     effects. The node allows undeclared parameters only so that a mount can be added: set
     ``mount_names`` with the new name together with ``mounts.<new>.position`` and
     ``mounts.<new>.stiffness`` (and any other field) in ONE ``set_parameters_atomically`` call.
-    Any other undeclared name is rejected. After the change is accepted,
+    Any other undeclared name is rejected. Integers given for double parameters are widened
+    to doubles before rclpy checks the types (:func:`widen_numbers`, a pre-set callback), so a
+    runtime change accepts what a file accepts. After the change is accepted,
     :meth:`NodeParameters.sync_mounts` declares the new mount's parameters with their
     descriptors (missing optional fields at their defaults) and undeclares the parameters of
     mounts no longer listed.
@@ -134,6 +136,28 @@ def coerce(spec: ParameterSpec, value: Any) -> Any:
     if kind in checks and checks[kind]():
         return value
     raise ParameterError(spec.name, f'must be {KIND_WORDS[kind]}, got {value!r}')
+
+
+def widen_numbers(parameters: list[Parameter]) -> list[Parameter]:
+    """
+    Return the parameters with integers given for our double parameters made doubles.
+
+    rclpy refuses an INTEGER value for a DOUBLE parameter before the node sees the change;
+    as a pre-set callback this keeps runtime changes as lenient as parameters files.
+    Everything else passes unchanged (a wrong type is still refused by rclpy).
+    """
+    widened = []
+    for parameter in parameters:
+        spec = spec_of(parameter.name)
+        kind = None if spec is None else KIND_TYPES[spec.kind]
+        if kind in (Parameter.Type.DOUBLE, Parameter.Type.DOUBLE_ARRAY) and \
+                parameter.type_ in (Parameter.Type.INTEGER, Parameter.Type.INTEGER_ARRAY):
+            try:
+                parameter = Parameter(parameter.name, kind, coerce(spec, parameter.value))
+            except ParameterError:
+                pass  # not a number list after all: rclpy reports the type
+        widened.append(parameter)
+    return widened
 
 
 def base_parameters(overrides: Mapping[str, Any]) -> dict[str, Any]:

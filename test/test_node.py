@@ -607,3 +607,19 @@ def test_client_blocking_call_after_the_node_left_an_executor(harness):
     finally:
         other.shutdown()
         node.destroy_node()
+
+
+def test_integers_are_accepted_for_doubles_at_runtime_as_in_files(harness, model):
+    """An int for body.mass and an int list for a position are widened, as a file's are."""
+    mount = model.system.mount_names[0]
+    result = harness.set_atomically({'body.mass': 60,
+                                     f'mounts.{mount}.orientation_deg': [0, 0, 0]})
+    assert result.successful, result.reason
+    mass, angles = harness.get(['body.mass', f'mounts.{mount}.orientation_deg'])
+    assert isinstance(mass, float) and mass == 60.0
+    assert list(angles) == [0.0, 0.0, 0.0]
+    modes = harness.document('get_modes')
+    flat = load_parameters_file(PARAMS_FILE)
+    flat.update({'body.mass': 60.0, f'mounts.{mount}.orientation_deg': [0.0, 0.0, 0.0]})
+    expected = modes_document(analyse(configuration_from_parameters(flat)))
+    assert modes == expected
