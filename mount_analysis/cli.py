@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass
 import json
-import math
 import os
 from pathlib import Path
 import sys
@@ -30,6 +29,7 @@ from mount_analysis import replay
 from mount_analysis.argtypes import point_count, positive_float
 from mount_analysis import tables
 from mount_analysis.documents import analyse, frf_document, impulse_document
+from mount_analysis.documents import json_ready
 from mount_analysis.documents import matrices_document, modes_document, tra_document
 from mount_analysis.params import Configuration, load_configuration, ParameterError
 
@@ -133,19 +133,9 @@ def print_warnings(config: Configuration) -> None:
         print(f'{PROG}: warning: {warning}', file=sys.stderr)
 
 
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {key: _json_ready(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_ready(item) for item in value]
-    return value
-
-
 def print_json(document: dict[str, Any]) -> None:
     """Print a document as strict JSON on stdout (non-finite numbers become null)."""
-    json.dump(_json_ready(document), sys.stdout, allow_nan=False)
+    json.dump(json_ready(document), sys.stdout, allow_nan=False)
     sys.stdout.write('\n')
 
 

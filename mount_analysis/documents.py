@@ -8,6 +8,7 @@ Each function returns a plain ``dict`` (JSON-ready: floats, ints, strings, lists
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from typing import Any
 
 import numpy as np
@@ -48,6 +49,17 @@ def analyse(config: Configuration) -> Analysis:
                        settings.band_omega(), modes=undamped),
         nonproportionality=nonproportionality(matrices.M, matrices.K, matrices.C),
     )
+
+
+def json_ready(value: Any) -> Any:
+    """Return a document with NaN and infinities replaced by None (strict JSON has neither)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {key: json_ready(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(item) for item in value]
+    return value
 
 
 def _floats(values: Any) -> Any:

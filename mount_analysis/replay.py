@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import math
 import os
 import sys
 import time
@@ -38,6 +37,7 @@ from typing import Any, Optional, Sequence
 import yaml
 
 from mount_analysis.argtypes import positive_float
+from mount_analysis.documents import json_ready
 from mount_analysis.log_analysis import check, estimate_frf, frf_comparison_figure
 from mount_analysis.log_analysis import ReplayError, summary
 from mount_analysis.recording import Log, LogError, read_log
@@ -118,16 +118,6 @@ def _read(path: str, keep_messages: bool, progress: bool) -> Log:
 
 
 # -- output --------------------------------------------------------------------------------
-
-
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {key: _json_ready(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_ready(item) for item in value]
-    return value
 
 
 def _seconds(document: dict[str, Any], time_ns: int) -> str:
@@ -419,7 +409,7 @@ def run(args: argparse.Namespace) -> int:
     if args.frf:
         status = max(status, _frf(args, log, document))
     if args.json:
-        json.dump(_json_ready(document), sys.stdout, allow_nan=False)
+        json.dump(json_ready(document), sys.stdout, allow_nan=False)
         sys.stdout.write('\n')
     if args.publish and status != EXIT_UNUSABLE:
         sys.stdout.flush()
