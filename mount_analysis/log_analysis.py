@@ -34,10 +34,10 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
+from mount_analysis.log_reader import Log, LogError
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import ParameterError, parameters_from_configuration
-from mount_analysis.recording import Log, LogError
 from mount_analysis.response import frequency_response
 from mount_analysis.simulation import NANOSECONDS, Simulation, StepResult
 
@@ -171,7 +171,7 @@ def recorded_models(log: Log) -> tuple[list[ModelRecord], list[str]]:
     Parameters
     ----------
     log : Log
-        From :func:`mount_analysis.recording.read_log`.
+        From :func:`mount_analysis.log_reader.read_log`.
 
     Returns
     -------

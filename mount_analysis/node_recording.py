@@ -42,7 +42,8 @@ from mount_analysis.documents import Analysis, modes_document, tra_document
 from mount_analysis.log_analysis import INFO_RECORD, info_metadata, MODEL_RECORD
 from mount_analysis.log_analysis import model_metadata, RESET_RECORD
 from mount_analysis.params import Configuration
-from mount_analysis.recording import McapRecorder, offered_qos_profiles_yaml, RecordingError
+from mount_analysis.recording import McapRecorder, RecordingError
+from mount_analysis.ros2_schemas import offered_qos_profiles_yaml
 from mount_analysis.simulation import Simulation
 
 MAX_CHUNK_AGE_S = 0.5

@@ -40,7 +40,7 @@ from mount_analysis.argtypes import positive_float
 from mount_analysis.documents import json_ready
 from mount_analysis.log_analysis import check, estimate_frf, frf_comparison_figure
 from mount_analysis.log_analysis import ReplayError, summary
-from mount_analysis.recording import Log, LogError, read_log
+from mount_analysis.log_reader import Log, LogError, read_log
 
 PROG = 'replay'
 HELP = 'summarise, check, FRF-analyse or republish an MCAP log of the node'

@@ -35,9 +35,9 @@ from fault_utils import SUSTAINABLE_RATE_HZ
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.documents import analyse, modes_document, tra_document
 from mount_analysis.log_analysis import MODEL_RECORD
+from mount_analysis.log_reader import read_log
 from mount_analysis.params import configuration_from_parameters, default_config_path
 from mount_analysis.params import load_parameters_file
-from mount_analysis.recording import read_log
 import numpy as np
 import pytest
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy

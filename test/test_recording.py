@@ -1,4 +1,9 @@
-"""Tests of mount_analysis.recording: MCAP writing, truncation robustness and reading."""
+"""
+Tests of MCAP writing, truncation robustness and reading.
+
+Covers mount_analysis.ros2_schemas (message definitions, QoS metadata), mount_analysis.recording
+(the writer) and mount_analysis.log_reader (the reader).
+"""
 
 import errno
 import json
@@ -16,9 +21,10 @@ import time
 from mcap.reader import make_reader
 from mcap.writer import Writer
 from mcap_ros2.decoder import DecoderFactory
-from mount_analysis.recording import (
-    DEFINITION_SEPARATOR, LogError, McapRecorder, message_definition,
-    offered_qos_profiles_yaml, read_log, RecordingError)
+from mount_analysis.log_reader import LogError, read_log
+from mount_analysis.recording import McapRecorder, RecordingError
+from mount_analysis.ros2_schemas import (
+    DEFINITION_SEPARATOR, message_definition, offered_qos_profiles_yaml)
 import pytest
 import yaml
 

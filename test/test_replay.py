@@ -19,9 +19,10 @@ from mount_analysis import replay
 from mount_analysis.documents import analyse, modes_document, tra_document
 from mount_analysis.log_analysis import info_metadata, INFO_RECORD, MODEL_RECORD
 from mount_analysis.log_analysis import model_metadata
+from mount_analysis.log_reader import read_log
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.params import load_configuration, parameters_from_configuration
-from mount_analysis.recording import McapRecorder, read_log
+from mount_analysis.recording import McapRecorder
 from mount_analysis.response import sampled_response
 from mount_analysis.torque_signals import sweep
 import numpy as np
