@@ -278,14 +278,16 @@ class NodeParameters:
         if not own:
             return None
         values = self.would_be(changes)
-        listed = values.get('mount_names') or []
+        # The whole set first: a bad mount_names is reported as such, not as orphaned mounts.
+        config = configuration_from_parameters(values)
+        listed = config.system.mount_names
         for name in own:
             found = mount_of(name)
             if found is not None and found[0] not in listed:
                 raise ParameterError(name, f'mount {found[0]!r} is not in mount_names (to '
                                      'add a mount, set mount_names and its parameters in one '
                                      'set_parameters_atomically call)')
-        return configuration_from_parameters(values)
+        return config
 
     def sync_mounts(self, mount_names: Iterable[str]) -> None:
         """Declare the parameters of newly listed mounts and undeclare those of removed ones."""

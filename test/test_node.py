@@ -484,12 +484,16 @@ def test_best_effort_torque_qos_accepts_a_sensor_style_publisher():
         assert client.spin_until(lambda: publisher.get_subscription_count() > 0
                                  and subscription.get_publisher_count() > 0, 10.0)
         client.spin_for(0.3)
+        # Best effort may drop a sample (it is what the QoS allows): send with fresh stamps
+        # until 20 have come back through the node, at most 100 sends.
         message = WrenchStamped()
-        for k in range(20):
-            message.header.stamp.sec = 10 + k
+        sent = 0
+        while len(responses) < 20 and sent < 100:
+            message.header.stamp.sec = 10 + sent
             publisher.publish(message)
-            client.spin_for(0.01)
-        assert client.spin_until(lambda: len(responses) >= 20, 5.0), len(responses)
+            sent += 1
+            client.spin_until(lambda: len(responses) >= min(sent, 20), 0.5)
+        assert len(responses) >= 20, (len(responses), sent)
         value = client.call(GetParameters, f'{NODE}/get_parameters',
                             GetParameters.Request(names=['torque_qos'])).values[0]
         assert parameter_value_to_python(value) == 'best_effort'
@@ -623,3 +627,13 @@ def test_integers_are_accepted_for_doubles_at_runtime_as_in_files(harness, model
     flat.update({'body.mass': 60.0, f'mounts.{mount}.orientation_deg': [0.0, 0.0, 0.0]})
     expected = modes_document(analyse(configuration_from_parameters(flat)))
     assert modes == expected
+
+
+def test_a_bad_mount_list_is_named_even_when_mount_parameters_change_too(harness, model):
+    """mount_names = ['1bad', ...] with mounts.<old>.* in the same call blames mount_names."""
+    mount = model.system.mount_names[0]
+    result = harness.set_atomically({
+        'mount_names': ['1bad'] + model.system.mount_names[1:],
+        f'mounts.{mount}.stiffness': [1e5, 1e5, 1e5]})
+    assert not result.successful
+    assert result.reason.startswith('mount_names:'), result.reason
