@@ -5,8 +5,10 @@ Usage: ``mount-analysis COMMAND CONFIG.yaml [options]``; ``mount-analysis --help
 commands. Bad input exits with status 2 and one line on stderr naming the parameter.
 
 Adding a command: write ``_NAME_arguments(parser)`` (its options, with the shared
-``add_*_argument`` helpers) and ``run_NAME(args) -> int`` (with the shared ``load_config``,
-``print_json`` and ``write_plot``), and add one :class:`Command` line to :data:`COMMANDS`.
+``add_*_argument`` helpers) and ``run_NAME(args) -> int`` (with ``params.load_configuration``,
+``print_json`` of :mod:`cli_common` and ``write_plot``), and add one :class:`Command` line to
+:data:`COMMANDS`. A command in a module of its own imports the shared pieces from
+:mod:`cli_common`.
 Raise :class:`CliError` (or let a ``ParameterError`` through) for bad input.
 """
 
@@ -14,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
-import json
 import os
 from pathlib import Path
 import sys
@@ -27,21 +28,15 @@ from mount_analysis import cli_design
 from mount_analysis import cli_robustness
 from mount_analysis import replay
 from mount_analysis.argtypes import point_count, positive_float
+from mount_analysis.cli_common import add_config_argument, add_json_argument, CliError
+from mount_analysis.cli_common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
+from mount_analysis.cli_common import print_json, print_warnings
 from mount_analysis import tables
 from mount_analysis.documents import analyse, frf_document, impulse_document
-from mount_analysis.documents import json_ready
 from mount_analysis.documents import matrices_document, modes_document, tra_document
 from mount_analysis.params import Configuration, load_configuration, ParameterError
 
-PROG = 'mount-analysis'
-EXIT_OK = 0
-EXIT_COUPLED = 1
-EXIT_BAD_INPUT = 2
 MAX_TIME_STEPS = 1_000_000
-
-
-class CliError(Exception):
-    """Bad input to a command; the message is one line naming the option or parameter."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -76,18 +71,6 @@ class Command:
 # -- shared helpers -----------------------------------------------------------------------
 
 
-def add_config_argument(parser: argparse.ArgumentParser) -> None:
-    """Add the positional CONFIG (a ROS 2 parameters file)."""
-    parser.add_argument('config', metavar='CONFIG',
-                        help='ROS 2 parameters file (mount_analysis: ros__parameters: ...)')
-
-
-def add_json_argument(parser: argparse.ArgumentParser) -> None:
-    """Add ``--json`` (print the versioned JSON document instead of text)."""
-    parser.add_argument('--json', action='store_true',
-                        help='print the versioned JSON document (SI units) instead of text')
-
-
 def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--plot FILE.png``, ``--compare OTHER.yaml`` and ``--title``."""
     parser.add_argument('--plot', metavar='FILE.png', help='write the six-panel figure (PNG)')
@@ -112,31 +95,6 @@ def add_time_arguments(parser: argparse.ArgumentParser) -> None:
                         help='length of the response (s, default 1.0)')
     parser.add_argument('--dt', type=positive_float, default=1e-3, metavar='S',
                         help='time step (s, default 0.001); the response is exact at the steps')
-
-
-def load_config(path: str) -> Configuration:
-    """
-    Read and validate a parameters file.
-
-    Raises
-    ------
-    ParameterError
-        Naming the parameter (or the file) that is wrong.
-
-    """
-    return load_configuration(path)
-
-
-def print_warnings(config: Configuration) -> None:
-    """Print the configuration's warnings on stderr, one line each."""
-    for warning in config.warnings:
-        print(f'{PROG}: warning: {warning}', file=sys.stderr)
-
-
-def print_json(document: dict[str, Any]) -> None:
-    """Print a document as strict JSON on stdout (non-finite numbers become null)."""
-    json.dump(json_ready(document), sys.stdout, allow_nan=False)
-    sys.stdout.write('\n')
 
 
 def write_plot(figure: Any, path: str, option: str = '--plot') -> None:
@@ -190,7 +148,7 @@ def _matrices_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_matrices(args: argparse.Namespace) -> int:
     """Print the mass, stiffness and damping matrices and the unit torque vector."""
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     document = matrices_document(config)
     if args.json:
         print_json(document)
@@ -211,7 +169,7 @@ def _modes_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_modes(args: argparse.Namespace) -> int:
     """Print the undamped and damped modes, KED and the non-proportionality index."""
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     document = modes_document(analyse(config))
     if args.json:
         print_json(document)
@@ -243,7 +201,7 @@ def _tra_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_tra(args: argparse.Namespace) -> int:
     """Print the torque-roll-axis decoupling status."""
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     document = tra_document(analyse(config))
     if args.json:
         print_json(document)
@@ -264,14 +222,14 @@ def _frf_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_frf(args: argparse.Namespace) -> int:
     """Compute the frequency response to a unit torque about the torque axis."""
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     frequency = frequency_grid(args, config)
     document = frf_document(config, frequency)
     if args.plot:
         from mount_analysis.plots import frf_figure, FrfSeries
 
         paths = [args.config] + ([args.compare] if args.compare else [])
-        configs = [config] + ([load_config(args.compare)] if args.compare else [])
+        configs = [config] + ([load_configuration(args.compare)] if args.compare else [])
         series = [FrfSeries.from_documents(label, frf_document(c, frequency),
                                            modes_document(analyse(c)))
                   for label, c in zip(design_labels(*paths), configs)]
@@ -302,13 +260,13 @@ def _impulse_arguments(parser: argparse.ArgumentParser) -> None:
 def run_impulse(args: argparse.Namespace) -> int:
     """Compute the response to a 1 N m s torque impulse about the torque axis."""
     check_time_step(args)
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     document = impulse_document(config, args.duration, args.dt)
     if args.plot:
         from mount_analysis.plots import time_figure, TimeSeries
 
         paths = [args.config] + ([args.compare] if args.compare else [])
-        configs = [config] + ([load_config(args.compare)] if args.compare else [])
+        configs = [config] + ([load_configuration(args.compare)] if args.compare else [])
         series = [TimeSeries.from_document(label, impulse_document(c, args.duration, args.dt))
                   for label, c in zip(design_labels(*paths), configs)]
         title = args.title or 'Response to a 1 N m s torque impulse: ' + ' vs '.join(
@@ -338,7 +296,7 @@ def run_report(args: argparse.Namespace) -> int:
     from mount_analysis.report import write_report
 
     check_time_step(args)
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     frequency = frequency_grid(args, config)
     try:
         files = write_report(config, args.config, args.out, frequency, args.duration, args.dt)

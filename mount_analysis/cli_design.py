@@ -17,7 +17,9 @@ from typing import Any
 
 from mount_analysis.decouple import decouple_document, result_yaml
 from mount_analysis.identify import FREQUENCY_KINDS, identify_document, load_shapes
-from mount_analysis.params import ParameterError
+from mount_analysis.cli_common import add_config_argument, add_json_argument, EXIT_COUPLED
+from mount_analysis.cli_common import EXIT_OK, print_json, print_warnings
+from mount_analysis.params import load_configuration, ParameterError
 
 DECOUPLE_HELP = 'find the smallest design change that decouples the TRA'
 IDENTIFY_HELP = 'fit parameters to measured natural frequencies (model updating)'
@@ -71,8 +73,6 @@ def add_decouple_arguments(parser: argparse.ArgumentParser) -> None:
         The command's sub-parser.
 
     """
-    from mount_analysis.cli import add_config_argument, add_json_argument
-
     add_config_argument(parser)
     _variable_arguments(parser, required=False)
     add_json_argument(parser)
@@ -87,10 +87,7 @@ def run_decouple(args: argparse.Namespace) -> int:
     status 0 when decoupled, 1 when not (the best design found is still reported; --out is
     written only when decoupled), 2 for bad input.
     """
-    from mount_analysis.cli import EXIT_COUPLED, EXIT_OK, load_config, print_json
-    from mount_analysis.cli import print_warnings
-
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     specs = _specs(args) or list(config.decouple_variables)
     document = decouple_document(config, specs, source=args.config)
     if document['success']:
@@ -180,8 +177,6 @@ def add_identify_arguments(parser: argparse.ArgumentParser) -> None:
         The command's sub-parser.
 
     """
-    from mount_analysis.cli import add_config_argument, add_json_argument
-
     add_config_argument(parser)
     parser.add_argument('--measured-hz', nargs='+', required=True, metavar='F',
                         help='measured natural frequencies (Hz), ascending, one per mode; '
@@ -209,9 +204,7 @@ def run_identify(args: argparse.Namespace) -> int:
     Measured modes are paired with model modes by shape (--shapes) or by order; a blank (-)
     skips a mode. Exit status 0, or 2 for bad input.
     """
-    from mount_analysis.cli import EXIT_OK, load_config, print_json, print_warnings
-
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     shapes = load_shapes(args.shapes, len(args.measured_hz)) if args.shapes else None
     document = identify_document(config, _specs(args), args.measured_hz, args.measured_zeta,
                                  args.frequencies, shapes, source=args.config)

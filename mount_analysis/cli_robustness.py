@@ -18,7 +18,9 @@ import numpy as np
 
 from mount_analysis.argtypes import fraction, non_negative_float, non_negative_int
 from mount_analysis.argtypes import positive_int
-from mount_analysis.params import ParameterError
+from mount_analysis.cli_common import add_config_argument, add_json_argument, EXIT_OK
+from mount_analysis.cli_common import print_json, print_warnings
+from mount_analysis.params import load_configuration, ParameterError
 from mount_analysis.studies import (DEFAULT_CHUNK_SIZE, DesignResults, DISTRIBUTIONS,
                                     make_plan, robustness_document, run_study, Tolerances)
 
@@ -36,8 +38,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         The command's sub-parser.
 
     """
-    from mount_analysis.cli import add_config_argument, add_json_argument
-
     add_config_argument(parser)
     parser.add_argument('--tolerance', type=fraction, required=True, metavar='F',
                         help='relative stiffness tolerance, e.g. 0.1 for +-10 %% on every '
@@ -75,13 +75,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run a tolerance study (corners or Monte Carlo) of the design's modes and TRA."""
-    # Imported here: cli imports this module. Errors are raised as ParameterError (which
-    # cli.main reports as bad input) rather than cli.CliError, whose class is a different one
-    # when cli runs as ``python -m mount_analysis.cli``.
-    from mount_analysis.cli import EXIT_OK, load_config, print_json, print_warnings
+    # Errors are raised as ParameterError, which cli.main reports as bad input.
     from mount_analysis.plots import save_figure
 
-    config = load_config(args.config)
+    config = load_configuration(args.config)
     try:
         tolerances = Tolerances(stiffness=args.tolerance, position_m=args.position_tolerance,
                                 angle_deg=args.angle_tolerance, damping=args.damping_tolerance,
