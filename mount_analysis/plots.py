@@ -124,6 +124,16 @@ def _legend(figure: Figure, axes: np.ndarray, count: int) -> None:
         figure.legend(handles, labels, loc='outside lower center', ncols=count)
 
 
+def _in_plot_units(arrays: Sequence[np.ndarray],
+                   units: Any) -> tuple[list[np.ndarray], list[float]]:
+    """Scale (samples, 6) arrays to plot units; return them and max |value| per dof group."""
+    scale = np.array([units[_group(j)][0] for j in range(6)])
+    scaled = [array * scale for array in arrays]
+    group_max = [max(float(np.abs(v[:, j]).max()) for v in scaled for j in range(6)
+                     if _group(j) == g) for g in (0, 1)]
+    return scaled, group_max
+
+
 def frf_figure(series: Sequence[FrfSeries], title: str = 'Response to a unit torque') -> Figure:
     """
     Draw the six FRF panels (log magnitude vs frequency) of one or two designs.
@@ -141,10 +151,7 @@ def frf_figure(series: Sequence[FrfSeries], title: str = 'Response to a unit tor
 
     """
     styles = _styles(len(series))
-    magnitude = [np.abs(s.response) * np.array([FRF_UNITS[_group(j)][0] for j in range(6)])
-                 for s in series]
-    group_max = [max(float(m[:, j].max()) for m in magnitude for j in range(6)
-                     if _group(j) == g) for g in (0, 1)]
+    magnitude, group_max = _in_plot_units([np.abs(s.response) for s in series], FRF_UNITS)
     figure, axes = _panels(title)
     for j, axis in enumerate(axes):
         floor = FRF_FLOOR * group_max[_group(j)]
@@ -189,9 +196,7 @@ def time_figure(series: Sequence[TimeSeries],
 
     """
     styles = _styles(len(series))
-    values = [s.q * np.array([TIME_UNITS[_group(j)][0] for j in range(6)]) for s in series]
-    group_max = [max(float(np.abs(v[:, j]).max()) for v in values for j in range(6)
-                     if _group(j) == g) for g in (0, 1)]
+    values, group_max = _in_plot_units([s.q for s in series], TIME_UNITS)
     figure, axes = _panels(title)
     for j, axis in enumerate(axes):
         floor = TIME_FLOOR * group_max[_group(j)]
