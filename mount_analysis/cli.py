@@ -228,11 +228,13 @@ def run_frf(args: argparse.Namespace) -> int:
     if args.plot:
         from mount_analysis.plots import frf_figure, FrfSeries
 
-        paths = [args.config] + ([args.compare] if args.compare else [])
-        configs = [config] + ([load_configuration(args.compare)] if args.compare else [])
-        series = [FrfSeries.from_documents(label, frf_document(c, frequency),
-                                           modes_document(analyse(c)))
-                  for label, c in zip(design_labels(*paths), configs)]
+        designs = [(config, document)]
+        if args.compare:
+            other = load_configuration(args.compare)
+            designs.append((other, frf_document(other, frequency)))
+        labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+        series = [FrfSeries.from_documents(label, frf, modes_document(analyse(c)))
+                  for label, (c, frf) in zip(labels, designs)]
         title = args.title or 'Response to a unit crank torque: ' + ' vs '.join(
             s.label for s in series)
         write_plot(frf_figure(series, title), args.plot)
@@ -265,10 +267,13 @@ def run_impulse(args: argparse.Namespace) -> int:
     if args.plot:
         from mount_analysis.plots import time_figure, TimeSeries
 
-        paths = [args.config] + ([args.compare] if args.compare else [])
-        configs = [config] + ([load_configuration(args.compare)] if args.compare else [])
-        series = [TimeSeries.from_document(label, impulse_document(c, args.duration, args.dt))
-                  for label, c in zip(design_labels(*paths), configs)]
+        documents = [document]
+        if args.compare:
+            documents.append(impulse_document(load_configuration(args.compare), args.duration,
+                                              args.dt))
+        labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+        series = [TimeSeries.from_document(label, impulse)
+                  for label, impulse in zip(labels, documents)]
         title = args.title or 'Response to a 1 N m s torque impulse: ' + ' vs '.join(
             s.label for s in series)
         write_plot(time_figure(series, title), args.plot)
