@@ -10,17 +10,17 @@ PACKAGE_NAME = 'mount_analysis'
 
 # Console scripts with names that cannot clash with anything else on a user's PATH.
 PIP_SCRIPTS = [
-    'mount-analysis = mount_analysis.cli:main',
-    'mount-analysis-node = mount_analysis.node:main',
-    'mount-analysis-torque-source = mount_analysis.torque_source:main',
-    'mount-analysis-replay = mount_analysis.replay:main',
+    'mount-analysis = mount_analysis.cli.main:main',
+    'mount-analysis-node = mount_analysis.ros.node:main',
+    'mount-analysis-torque-source = mount_analysis.ros.torque_source:main',
+    'mount-analysis-replay = mount_analysis.cli.replay:main',
 ]
 
 # The short ROS executable names that `ros2 run mount_analysis <name>` expects.
 ROS_SCRIPTS = [
-    'node = mount_analysis.node:main',
-    'torque_source = mount_analysis.torque_source:main',
-    'replay = mount_analysis.replay:main',
+    'node = mount_analysis.ros.node:main',
+    'torque_source = mount_analysis.ros.torque_source:main',
+    'replay = mount_analysis.cli.replay:main',
 ]
 
 

@@ -17,7 +17,7 @@ import argparse
 from benchtools import compare, format_time, machine
 from mount_analysis.model import Body, Mount, MountingSystem
 from mount_analysis.params import AnalysisSettings, Configuration
-from mount_analysis.studies import analyse_designs, make_plan, run_study, Tolerances
+from mount_analysis.studies.tolerance import analyse_designs, make_plan, run_study, Tolerances
 import numpy as np
 import scipy_reference
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from benchtools import compare, machine
 from mount_analysis.params import load_configuration
-from mount_analysis.studies import analyse_designs, make_plan, run_study, Tolerances
+from mount_analysis.studies.tolerance import analyse_designs, make_plan, run_study, Tolerances
 import numpy as np
 import scipy_reference
 

@@ -88,7 +88,7 @@ def compute_figures(path: Path) -> dict[str, float]:
 
 def callback_us(path: Path) -> float:
     """Time the node's torque callback in-process (publishing to no subscriber)."""
-    from mount_analysis.node import MountAnalysisNode
+    from mount_analysis.ros.node import MountAnalysisNode
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=1 + (os.getpid() + 50) % 100,
@@ -123,7 +123,7 @@ def throughput(path: Path, messages: int, window: int) -> dict[str, float]:
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                PYTHONPATH=os.pathsep.join([str(REPO_ROOT), os.environ.get('PYTHONPATH', '')]))
     process = subprocess.Popen(
-        [sys.executable, '-m', 'mount_analysis.node', '--ros-args', '--params-file', str(path),
+        [sys.executable, '-m', 'mount_analysis.ros.node', '--ros-args', '--params-file', str(path),
          '--log-level', 'warn'], env=env, start_new_session=True)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)

@@ -26,9 +26,9 @@ import time
 from typing import Callable
 
 from mcap.writer import Writer
-from mount_analysis.log_reader import read_log
-from mount_analysis.recording import McapRecorder
-from mount_analysis.ros2_schemas import message_definition
+from mount_analysis.logs.reader import read_log
+from mount_analysis.logs.writer import McapRecorder
+from mount_analysis.logs.schemas import message_definition
 
 JOINTS = 'sensor_msgs/msg/JointState'
 NAMES = ['x', 'y', 'z', 'theta_x', 'theta_y', 'theta_z']

@@ -4,7 +4,7 @@ Soak the node: stream torque at the sustainable rate for a while and watch memor
 Run: ``python bench/soak.py [--duration 600] [--rate 2000] [--sample-s 5] [--params-file FILE]
 [--record PATH] [--json]``.
 
-The node runs as its own process (``python -m mount_analysis.node``, own ROS_DOMAIN_ID,
+The node runs as its own process (``python -m mount_analysis.ros.node``, own ROS_DOMAIN_ID,
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST: loopback only); ``test/torque_stream.py`` publishes
 reliable torque messages at ``--rate`` for ``--duration`` seconds in another process, and this
 process counts ``~/response`` (stamps checked for order, gaps and repeats) and samples the

@@ -7,48 +7,18 @@ Each function returns a plain ``dict`` (JSON-ready: floats, ints, strings, lists
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
 from typing import Any
 
 import numpy as np
 
 from mount_analysis import __version__
-from mount_analysis.modal import complex_modes, ComplexModes, undamped_modes, UndampedModes
+from mount_analysis.analysis import Analysis
 from mount_analysis.modal import mode_alignment
-from mount_analysis.model import DOF_NAMES, SystemMatrices
+from mount_analysis.model import DOF_NAMES
 from mount_analysis.params import Configuration
 from mount_analysis.response import frequency_response, impulse_response
 from mount_analysis.response import mount_wrench_response
-from mount_analysis.tra import nonproportionality, NonProportionality, tra_status, TraStatus
-
-
-@dataclass(frozen=True)
-class Analysis:
-    """Every modal and TRA result of one configuration (batch of one design)."""
-
-    config: Configuration
-    matrices: SystemMatrices
-    undamped: UndampedModes
-    damped: ComplexModes
-    tra: TraStatus
-    nonproportionality: NonProportionality
-
-
-def analyse(config: Configuration) -> Analysis:
-    """Run the modal and TRA analyses of a configuration."""
-    matrices = config.system.design().matrices()
-    undamped = undamped_modes(matrices.M, matrices.K)
-    settings = config.settings
-    return Analysis(
-        config=config,
-        matrices=matrices,
-        undamped=undamped,
-        damped=complex_modes(matrices.M, matrices.K, matrices.C),
-        tra=tra_status(matrices, config.system.damping_model, settings.tolerance,
-                       settings.band_omega(), modes=undamped),
-        nonproportionality=nonproportionality(matrices.M, matrices.K, matrices.C),
-    )
 
 
 def json_ready(value: Any) -> Any:

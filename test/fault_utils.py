@@ -23,7 +23,7 @@ import sys
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray
-from mount_analysis.node_parameters import KIND_TYPES, spec_of
+from mount_analysis.ros.parameters import KIND_TYPES, spec_of
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
 from rclpy.parameter import Parameter, parameter_value_to_python

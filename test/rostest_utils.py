@@ -48,7 +48,7 @@ class RosProcess:
     Parameters
     ----------
     module : str
-        Module to run, e.g. ``mount_analysis.node``.
+        Module to run, e.g. ``mount_analysis.ros.node``.
     arguments : sequence of str
         Command-line arguments (``--ros-args ...``).
     domain : int
@@ -107,12 +107,12 @@ class RosProcess:
 
 def start_node(domain: int, params_file: str | Path | None = None,
                extra: Sequence[str] = ()) -> RosProcess:
-    """Start ``python -m mount_analysis.node`` with an optional parameters file."""
+    """Start ``python -m mount_analysis.ros.node`` with an optional parameters file."""
     arguments = ['--ros-args']
     if params_file is not None:
         arguments += ['--params-file', str(params_file)]
     arguments += list(extra)
-    return RosProcess('mount_analysis.node', arguments, domain)
+    return RosProcess('mount_analysis.ros.node', arguments, domain)
 
 
 class TestClient:

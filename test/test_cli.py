@@ -13,7 +13,7 @@ import subprocess
 import sys
 from typing import Any
 
-from mount_analysis import cli
+from mount_analysis.cli import main as cli
 from mount_analysis.model import DOF_NAMES, rotation_matrix
 from mount_analysis.params import load_parameters_file
 import numpy as np
@@ -46,12 +46,12 @@ def run_json(capsys: pytest.CaptureFixture, *argv: str) -> dict[str, Any]:
 
 
 def run_subprocess(*argv: str) -> subprocess.CompletedProcess:
-    """Run ``python -m mount_analysis.cli`` as a separate process."""
+    """Run ``python -m mount_analysis.cli.main`` as a separate process."""
     env = dict(os.environ)
     env['PYTHONPATH'] = os.pathsep.join(
         [str(REPO_ROOT)] + ([env['PYTHONPATH']] if env.get('PYTHONPATH') else []))
     env['MPLBACKEND'] = 'Agg'
-    return subprocess.run([sys.executable, '-m', 'mount_analysis.cli', *argv], env=env,
+    return subprocess.run([sys.executable, '-m', 'mount_analysis.cli.main', *argv], env=env,
                           capture_output=True, text=True, timeout=SUBPROCESS_TIMEOUT_S,
                           cwd=REPO_ROOT)
 
@@ -402,7 +402,7 @@ def test_bad_options_give_one_line(capsys: pytest.CaptureFixture, argv: list[str
 
 
 def test_module_entry_point_runs_as_a_process() -> None:
-    """``python -m mount_analysis.cli`` prints the JSON document and exits 0."""
+    """``python -m mount_analysis.cli.main`` prints the JSON document and exits 0."""
     result = run_subprocess('tra', HYDRAULIC, '--json')
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)['decoupled'] is False

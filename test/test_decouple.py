@@ -11,9 +11,9 @@ import json
 import math
 from pathlib import Path
 
-from mount_analysis.decouple import apply_result, decouple_document, result_yaml, solve
-from mount_analysis.decouple import tra_conditions
-from mount_analysis.design import DesignError
+from mount_analysis.design.decouple import apply_result, decouple_document, result_yaml, solve
+from mount_analysis.design.decouple import tra_conditions
+from mount_analysis.design.variables import DesignError
 from mount_analysis.params import configuration_from_parameters, load_configuration
 from mount_analysis.params import load_parameters_file, parameters_from_yaml
 from mount_analysis.tra import eigen_residual, tra_direction
@@ -173,7 +173,7 @@ def test_bad_variables_raise_value_errors(hydraulic) -> None:
 
 def test_cli_decouple_writes_a_loadable_design(tmp_path: Path, capsys) -> None:
     """``decouple --out`` writes a file that loads as decoupled; --json is the document."""
-    from mount_analysis.cli import main
+    from mount_analysis.cli.main import main
 
     out = tmp_path / 'new.yaml'
     args = ['decouple', str(CONFIG_DIR / 'focalized_hydraulic.yaml'), '--vary', *DAMPERS[:3],
@@ -192,7 +192,7 @@ def test_cli_decouple_writes_a_loadable_design(tmp_path: Path, capsys) -> None:
 
 def test_cli_decouple_infeasible_exits_1(tmp_path: Path, capsys) -> None:
     """Not decoupled: exit status 1, the best design reported, no --out file."""
-    from mount_analysis.cli import main
+    from mount_analysis.cli.main import main
 
     out = tmp_path / 'new.yaml'
     args = ['decouple', str(CONFIG_DIR / 'focalized_hydraulic.yaml'),
@@ -214,7 +214,7 @@ def test_cli_decouple_infeasible_exits_1(tmp_path: Path, capsys) -> None:
 ])
 def test_cli_decouple_bad_input_is_one_line(capsys, extra: list, words: str) -> None:
     """Bad variables: exit status 2 and one line on stderr."""
-    from mount_analysis.cli import main
+    from mount_analysis.cli.main import main
 
     assert main(['decouple', str(CONFIG_DIR / 'focalized.yaml'), *extra]) == 2
     error = capsys.readouterr().err

@@ -8,7 +8,7 @@ The batched application is checked against parameter sets edited by hand and val
 from pathlib import Path
 import re
 
-from mount_analysis.design import DesignError, DesignProblem, parse_variable
+from mount_analysis.design.variables import DesignError, DesignProblem, parse_variable
 from mount_analysis.params import configuration_from_parameters, load_parameters_file
 import numpy as np
 import pytest

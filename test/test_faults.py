@@ -33,9 +33,10 @@ from fault_utils import counter_changes, DiagnosticsWatcher, drive, expected_sta
 from fault_utils import NODE, NodeServices, ResponseCounter, StreamProcess, stream_arguments
 from fault_utils import SUSTAINABLE_RATE_HZ
 from geometry_msgs.msg import WrenchStamped
-from mount_analysis.documents import analyse, modes_document, tra_document
-from mount_analysis.log_analysis import MODEL_RECORD
-from mount_analysis.log_reader import read_log
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import modes_document, tra_document
+from mount_analysis.logs.format import MODEL_RECORD
+from mount_analysis.logs.reader import read_log
 from mount_analysis.params import configuration_from_parameters, default_config_path
 from mount_analysis.params import load_parameters_file
 import numpy as np

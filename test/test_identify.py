@@ -9,8 +9,8 @@ import json
 import math
 from pathlib import Path
 
-from mount_analysis.design import DesignError
-from mount_analysis.identify import identify_document, load_shapes
+from mount_analysis.design.variables import DesignError
+from mount_analysis.design.identify import identify_document, load_shapes
 from mount_analysis.params import configuration_from_parameters, load_parameters_file
 import numpy as np
 import pytest
@@ -186,7 +186,7 @@ def test_v6_table_2_measurements() -> None:
 
 def test_cli_identify(flat: dict, tmp_path: Path, capsys) -> None:
     """``identify`` prints the fit, writes --out, and --json is the document."""
-    from mount_analysis.cli import main
+    from mount_analysis.cli.main import main
 
     frequencies, _, _, _ = measured(perturbed(flat))
     given = [f'{f:.12g}' for f in frequencies]
@@ -216,7 +216,7 @@ def test_cli_identify(flat: dict, tmp_path: Path, capsys) -> None:
 ])
 def test_cli_identify_bad_input_is_one_line(capsys, extra: list, words: str) -> None:
     """Bad measurements or variables: exit status 2 and one line on stderr."""
-    from mount_analysis.cli import main
+    from mount_analysis.cli.main import main
 
     assert main(['identify', str(CONFIG_DIR / 'focalized.yaml'), *extra]) == 2
     error = capsys.readouterr().err

@@ -12,8 +12,9 @@ import signal
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
-from mount_analysis.client import MountAnalysisClient, MountAnalysisClientError
-from mount_analysis.documents import analyse, modes_document, tra_document
+from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.params import configuration_from_parameters, default_config_path
 from mount_analysis.params import load_configuration, load_parameters_file
 import numpy as np
@@ -399,7 +400,7 @@ def test_bad_parameters_file_exits_with_reason(tmp_path, replace, expected):
     assert replace[0] in text
     bad = tmp_path / 'bad.yaml'
     bad.write_text(text.replace(replace[0], replace[1], 1))
-    process = RosProcess('mount_analysis.node', ['--ros-args', '--params-file', str(bad)],
+    process = RosProcess('mount_analysis.ros.node', ['--ros-args', '--params-file', str(bad)],
                          domain_id(offset=57))
     try:
         code = process.wait(timeout=30.0)
@@ -448,7 +449,7 @@ def test_client_returns_documents_and_raises_on_failure(harness, model):
 def test_torque_source_feeds_the_node_with_constant_steps(harness, model):
     harness.reset()
     rate, duration = 500.0, 0.6
-    source = RosProcess('mount_analysis.torque_source', [
+    source = RosProcess('mount_analysis.ros.torque_source', [
         '--ros-args', '-p', 'mode:=harmonic', '-p', f'rate_hz:={rate}',
         '-p', f'duration:={duration}', '-p', 'amplitude:=20.0', '-p', 'frequency_hz:=40.0'],
         harness.client.node.context.get_domain_id())
@@ -529,7 +530,7 @@ def test_without_a_parameters_file_the_node_runs_the_default_engine():
     (['-p', 'wait_for_subscriber_s:=0.2', '-p', 'duration:=0.05'], 0, 'no subscriber'),
 ])
 def test_torque_source_exit_codes(arguments, code, text):
-    source = RosProcess('mount_analysis.torque_source', ['--ros-args', *arguments],
+    source = RosProcess('mount_analysis.ros.torque_source', ['--ros-args', *arguments],
                         domain_id(offset=91))
     try:
         assert source.wait(timeout=20.0) == code

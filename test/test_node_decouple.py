@@ -4,7 +4,7 @@ import json
 from pathlib import Path
 import signal
 
-from mount_analysis.decouple import decouple_document
+from mount_analysis.design.decouple import decouple_document
 from mount_analysis.params import load_configuration
 import pytest
 from rcl_interfaces.srv import GetParameters

@@ -18,7 +18,8 @@ from typing import Any, Iterator
 
 from fault_utils import NODE, NodeServices
 from hypothesis import given, HealthCheck, settings, strategies as st
-from mount_analysis.documents import analyse, modes_document, tra_document
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.params import configuration_from_parameters, default_config_path
 from mount_analysis.params import load_parameters_file, ParameterError
 import pytest

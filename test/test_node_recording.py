@@ -23,14 +23,15 @@ from geometry_msgs.msg import WrenchStamped
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from mount_analysis import __version__
-from mount_analysis import replay
-from mount_analysis.documents import analyse, modes_document, tra_document
-from mount_analysis.log_analysis import INFO_RECORD, MODEL_RECORD
-from mount_analysis.log_reader import read_log
+from mount_analysis.cli import replay
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import modes_document, tra_document
+from mount_analysis.logs.format import INFO_RECORD, MODEL_RECORD
+from mount_analysis.logs.reader import read_log
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.params import load_configuration, parameters_from_configuration
-from mount_analysis.recording import McapRecorder
-from mount_analysis.ros2_schemas import message_definition
+from mount_analysis.logs.writer import McapRecorder
+from mount_analysis.logs.schemas import message_definition
 from mount_analysis.torque_signals import sweep
 import numpy as np
 import pytest
@@ -337,7 +338,7 @@ def test_publish_republishes_with_the_recorded_timing(tmp_path):
     client.node.create_subscription(
         JointState, f'{NODE}/response',
         lambda message: received.append((time.monotonic(), message)), STREAM_QOS)
-    player = RosProcess('mount_analysis.replay',
+    player = RosProcess('mount_analysis.cli.replay',
                         [str(path), '--publish', '--rate', '2', '--delay', '15'], domain)
     try:
         assert client.spin_until(lambda: len(received) == count or player.returncode is not None,
@@ -403,7 +404,7 @@ class FakeNode:
 
 def fake_recorder():
     """Return a NodeRecorder of the test engine on a FakeNode, and the node."""
-    from mount_analysis.node_recording import NodeRecorder
+    from mount_analysis.ros.recorder import NodeRecorder
     from mount_analysis.simulation import Simulation
 
     config = load_configuration(PARAMS_FILE)

@@ -23,15 +23,15 @@ EXEC_DEPENDS = {
 }
 TEST_DEPENDS = {'ament_flake8', 'ament_pep257', 'python3-pytest'}
 ROS_EXECUTABLES = {
-    'node': 'mount_analysis.node:main',
-    'torque_source': 'mount_analysis.torque_source:main',
-    'replay': 'mount_analysis.replay:main',
+    'node': 'mount_analysis.ros.node:main',
+    'torque_source': 'mount_analysis.ros.torque_source:main',
+    'replay': 'mount_analysis.cli.replay:main',
 }
 PIP_SCRIPTS = {
-    'mount-analysis': 'mount_analysis.cli:main',
-    'mount-analysis-node': 'mount_analysis.node:main',
-    'mount-analysis-torque-source': 'mount_analysis.torque_source:main',
-    'mount-analysis-replay': 'mount_analysis.replay:main',
+    'mount-analysis': 'mount_analysis.cli.main:main',
+    'mount-analysis-node': 'mount_analysis.ros.node:main',
+    'mount-analysis-torque-source': 'mount_analysis.ros.torque_source:main',
+    'mount-analysis-replay': 'mount_analysis.cli.replay:main',
 }
 # What is not part of the sources: VCS data, environments, build and install trees, caches.
 NOT_SOURCES = shutil.ignore_patterns(

@@ -6,7 +6,9 @@ from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 import pytest
 
-from mount_analysis.documents import analyse, modes_document, tra_document
+from mount_analysis.analysis import analyse
+
+from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.params import configuration_from_parameters, ParameterError
 
 finite = st.floats(min_value=-0.6, max_value=0.6, allow_nan=False)

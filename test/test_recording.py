@@ -1,8 +1,8 @@
 """
 Tests of MCAP writing, truncation robustness and reading.
 
-Covers mount_analysis.ros2_schemas (message definitions, QoS metadata), mount_analysis.recording
-(the writer) and mount_analysis.log_reader (the reader).
+Covers mount_analysis.logs.schemas (message definitions, QoS metadata), mount_analysis.logs.writer
+(the writer) and mount_analysis.logs.reader (the reader).
 """
 
 import errno
@@ -21,9 +21,9 @@ import time
 from mcap.reader import make_reader
 from mcap.writer import Writer
 from mcap_ros2.decoder import DecoderFactory
-from mount_analysis.log_reader import LogError, read_log
-from mount_analysis.recording import McapRecorder, RecordingError
-from mount_analysis.ros2_schemas import (
+from mount_analysis.logs.reader import LogError, read_log
+from mount_analysis.logs.writer import McapRecorder, RecordingError
+from mount_analysis.logs.schemas import (
     DEFINITION_SEPARATOR, message_definition, offered_qos_profiles_yaml)
 import pytest
 import yaml
@@ -369,7 +369,7 @@ def test_old_chunks_reach_the_file_before_close(tmp_path):
 _KILLED_WRITER = textwrap.dedent('''
     import sys, time
     sys.path[:0] = [sys.argv[2], sys.argv[3]]
-    from mount_analysis.recording import McapRecorder
+    from mount_analysis.logs.writer import McapRecorder
     from test_recording import encode_wrench, wrench_values
     recorder = McapRecorder(sys.argv[1])
     channel = recorder.add_channel('/torque', 'geometry_msgs/msg/WrenchStamped')
@@ -422,7 +422,7 @@ def test_unwritable_path_raises_recording_error(tmp_path):
 _LIMITED_WRITER = textwrap.dedent('''
     import json, resource, signal, sys
     sys.path[:0] = [sys.argv[2], sys.argv[3]]
-    from mount_analysis.recording import McapRecorder, RecordingError
+    from mount_analysis.logs.writer import McapRecorder, RecordingError
     from test_recording import encode_wrench, wrench_values
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     resource.setrlimit(resource.RLIMIT_FSIZE, (int(sys.argv[4]), int(sys.argv[4])))

@@ -1,5 +1,5 @@
 """
-Tests of the replay executable and mount_analysis.log_analysis on logs written in the test.
+Tests of the replay executable and mount_analysis.logs on logs written in the test.
 
 The logs are written with the recorder and rclpy's serializer (no ROS graph).  Their responses
 come from :func:`mount_analysis.response.sampled_response` (the batch ZOH solver) and the mount
@@ -15,14 +15,15 @@ import shutil
 from geometry_msgs.msg import WrenchStamped
 from mcap.writer import Writer
 from mount_analysis import __version__
-from mount_analysis import replay
-from mount_analysis.documents import analyse, modes_document, tra_document
-from mount_analysis.log_analysis import info_metadata, INFO_RECORD, MODEL_RECORD
-from mount_analysis.log_analysis import model_metadata
-from mount_analysis.log_reader import read_log
+from mount_analysis.cli import replay
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import modes_document, tra_document
+from mount_analysis.logs.format import info_metadata, INFO_RECORD, MODEL_RECORD
+from mount_analysis.logs.format import model_metadata
+from mount_analysis.logs.reader import read_log
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.params import load_configuration, parameters_from_configuration
-from mount_analysis.recording import McapRecorder
+from mount_analysis.logs.writer import McapRecorder
 from mount_analysis.response import sampled_response
 from mount_analysis.torque_signals import sweep
 import numpy as np
@@ -313,8 +314,7 @@ def test_log_reads_back_what_the_writer_wrote(tmp_path):
 
 
 def test_cli_subcommand(tmp_path, capsys):
-    from mount_analysis import cli
-
+    from mount_analysis.cli import main as cli
     path = tmp_path / 'run.mcap'
     write_log(path, broadband(300), 1000.0)
     assert cli.main(['replay', str(path), '--json', '--check']) == 0

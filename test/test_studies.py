@@ -9,10 +9,11 @@ from dataclasses import replace
 import json
 from pathlib import Path
 
-from mount_analysis import cli, studies
+from mount_analysis.cli import main as cli
+from mount_analysis.studies import tolerance as studies
 from mount_analysis.params import load_configuration
-from mount_analysis.studies import analyse_designs, make_plan, robustness_document
-from mount_analysis.studies import run_study, Tolerances
+from mount_analysis.studies.tolerance import analyse_designs, make_plan, robustness_document
+from mount_analysis.studies.tolerance import run_study, Tolerances
 import numpy as np
 import pytest
 import scipy.linalg
@@ -214,7 +215,7 @@ def test_in_process_results_do_not_depend_on_the_chunk_size(hydraulic):
 def test_dask_local_cluster_gives_the_in_process_statistics(hydraulic):
     """A chunked run on an in-process dask cluster gives the in-process statistics."""
     distributed = pytest.importorskip('distributed')
-    from mount_analysis.distributed import run_study_dask
+    from mount_analysis.studies.cluster import run_study_dask
 
     plan = make_plan(hydraulic, Tolerances(0.1, damping=0.2), 'monte_carlo', 4000, seed=21)
     expected = robustness_document(plan, run_study(plan, chunk_size=4000))

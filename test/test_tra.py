@@ -7,7 +7,7 @@ that "decoupled" is known without asking the package.
 
 from dataclasses import replace
 
-from mount_analysis.documents import analyse
+from mount_analysis.analysis import analyse
 from mount_analysis.model import Body, DesignArrays, Mount, MountingSystem, rotation_matrix
 from mount_analysis.modal import complex_modes, mode_alignment, undamped_modes
 from mount_analysis.tra import (coupling_ratio, eigen_residual, nonproportionality,

@@ -2,12 +2,12 @@
 The ``torque_source`` node: publishes a crank-torque signal on ``torque``, then exits.
 
 ``ros2 run mount_analysis torque_source --ros-args -p mode:=engine_order -p rpm:=800.0`` (or
-``python -m mount_analysis.torque_source ...``). It waits (up to ``wait_for_subscriber_s``) for a
-subscriber so that no sample is lost, then publishes ``duration * rate_hz`` samples of
+``python -m mount_analysis.ros.torque_source ...``). It waits (up to ``wait_for_subscriber_s``) for
+a subscriber so that no sample is lost, then publishes ``duration * rate_hz`` samples of
 geometry_msgs/WrenchStamped (torque about ``torque_axis``, zero force; reliable, keep-last 1000)
-stamped ``start + k * period`` from the node clock, where the period is ``1 / rate_hz`` rounded
-to whole nanoseconds so that every step has the same size. Samples go out in real time; after
-the last one it waits for the subscribers' acknowledgements and exits with 0. Signals: see
+stamped ``start + k * period`` from the node clock, where the period is ``1 / rate_hz`` rounded to
+whole nanoseconds so that every step has the same size. Samples go out in real time; after the last
+one it waits for the subscribers' acknowledgements and exits with 0. Signals: see
 :mod:`mount_analysis.torque_signals`.
 """
 

@@ -3,11 +3,11 @@ MCAP writing of ROS 2 logs, without ROS.
 
 :class:`McapRecorder` writes an MCAP file with the ``ros2`` profile the way rosbag2 does
 (schema ``pkg/msg/Type``, schema encoding ``ros2msg`` with the full concatenated definition
-from :func:`mount_analysis.ros2_schemas.message_definition`, message encoding ``cdr``, channel
+from :func:`mount_analysis.logs.schemas.message_definition`, message encoding ``cdr``, channel
 metadata ``offered_qos_profiles`` from
-:func:`mount_analysis.ros2_schemas.offered_qos_profiles_yaml`).  Chunks are bounded in size
+:func:`mount_analysis.logs.schemas.offered_qos_profiles_yaml`).  Chunks are bounded in size
 and in age, and every finished chunk is flushed to the operating system, so that after the
-process is killed (SIGKILL) a streaming reader (:mod:`mount_analysis.log_reader`) still finds
+process is killed (SIGKILL) a streaming reader (:mod:`mount_analysis.logs.reader`) still finds
 everything up to about ``max_chunk_age_s`` before the kill.
 
 Typical use in a node::
@@ -33,10 +33,10 @@ from typing import Any, Callable, Mapping, Optional
 
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, IndexType, LIBRARY_IDENTIFIER, Writer
-from mount_analysis.ros2_schemas import message_definition, schema_name
+from mount_analysis.logs.schemas import message_definition, schema_name
 
 DEFAULT_CHUNK_SIZE = 256 * 1024
-LIBRARY = f'mount_analysis.recording; {LIBRARY_IDENTIFIER}'
+LIBRARY = f'mount_analysis.logs.writer; {LIBRARY_IDENTIFIER}'
 
 _COMPRESSIONS = {
     'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4, 'none': CompressionType.NONE}
@@ -55,7 +55,7 @@ def unique_metadata_name(name: str, counts: dict[str, int]) -> str:
     Return ``name`` the first time, then ``name#2``, ``name#3``, ... (counts is updated).
 
     This is how :meth:`McapRecorder.add_metadata` keeps record names unique; the reader
-    (:func:`mount_analysis.log_reader.read_log`) names repeated records of a file the same way.
+    (:func:`mount_analysis.logs.reader.read_log`) names repeated records of a file the same way.
 
     Parameters
     ----------
@@ -95,7 +95,7 @@ class McapRecorder:
     written out and flushed to the operating system when it holds about ``chunk_size``
     uncompressed bytes or when its first message is ``max_chunk_age_s`` old (checked at every
     :meth:`write` and :meth:`flush_if_due`), so a process killed with SIGKILL leaves a file
-    whose complete chunks a streaming reader (:func:`mount_analysis.log_reader.read_log`)
+    whose complete chunks a streaming reader (:func:`mount_analysis.logs.reader.read_log`)
     reads.  :meth:`close` writes the summary and the footer; the methods are thread safe.
 
     On an I/O error (full disk, file size limit, removed device) the recorder raises
@@ -246,9 +246,9 @@ class McapRecorder:
             ``pkg/msg/Type`` or ``pkg/Type``.
         definition : str, optional
             The full concatenated definition; default
-            :func:`mount_analysis.ros2_schemas.message_definition` of the type.
+            :func:`mount_analysis.logs.schemas.message_definition` of the type.
         offered_qos_profiles_yaml : str
-            Text from :func:`mount_analysis.ros2_schemas.offered_qos_profiles_yaml`; empty if
+            Text from :func:`mount_analysis.logs.schemas.offered_qos_profiles_yaml`; empty if
             unknown.
 
         Returns
@@ -378,7 +378,7 @@ class McapRecorder:
 
         Record names are kept unique (``pymcap-cli doctor`` warns about duplicates): the
         second record named ``name`` is stored as ``name#2``, the third as ``name#3``, and so
-        on (:func:`unique_metadata_name`); :meth:`mount_analysis.log_reader.Log.metadata_records`
+        on (:func:`unique_metadata_name`); :meth:`mount_analysis.logs.reader.Log.metadata_records`
         gathers them again in order.  So the parameters can be recorded at the start and after
         every change under one name.
 

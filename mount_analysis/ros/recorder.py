@@ -17,7 +17,7 @@ Each topic gets a channel the first time a message of it is recorded: schema ``p
 ``rclpy.serialization.serialize_message``), channel metadata ``offered_qos_profiles`` from the
 entity's QoS.  Log time is the node clock when the message is recorded (the receive time),
 publish time its header stamp (the log time for messages without a header).  The metadata
-records (:mod:`mount_analysis.log_analysis` describes them) carry the package version, the
+records (:mod:`mount_analysis.logs.format` describes them) carry the package version, the
 topics by role, the full parameter set with the modes and TRA documents at the start and after
 every accepted change, and the resets.  The last message of a transient-local publisher
 (``~/modes``) is recorded again at every start, as a late-joining subscriber would get it.
@@ -38,12 +38,13 @@ from rclpy.qos import DurabilityPolicy
 from rclpy.serialization import serialize_message
 
 from mount_analysis import __version__
-from mount_analysis.documents import Analysis, modes_document, tra_document
-from mount_analysis.log_analysis import INFO_RECORD, info_metadata, MODEL_RECORD
-from mount_analysis.log_analysis import model_metadata, RESET_RECORD
+from mount_analysis.analysis import Analysis
+from mount_analysis.documents import modes_document, tra_document
+from mount_analysis.logs.format import INFO_RECORD, info_metadata, MODEL_RECORD
+from mount_analysis.logs.format import model_metadata, RESET_RECORD
 from mount_analysis.params import Configuration
-from mount_analysis.recording import McapRecorder, RecordingError
-from mount_analysis.ros2_schemas import offered_qos_profiles_yaml
+from mount_analysis.logs.writer import McapRecorder, RecordingError
+from mount_analysis.logs.schemas import offered_qos_profiles_yaml
 from mount_analysis.simulation import Simulation
 
 MAX_CHUNK_AGE_S = 0.5

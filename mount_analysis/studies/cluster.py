@@ -2,9 +2,9 @@
 Run a tolerance study on a dask cluster (optional: ``pip install mount_analysis[dask]``).
 
 The study is split into batched chunks; each chunk is one task that calls
-:func:`mount_analysis.studies.evaluate_chunk` on a worker. Samples depend only on the seed and
-their index (see :mod:`mount_analysis.studies`), so the statistics equal those of the
-in-process run whatever the chunk size, the scheduler or the order in which chunks finish.
+:func:`mount_analysis.studies.tolerance.evaluate_chunk` on a worker. Samples depend only on the
+seed and their index (see :mod:`mount_analysis.studies.tolerance`), so the statistics equal those
+of the in-process run whatever the chunk size, the scheduler or the order in which chunks finish.
 The workers of a remote cluster need mount_analysis (and numpy, scipy) installed; the study
 plan is sent to them once (scattered), each task returns the per-design results of its chunk.
 
@@ -15,8 +15,8 @@ from __future__ import annotations
 from contextlib import contextmanager
 from typing import Any, Iterator
 
-from mount_analysis.studies import DEFAULT_CHUNK_SIZE, DesignResults, evaluate_chunk
-from mount_analysis.studies import progress_bar, StudyPlan
+from mount_analysis.studies.tolerance import DEFAULT_CHUNK_SIZE, DesignResults, evaluate_chunk
+from mount_analysis.studies.tolerance import progress_bar, StudyPlan
 
 LOCAL = 'local'
 

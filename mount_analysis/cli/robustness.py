@@ -4,7 +4,7 @@ The ``mount-analysis robustness`` command: a tolerance study of one design.
 ``mount-analysis robustness CONFIG --tolerance 0.1 (--corners | --samples N) [--seed S]
 [--per-mount] [--position-tolerance M] [--angle-tolerance DEG] [--damping-tolerance F]
 [--distribution uniform|normal] [--json] [--plot FILE.png] [--dask ADDRESS|local]
-[--chunk-size N] [--quiet]``. See :mod:`mount_analysis.studies` for the tolerance box,
+[--chunk-size N] [--quiet]``. See :mod:`mount_analysis.studies.tolerance` for the tolerance box,
 the sampling and what counts as a failed design.
 """
 
@@ -16,13 +16,13 @@ from typing import Any
 from matplotlib.figure import Figure
 import numpy as np
 
-from mount_analysis.argtypes import fraction, non_negative_float, non_negative_int
-from mount_analysis.argtypes import positive_int
-from mount_analysis.cli_common import add_config_argument, add_json_argument, EXIT_OK
-from mount_analysis.cli_common import print_json, print_warnings
+from mount_analysis.cli.common import fraction, non_negative_float, non_negative_int
+from mount_analysis.cli.common import positive_int
+from mount_analysis.cli.common import add_config_argument, add_json_argument, EXIT_OK
+from mount_analysis.cli.common import print_json, print_warnings
 from mount_analysis.params import load_configuration, ParameterError
-from mount_analysis.studies import (DEFAULT_CHUNK_SIZE, DesignResults, DISTRIBUTIONS,
-                                    make_plan, robustness_document, run_study, Tolerances)
+from mount_analysis.studies.tolerance import DEFAULT_CHUNK_SIZE, DesignResults, DISTRIBUTIONS
+from mount_analysis.studies.tolerance import make_plan, robustness_document, run_study, Tolerances
 
 HISTOGRAM_BINS = 40
 HELP = 'tolerance study (corners or Monte Carlo) of the modes and the TRA'
@@ -76,7 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run a tolerance study (corners or Monte Carlo) of the design's modes and TRA."""
     # Errors are raised as ParameterError, which cli.main reports as bad input.
-    from mount_analysis.plots import save_figure
+    from mount_analysis.output.plots import save_figure
 
     config = load_configuration(args.config)
     try:
@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError('robustness', str(error)) from None
     progress = not args.quiet
     if args.dask:
-        from mount_analysis.distributed import run_study_dask
+        from mount_analysis.studies.cluster import run_study_dask
 
         try:
             results = run_study_dask(plan, args.dask, args.chunk_size, progress)
@@ -135,7 +135,7 @@ def summary_text(document: dict[str, Any]) -> str:
     str
 
     """
-    from mount_analysis.tables import Table
+    from mount_analysis.output.tables import Table
 
     if document['method'] == 'corners':
         how = f'{document["designs"]} corners'

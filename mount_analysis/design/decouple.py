@@ -35,11 +35,12 @@ from typing import Any, Sequence
 import numpy as np
 
 from mount_analysis import __version__
-from mount_analysis.design import DesignProblem
-from mount_analysis.documents import analyse, tra_document
+from mount_analysis.design.variables import DesignProblem
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import tra_document
 from mount_analysis.model import SystemMatrices
-from mount_analysis.optimise import constrained_fit, CountedResiduals, global_search
-from mount_analysis.optimise import local_fit
+from mount_analysis.design.solvers import constrained_fit, CountedResiduals, global_search
+from mount_analysis.design.solvers import local_fit
 from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import ParameterError, parameters_from_configuration
 from mount_analysis.params import parameters_to_yaml
@@ -234,7 +235,7 @@ def solve(config: Configuration, specs: Sequence[str], batched: bool = True) -> 
     config : Configuration
         The current design.
     specs : sequence of str
-        Variable specifications (:mod:`mount_analysis.design`); empty: the defaults of
+        Variable specifications (:mod:`mount_analysis.design.variables`); empty: the defaults of
         :func:`default_variable_specs`.
     batched : bool
         False uses scipy's one-point-at-a-time finite differences (benchmark baseline).

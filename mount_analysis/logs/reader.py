@@ -23,7 +23,7 @@ from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_ros2.decoder import DecoderFactory
-from mount_analysis.recording import unique_metadata_name
+from mount_analysis.logs.writer import unique_metadata_name
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 
@@ -142,7 +142,7 @@ class Log:
     metadata : dict of str to dict
         The metadata records by stored name, in file order (a name repeated in the file is
         renamed ``name#2``, ``name#3``, ... as
-        :meth:`mount_analysis.recording.McapRecorder.add_metadata` does).
+        :meth:`mount_analysis.logs.writer.McapRecorder.add_metadata` does).
     truncated : bool
         True if the file has no footer (the writer was killed or failed): everything before
         the first incomplete record was read.
@@ -189,7 +189,7 @@ class Log:
         Parameters
         ----------
         name : str
-            The name given to :meth:`mount_analysis.recording.McapRecorder.add_metadata`.
+            The name given to :meth:`mount_analysis.logs.writer.McapRecorder.add_metadata`.
 
         Returns
         -------

@@ -24,15 +24,16 @@ from typing import Any, Callable, NoReturn, Sequence
 import numpy as np
 
 from mount_analysis import __version__
-from mount_analysis import cli_design
-from mount_analysis import cli_robustness
-from mount_analysis import replay
-from mount_analysis.argtypes import point_count, positive_float
-from mount_analysis.cli_common import add_config_argument, add_json_argument, CliError
-from mount_analysis.cli_common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
-from mount_analysis.cli_common import print_json, print_warnings
-from mount_analysis import tables
-from mount_analysis.documents import analyse, frf_document, impulse_document
+from mount_analysis.cli import design as cli_design
+from mount_analysis.cli import robustness as cli_robustness
+from mount_analysis.cli import replay
+from mount_analysis.cli.common import point_count, positive_float
+from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
+from mount_analysis.cli.common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
+from mount_analysis.cli.common import print_json, print_warnings
+from mount_analysis.output import tables
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import frf_document, impulse_document
 from mount_analysis.documents import matrices_document, modes_document, tra_document
 from mount_analysis.params import Configuration, load_configuration, ParameterError
 
@@ -99,7 +100,7 @@ def add_time_arguments(parser: argparse.ArgumentParser) -> None:
 
 def write_plot(figure: Any, path: str, option: str = '--plot') -> None:
     """Write a figure as PNG, or raise :class:`CliError` naming ``option``."""
-    from mount_analysis.plots import save_figure
+    from mount_analysis.output.plots import save_figure
 
     try:
         save_figure(figure, path)
@@ -226,7 +227,7 @@ def run_frf(args: argparse.Namespace) -> int:
     frequency = frequency_grid(args, config)
     document = frf_document(config, frequency)
     if args.plot:
-        from mount_analysis.plots import frf_figure, FrfSeries
+        from mount_analysis.output.plots import frf_figure, FrfSeries
 
         designs = [(config, document)]
         if args.compare:
@@ -265,7 +266,7 @@ def run_impulse(args: argparse.Namespace) -> int:
     config = load_configuration(args.config)
     document = impulse_document(config, args.duration, args.dt)
     if args.plot:
-        from mount_analysis.plots import time_figure, TimeSeries
+        from mount_analysis.output.plots import time_figure, TimeSeries
 
         documents = [document]
         if args.compare:
@@ -298,7 +299,7 @@ def _report_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_report(args: argparse.Namespace) -> int:
     """Write the design-review report (Markdown, HTML and figures)."""
-    from mount_analysis.report import write_report
+    from mount_analysis.output.report import write_report
 
     check_time_step(args)
     config = load_configuration(args.config)

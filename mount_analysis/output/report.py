@@ -17,13 +17,14 @@ from typing import Any, Sequence, Union
 import numpy as np
 
 from mount_analysis import __version__
-from mount_analysis.documents import analyse, frf_document, impulse_document
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import frf_document, impulse_document
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.params import Configuration
-from mount_analysis.plots import ked_figure, save_figure, time_figure, TimeSeries
-from mount_analysis.plots import frf_figure, FrfSeries
-from mount_analysis import tables
-from mount_analysis.tables import Table
+from mount_analysis.output.plots import ked_figure, save_figure, time_figure, TimeSeries
+from mount_analysis.output.plots import frf_figure, FrfSeries
+from mount_analysis.output import tables
+from mount_analysis.output.tables import Table
 
 FRF_FILE = 'frf.png'
 IMPULSE_FILE = 'impulse.png'

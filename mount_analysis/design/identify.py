@@ -2,10 +2,10 @@
 Model updating: fit design variables to measured natural frequencies and damping ratios.
 
 The paper's Table 2 compares measured natural frequencies of the V6 engine with the model's and
-perturbs the inertia (up to 5 %) and the mount angles (up to 12 %) to bring them closer. Here
-the variables (:mod:`mount_analysis.design`; relative bounds such as ``body.inertia[0]~5%``)
-are fitted by bounded least squares on the relative frequency errors (and the damping-ratio
-differences, where measured), each measured mode paired with one model mode:
+perturbs the inertia (up to 5 %) and the mount angles (up to 12 %) to bring them closer. Here the
+variables (:mod:`mount_analysis.design.variables`; relative bounds such as
+``body.inertia[0]~5%``) are fitted by bounded least squares on the relative frequency errors
+(and the damping-ratio differences, where measured), each measured mode paired with one model mode:
 
 - by order: the k-th measurement with the k-th model mode (a blank, ``nan`` or ``-``, skips a
   mode: Table 2's 12.47 Hz is the sixth mode, not the fifth);
@@ -35,10 +35,10 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from mount_analysis import __version__
-from mount_analysis.design import DesignError, DesignProblem
+from mount_analysis.design.variables import DesignError, DesignProblem
 from mount_analysis.modal import complex_modes, mode_alignment, undamped_modes
 from mount_analysis.model import DesignArrays
-from mount_analysis.optimise import batched_jacobian, CountedResiduals, local_fit
+from mount_analysis.design.solvers import batched_jacobian, CountedResiduals, local_fit
 from mount_analysis.params import Configuration, parameters_from_configuration
 
 SCHEMA = 'mount_analysis/identify/1'
@@ -352,7 +352,7 @@ def identify_document(config: Configuration, variable_specs: Sequence[str],
     config : Configuration
         The nominal model.
     variable_specs : sequence of str
-        Variables and bounds (:mod:`mount_analysis.design`), e.g. ``body.inertia[0]~5%``.
+        Variables and bounds (:mod:`mount_analysis.design.variables`), e.g. ``body.inertia[0]~5%``.
     measured_hz : sequence
         Measured frequencies, ascending; blanks (``-``, ``nan``, None) for modes not measured.
     measured_zeta : sequence, optional

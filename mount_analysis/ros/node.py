@@ -2,7 +2,7 @@
 The ``mount_analysis`` ROS 2 node: torque in, simulated response and mount forces out.
 
 Run it as ``ros2 run mount_analysis node [--ros-args --params-file FILE]`` or
-``python -m mount_analysis.node [--ros-args ...]``. Without a parameters file it runs the
+``python -m mount_analysis.ros.node [--ros-args ...]``. Without a parameters file it runs the
 built-in default engine. Interface (SPEC.md section 4):
 
 - subscribes ``torque`` (geometry_msgs/WrenchStamped, [force; torque] about the CG in the body
@@ -15,7 +15,7 @@ built-in default engine. Interface (SPEC.md section 4):
   and ``~/record`` (std_srvs/SetBool).
 
 Every torque message is simulated exactly (see :mod:`mount_analysis.simulation`). A parameter
-change is validated as a whole (:mod:`mount_analysis.node_parameters`) and applied from the next
+change is validated as a whole (:mod:`mount_analysis.ros.parameters`) and applied from the next
 message on; the simulation state is kept.
 """
 
@@ -41,14 +41,15 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
-from mount_analysis.decouple import apply_result, decouple_document
-from mount_analysis.documents import analyse, Analysis, modes_document, tra_document
+from mount_analysis.design.decouple import apply_result, decouple_document
+from mount_analysis.analysis import analyse, Analysis
+from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
-from mount_analysis.node_parameters import NodeParameters, spec_of, widen_numbers
-from mount_analysis.node_recording import NodeRecorder
+from mount_analysis.ros.parameters import NodeParameters, spec_of, widen_numbers
+from mount_analysis.ros.recorder import NodeRecorder
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
 from mount_analysis.params import ParameterError
-from mount_analysis.recording import RecordingError
+from mount_analysis.logs.writer import RecordingError
 from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
 
 STREAM_DEPTH = 1000

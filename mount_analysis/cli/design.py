@@ -5,8 +5,8 @@ The ``mount-analysis decouple`` and ``mount-analysis identify`` commands.
 [--out NEW.yaml]`` and ``mount-analysis identify CONFIG --measured-hz F ... [--measured-zeta Z
 ...] [--frequencies undamped|natural|damped] [--shapes SHAPES.json] --vary SPEC ... [--tie
 ...] [--json] [--out NEW.yaml]``. The variable specifications are those of
-:mod:`mount_analysis.design`; the solvers are :mod:`mount_analysis.decouple` and
-:mod:`mount_analysis.identify`.
+:mod:`mount_analysis.design.variables`; the solvers are :mod:`mount_analysis.design.decouple` and
+:mod:`mount_analysis.design.identify`.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from mount_analysis.decouple import decouple_document, result_yaml
-from mount_analysis.identify import FREQUENCY_KINDS, identify_document, load_shapes
-from mount_analysis.cli_common import add_config_argument, add_json_argument, EXIT_COUPLED
-from mount_analysis.cli_common import EXIT_OK, print_json, print_warnings
+from mount_analysis.design.decouple import decouple_document, result_yaml
+from mount_analysis.design.identify import FREQUENCY_KINDS, identify_document, load_shapes
+from mount_analysis.cli.common import add_config_argument, add_json_argument, EXIT_COUPLED
+from mount_analysis.cli.common import EXIT_OK, print_json, print_warnings
 from mount_analysis.params import load_configuration, ParameterError
 
 DECOUPLE_HELP = 'find the smallest design change that decouples the TRA'
@@ -104,7 +104,7 @@ def run_decouple(args: argparse.Namespace) -> int:
 
 
 def _variables_table(document: dict[str, Any], extra: bool = False):
-    from mount_analysis.tables import number, Table
+    from mount_analysis.output.tables import number, Table
 
     headers = ['variable', 'unit', 'low', 'high', 'old', 'new']
     rows = []
@@ -124,7 +124,7 @@ def _variables_table(document: dict[str, Any], extra: bool = False):
 
 
 def _ties_text(document: dict[str, Any]) -> list[str]:
-    from mount_analysis.tables import number
+    from mount_analysis.output.tables import number
 
     return [f'tied: {t["name"]} = {"-" if t["sign"] < 0 else ""}{t["source"]} '
             f'({number(t["old"], 6)} -> {number(t["new"], 6)})' for t in document['ties']]
@@ -132,7 +132,7 @@ def _ties_text(document: dict[str, Any]) -> list[str]:
 
 def decouple_summary(document: dict[str, Any]) -> str:
     """Return the readable summary of a ``mount_analysis/decouple/1`` document."""
-    from mount_analysis.tables import number, Table
+    from mount_analysis.output.tables import number, Table
 
     before, after = document['before'], document['after'] or {}
     after_tra = after.get('tra', {})
@@ -221,7 +221,7 @@ def run_identify(args: argparse.Namespace) -> int:
 
 def identify_summary(document: dict[str, Any]) -> str:
     """Return the readable summary of a ``mount_analysis/identify/1`` document."""
-    from mount_analysis.tables import number, Table
+    from mount_analysis.output.tables import number, Table
 
     before, after = document['before'], document['after']
     measured = document['measured']

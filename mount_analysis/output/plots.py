@@ -9,13 +9,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import os
-from typing import Any, Sequence
+from typing import Any, Sequence, TYPE_CHECKING
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
 
-from mount_analysis.tables import fixed
+from mount_analysis.model import DOF_NAMES
+from mount_analysis.output.tables import fixed
+
+if TYPE_CHECKING:
+    from mount_analysis.logs.frf_estimate import FrfEstimate
 
 # Per dof: panel label and (scale from SI, unit) of the FRF and of the time response.
 DOF_LABELS = ('x', 'y', 'z', r'$\theta_x$', r'$\theta_y$', r'$\theta_z$')
@@ -266,3 +270,58 @@ def save_figure(figure: Figure, path: str | os.PathLike) -> None:
 
     """
     figure.savefig(path, format='png', dpi=DPI)
+
+
+def frf_comparison_figure(estimate: FrfEstimate, title: str) -> Any:
+    """
+    Draw six panels: |H| estimated and modelled per dof, with the coherence on a right axis.
+
+    Parameters
+    ----------
+    estimate : FrfEstimate
+        From :func:`mount_analysis.logs.frf_estimate.estimate_frf`.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    """
+    figure = Figure(figsize=(13.0, 7.5), layout='constrained')
+    FigureCanvasAgg(figure)
+    axes = figure.subplots(2, 3).ravel()
+    figure.suptitle(title)
+    errors = estimate.errors()['dofs']
+    frequency = estimate.frequency_hz
+    handles = []
+    for j, axis in enumerate(axes):
+        scale, unit = FRF_UNITS[j // 3]
+        model = np.abs(estimate.model[:, j]) * scale
+        measured = np.abs(estimate.estimate[:, j]) * scale
+        axis.plot(frequency, model, color='black', linewidth=1.4, label='model')
+        axis.plot(frequency, measured, color='tab:red', linestyle='--', linewidth=1.2,
+                  label='H1 from the log')
+        name = DOF_NAMES[j]
+        if errors[name]['zero']:
+            axis.text(0.5, 0.8, 'model: ~0', transform=axis.transAxes, ha='center',
+                      color='0.35')
+        else:
+            axis.set_yscale('log')
+            axis.text(0.02, 0.04, f'max rel. error {errors[name]["max_relative_error"]:.2%}',
+                      transform=axis.transAxes, fontsize=8)
+        right = axis.twinx()
+        line = right.plot(frequency, estimate.coherence[:, j], color='tab:blue', linewidth=0.8,
+                          alpha=0.6, label='coherence')
+        right.set_ylim(0.0, 1.05)
+        right.set_ylabel('coherence', color='tab:blue')
+        axis.set_xlim(frequency[0], frequency[-1])
+        axis.set_title(f'({"abcdef"[j]}) {DOF_LABELS[j]}')
+        axis.set_xlabel('frequency (Hz)')
+        axis.set_ylabel(f'|{DOF_LABELS[j]}| ({unit})')
+        axis.grid(True, alpha=0.3)
+        if j == 0:
+            handles = axis.get_legend_handles_labels()[0] + line
+    figure.legend(handles, ['model', 'H1 from the log', 'coherence'],
+                  loc='outside lower center', ncols=3)
+    return figure

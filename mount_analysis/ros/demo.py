@@ -1,14 +1,14 @@
 """
 The README demo: the node on the built-in engine, driven by the torque source.
 
-``python -m mount_analysis.demo`` (or ``bash scripts/demo.sh``):
+``python -m mount_analysis.ros.demo`` (or ``bash scripts/demo.sh``):
 
-1. starts ``mount_analysis.node`` as a child process (its own ROS_DOMAIN_ID, discovery limited
+1. starts ``mount_analysis.ros.node`` as a child process (its own ROS_DOMAIN_ID, discovery limited
    to localhost) on the built-in engine, or on ``--params-file``;
-2. runs ``mount_analysis.torque_source`` against it: the engine-order torque of the idling
+2. runs ``mount_analysis.ros.torque_source`` against it: the engine-order torque of the idling
    engine (default 800 rpm, 6 cylinders: 3rd order, 40 Hz);
 3. records ``~/response`` and the first mount's force and prints peak roll angle and peak force;
-4. asks ``~/get_modes`` and ``~/get_tra_status`` through :mod:`mount_analysis.client` and
+4. asks ``~/get_modes`` and ``~/get_tra_status`` through :mod:`mount_analysis.ros.client` and
    prints the modes table and the TRA status;
 5. writes the response to ``OUT/demo_response.csv`` and the node's log to ``OUT/demo_node.log``,
    then stops the node with SIGINT.
@@ -35,7 +35,7 @@ from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from mount_analysis.client import MountAnalysisClient, MountAnalysisClientError
+from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
 
 TARGET = '/mount_analysis'
 STARTUP_TIMEOUT_S = 20.0
@@ -131,7 +131,7 @@ def run(arguments: argparse.Namespace) -> None:
     out.mkdir(parents=True, exist_ok=True)
     domain = 1 + os.getpid() % 100
     env = child_environment(domain)
-    node_command = [sys.executable, '-m', 'mount_analysis.node', '--ros-args']
+    node_command = [sys.executable, '-m', 'mount_analysis.ros.node', '--ros-args']
     if arguments.params_file:
         node_command += ['--params-file', str(Path(arguments.params_file).resolve())]
     log_path = out / 'demo_node.log'
@@ -161,7 +161,7 @@ def run(arguments: argparse.Namespace) -> None:
               f'({arguments.amplitude:g} N m, {arguments.cylinders} cylinders) for '
               f'{arguments.duration:g} s at {arguments.rate:g} Hz ...')
         source = subprocess.Popen(
-            [sys.executable, '-m', 'mount_analysis.torque_source', '--ros-args',
+            [sys.executable, '-m', 'mount_analysis.ros.torque_source', '--ros-args',
              '-p', 'mode:=engine_order', '-p', f'rpm:={float(arguments.rpm)}',
              '-p', f'cylinders:={int(arguments.cylinders)}',
              '-p', f'amplitude:={float(arguments.amplitude)}',

@@ -3,14 +3,14 @@ The ``replay`` executable: summarise, check, analyse and republish an MCAP log o
 
 Usage (also as ``mount-analysis replay FILE.mcap ...``)::
 
-    python -m mount_analysis.replay FILE.mcap [--json] [--check] [--frf PLOT.png]
+    python -m mount_analysis.cli.replay FILE.mcap [--json] [--check] [--frf PLOT.png]
                                     [--publish [--rate R] [--topics T ...]] [--ros-args ...]
 
 - the summary (``mount_analysis/replay/1``: topics, types, counts, time span, model,
   truncation, problems) as text, or with ``--json`` as one JSON document that also holds the
   ``check`` and ``frf`` results;
 - ``--check`` re-simulates the recorded torque through the recorded model
-  (:func:`mount_analysis.log_analysis.check`) and reports the largest deviation from the
+  (:func:`mount_analysis.logs.check.check`) and reports the largest deviation from the
   recorded response;
 - ``--frf PLOT.png`` estimates the torque-to-response FRF (H1 with coherence) and compares it
   with the model's FRF in a six-panel plot;
@@ -36,11 +36,14 @@ from typing import Any, Optional, Sequence
 
 import yaml
 
-from mount_analysis.argtypes import positive_float
+from mount_analysis.cli.common import positive_float
 from mount_analysis.documents import json_ready
-from mount_analysis.log_analysis import check, estimate_frf, frf_comparison_figure
-from mount_analysis.log_analysis import ReplayError, summary
-from mount_analysis.log_reader import Log, LogError, read_log
+from mount_analysis.logs.check import check
+from mount_analysis.logs.format import ReplayError
+from mount_analysis.logs.frf_estimate import estimate_frf
+from mount_analysis.logs.summary import summary
+from mount_analysis.output.plots import frf_comparison_figure
+from mount_analysis.logs.reader import Log, LogError, read_log
 
 PROG = 'replay'
 HELP = 'summarise, check, FRF-analyse or republish an MCAP log of the node'
@@ -132,7 +135,7 @@ def summary_text(document: dict[str, Any]) -> str:
     Parameters
     ----------
     document : dict
-        From :func:`mount_analysis.log_analysis.summary`.
+        From :func:`mount_analysis.logs.summary.summary`.
 
     Returns
     -------
