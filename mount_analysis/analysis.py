@@ -10,8 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
+from mount_analysis.dynamic_analysis import augmented_modes, InternalMode
 from mount_analysis.modal import complex_modes, ComplexModes, undamped_modes, UndampedModes
 from mount_analysis.model import SystemMatrices
+from mount_analysis.mount_dynamics import dynamic_frequency_response, effective_matrices
 from mount_analysis.params import Configuration
 from mount_analysis.tra import nonproportionality, NonProportionality, tra_status, TraStatus
 
@@ -26,10 +30,14 @@ class Analysis:
     damped: ComplexModes
     tra: TraStatus
     nonproportionality: NonProportionality
+    internal_modes: tuple[InternalMode, ...] | None = None
+    stable: bool | None = None
 
 
 def analyse(config: Configuration) -> Analysis:
     """Run the modal and TRA analyses of a configuration."""
+    if config.system.design().has_internal_states:
+        return _analyse_dynamic(config)
     matrices = config.system.design().matrices()
     undamped = undamped_modes(matrices.M, matrices.K)
     settings = config.settings
@@ -41,4 +49,32 @@ def analyse(config: Configuration) -> Analysis:
         tra=tra_status(matrices, config.system.damping_model, settings.tolerance,
                        settings.band_omega(), modes=undamped),
         nonproportionality=nonproportionality(matrices.M, matrices.K, matrices.C),
+    )
+
+
+def _analyse_dynamic(config: Configuration) -> Analysis:
+    """
+    Analyse a system with frequency-dependent mounts.
+
+    M, K and C are K(w) = Re K*(w) and C_eq(w) = Im K*(w) / w at ``analysis.evaluation_hz``
+    (undamped modes, TRA residuals, non-proportionality); the damped modes are the rigid-body
+    modes of the augmented system, its internal modes come separately; the FRF coupling
+    ratio uses the exact K*(w).
+    """
+    design = config.system.design()
+    settings = config.settings
+    matrices = effective_matrices(design, 2.0 * np.pi * settings.evaluation_hz)
+    undamped = undamped_modes(matrices.M, matrices.K)
+    damped, internal, stable = augmented_modes(design)
+    response = dynamic_frequency_response(design, settings.band_omega())
+    return Analysis(
+        config=config,
+        matrices=matrices,
+        undamped=undamped,
+        damped=damped,
+        tra=tra_status(matrices, 'mount', settings.tolerance, settings.band_omega(),
+                       modes=undamped, response=response),
+        nonproportionality=nonproportionality(matrices.M, matrices.K, matrices.C),
+        internal_modes=internal,
+        stable=stable,
     )

@@ -16,6 +16,8 @@ from mount_analysis import __version__
 from mount_analysis.analysis import Analysis
 from mount_analysis.modal import mode_alignment
 from mount_analysis.model import DOF_NAMES
+from mount_analysis.mount_dynamics import augmented_impulse_response
+from mount_analysis.mount_dynamics import dynamic_frequency_response, dynamic_mount_wrenches
 from mount_analysis.params import Configuration
 from mount_analysis.response import frequency_response, impulse_response
 from mount_analysis.response import mount_wrench_response
@@ -77,7 +79,21 @@ def modes_document(analysis: Analysis) -> dict[str, Any]:
         'nonproportionality_index': float(analysis.nonproportionality.sigma[0]),
         'nonproportionality_index_normalised': float(analysis.nonproportionality.normalised[0]),
         'warnings': list(analysis.config.warnings),
+        **_dynamic_modes_entries(analysis),
     }
+
+
+def _dynamic_modes_entries(analysis: Analysis) -> dict[str, Any]:
+    """Return the extra modes keys of frequency-dependent mounts (none without them)."""
+    if analysis.internal_modes is None:
+        return {}
+    internal = [{'label': mode.label, 'natural_frequency_hz': mode.natural_frequency_hz,
+                 'damped_frequency_hz': float(mode.pole.imag / (2.0 * np.pi)),
+                 'damping_ratio': mode.damping_ratio,
+                 'body_energy_fraction': mode.body_energy_fraction}
+                for mode in analysis.internal_modes]
+    return {'evaluation_hz': float(analysis.config.settings.evaluation_hz),
+            'internal_modes': internal, 'augmented_stable': bool(analysis.stable)}
 
 
 def tra_document(analysis: Analysis) -> dict[str, Any]:
@@ -100,6 +116,8 @@ def tra_document(analysis: Analysis) -> dict[str, Any]:
         'tolerance': float(settings.tolerance),
         'damping_model': analysis.config.system.damping_model,
         'band_hz': _floats(settings.band_hz),
+        **({} if analysis.internal_modes is None
+           else {'evaluation_hz': float(settings.evaluation_hz)}),
     }
 
 
@@ -113,9 +131,13 @@ def frf_document(config: Configuration, frequency_hz: np.ndarray) -> dict[str, A
     design = config.system.design()
     matrices = design.matrices()
     omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
-    response = frequency_response(matrices.M, matrices.K, matrices.C, matrices.T, omega)
-    wrenches = mount_wrench_response(design.mount_stiffness_matrices(),
-                                     design.mount_damping_matrices(), response, omega)
+    if design.has_internal_states:  # each mount's exact K*(w)
+        response = dynamic_frequency_response(design, omega)
+        wrenches = dynamic_mount_wrenches(design, response, omega)
+    else:
+        response = frequency_response(matrices.M, matrices.K, matrices.C, matrices.T, omega)
+        wrenches = mount_wrench_response(design.mount_stiffness_matrices(),
+                                         design.mount_damping_matrices(), response, omega)
     return {
         'schema': 'mount_analysis/frf/1',
         'dof_names': list(DOF_NAMES),
@@ -130,6 +152,10 @@ def frf_document(config: Configuration, frequency_hz: np.ndarray) -> dict[str, A
 
 def impulse_document(config: Configuration, duration: float, dt: float) -> dict[str, Any]:
     """Return ``mount_analysis/impulse/1``: response to a 1 N m s torque impulse."""
-    response = impulse_response(config.system.matrices(), duration, dt)
+    design = config.system.design()
+    if design.has_internal_states:
+        response = augmented_impulse_response(design, duration, dt)
+    else:
+        response = impulse_response(config.system.matrices(), duration, dt)
     return {'schema': 'mount_analysis/impulse/1', 'dof_names': list(DOF_NAMES),
             'impulse_n_m_s': 1.0, 't': _floats(response.t), 'q': _floats(response.q)}

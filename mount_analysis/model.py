@@ -256,6 +256,12 @@ class Mount:
         (c_a, c_b, c_c) in N s/m, along the damper's r, p and q axes.
     damper_position, damper_orientation_deg : array_like, shape (3,), optional
         Where the damping element sits and how it is oriented; default: as the spring.
+    maxwell_stiffness, maxwell_damping : array_like, shape (B,), optional
+        Maxwell branches (spring k_j in series with damper c_j, N/m and N s/m) in parallel
+        with k_a and c_a along the compression axis; empty: none.
+    track : array_like, shape (3,) or (0,), optional
+        Inertia-track branch [k_t, c_t, m_t] (N/m, N s/m, kg) along the compression axis;
+        empty: none (see :mod:`mount_analysis.mount_dynamics`).
 
     """
 
@@ -266,6 +272,9 @@ class Mount:
     damping: np.ndarray = field(default_factory=lambda: np.zeros(3))
     damper_position: np.ndarray | None = None
     damper_orientation_deg: np.ndarray | None = None
+    maxwell_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    maxwell_damping: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    track: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def effective_damper_position(self) -> np.ndarray:
@@ -354,6 +363,29 @@ class SystemMatrices:
         return SystemMatrices(self.M[None], self.K[None], self.C[None], self.T[None])
 
 
+def _branch_structure(system: MountingSystem) -> tuple[tuple[int, bool], ...]:
+    """Return (number of Maxwell branches, has a track) of each mount."""
+    return tuple((len(m.maxwell_stiffness), len(m.track) > 0) for m in system.mounts)
+
+
+def _branch_arrays(systems: Sequence[MountingSystem]) -> dict:
+    """Return the padded Maxwell and track arrays of a batch and their shared structure."""
+    structure = _branch_structure(systems[0])
+    count, width = len(structure), max([b for b, _ in structure] + [0])
+    maxwell = np.zeros((2, len(systems), count, width))
+    track = np.zeros((len(systems), count, 3))
+    for n, system in enumerate(systems):
+        for i, mount in enumerate(system.mounts):
+            branches = len(mount.maxwell_stiffness)
+            maxwell[0, n, i, :branches] = mount.maxwell_stiffness
+            maxwell[1, n, i, :branches] = mount.maxwell_damping
+            if len(mount.track):
+                track[n, i] = mount.track
+    return {'maxwell_stiffness': maxwell[0], 'maxwell_damping': maxwell[1], 'track': track,
+            'branch_counts': tuple(b for b, _ in structure),
+            'track_mounts': tuple(t for _, t in structure)}
+
+
 @dataclass(frozen=True)
 class DesignArrays:
     """
@@ -370,6 +402,14 @@ class DesignArrays:
     damping_model : str
         Shared by the whole batch.
     mount_names : tuple of str
+    maxwell_stiffness, maxwell_damping : numpy.ndarray, shape (N, n, B)
+        Maxwell branches of each mount, padded with zeros to the longest list B.
+    track : numpy.ndarray, shape (N, n, 3)
+        Inertia-track branch [k_t, c_t, m_t] of each mount (zeros where there is none).
+    branch_counts : tuple of int
+        Number of Maxwell branches of each mount (shared by the batch).
+    track_mounts : tuple of bool
+        Which mounts have an inertia track (shared by the batch).
 
     """
 
@@ -385,6 +425,16 @@ class DesignArrays:
     rayleigh: np.ndarray
     damping_model: str
     mount_names: tuple[str, ...]
+    maxwell_stiffness: np.ndarray | None = None
+    maxwell_damping: np.ndarray | None = None
+    track: np.ndarray | None = None
+    branch_counts: tuple[int, ...] = ()
+    track_mounts: tuple[bool, ...] = ()
+
+    @property
+    def has_internal_states(self) -> bool:
+        """Return whether any mount has a Maxwell or an inertia-track branch."""
+        return any(self.branch_counts) or any(self.track_mounts)
 
     @property
     def size(self) -> int:
@@ -400,6 +450,8 @@ class DesignArrays:
                 raise ValueError('all designs of a batch need the same mount names')
             if system.damping_model != first.damping_model:
                 raise ValueError('all designs of a batch need the same damping model')
+            if _branch_structure(system) != _branch_structure(first):
+                raise ValueError('all designs of a batch need the same mount branches')
 
         def per_mount(getter) -> np.ndarray:
             return np.array([[np.asarray(getter(m), dtype=float) for m in s.mounts]
@@ -418,6 +470,7 @@ class DesignArrays:
             rayleigh=np.array([s.rayleigh for s in systems], dtype=float).reshape(-1, 2),
             damping_model=first.damping_model,
             mount_names=tuple(first.mount_names),
+            **_branch_arrays(systems),
         )
 
     def repeat(self, count: int) -> 'DesignArrays':
@@ -431,7 +484,8 @@ class DesignArrays:
             orientation_deg=tile(self.orientation_deg), stiffness=tile(self.stiffness),
             damping=tile(self.damping), damper_position=tile(self.damper_position),
             damper_orientation_deg=tile(self.damper_orientation_deg),
-            rayleigh=tile(self.rayleigh))
+            rayleigh=tile(self.rayleigh), maxwell_stiffness=tile(self.maxwell_stiffness),
+            maxwell_damping=tile(self.maxwell_damping), track=tile(self.track))
 
     def mass_matrix(self) -> np.ndarray:
         """Return M = blockdiag(m I3, J), shape (N, 6, 6)."""

@@ -85,6 +85,9 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'Frequency band of the FRF-based figures [low, high] (Hz).', 2),
     ParameterSpec('analysis.points', 'integer', 400,
                   'Number of frequencies (log-spaced) in analysis.band_hz.'),
+    ParameterSpec('analysis.evaluation_hz', 'double', 0.0,
+                  'Frequency (Hz) at which frequency-dependent mounts enter the TRA residuals '
+                  'and modes as K = Re K*, C = Im K* / w; 0: the static limit.'),
     ParameterSpec('analysis.allow_rigid_body_modes', 'bool', False,
                   'Accept a stiffness matrix with zero-frequency modes (they are reported).'),
     ParameterSpec('frame_id', 'string', 'powertrain',
@@ -114,8 +117,17 @@ MOUNT_FIELDS: tuple[ParameterSpec, ...] = (
                   'Position of the damping element (m); empty: at the spring.', 3),
     ParameterSpec('damper_orientation_deg', 'double_array', [],
                   'Euler angles of the damping element (deg); empty: the spring\'s.', 3),
+    ParameterSpec('maxwell_stiffness', 'double_array', [],
+                  'Maxwell branches along the compression axis: spring rates k_j (N/m), each '
+                  'in series with the damper of maxwell_damping; empty: none.'),
+    ParameterSpec('maxwell_damping', 'double_array', [],
+                  'Maxwell branches: damper rates c_j (N s/m), as many as maxwell_stiffness.'),
+    ParameterSpec('track', 'double_array', [],
+                  'Inertia-track branch [k_t (N/m), c_t (N s/m), m_t (kg)] along the '
+                  'compression axis: k_t in series with the fluid column; empty: none.', 3),
 )
 OPTIONAL_MOUNT_FIELDS = ('damper_position', 'damper_orientation_deg')
+DYNAMIC_MOUNT_FIELDS = ('maxwell_stiffness', 'maxwell_damping', 'track')
 
 
 def mount_parameter_name(mount: str, field_name: str) -> str:
@@ -138,6 +150,7 @@ class AnalysisSettings:
     band_hz: tuple[float, float] = (1.0, 50.0)
     points: int = 400
     allow_rigid_body_modes: bool = False
+    evaluation_hz: float = 0.0
 
     def band_omega(self) -> np.ndarray:
         """Return the analysis band as ``points`` log-spaced angular frequencies (rad/s)."""
@@ -218,7 +231,8 @@ def _get(params: Mapping[str, Any], spec: ParameterSpec, required: bool = False)
         'string_array': lambda: _strings(spec.name, value),
         'double_array': lambda: _vector(
             spec.name, value,
-            None if spec.name.rsplit('.', 1)[-1] in OPTIONAL_MOUNT_FIELDS else spec.length),
+            None if spec.name.rsplit('.', 1)[-1] in OPTIONAL_MOUNT_FIELDS + DYNAMIC_MOUNT_FIELDS
+            else spec.length),
     }
     return readers[spec.kind]()
 
@@ -277,6 +291,9 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
             raise ParameterError(spec.name, f'is missing (mount {name!r} is listed in '
                                  'mount_names)')
         vector = _get(params, spec)
+        if field_name in DYNAMIC_MOUNT_FIELDS:
+            values[field_name] = np.array(vector, dtype=float)
+            continue
         if field_name in OPTIONAL_MOUNT_FIELDS and len(vector) not in (0, 3):
             raise ParameterError(spec.name, f'must have 3 elements or none, got {len(vector)}')
         values[field_name] = np.array(vector) if vector else None
@@ -288,10 +305,30 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
         warnings.append(f'{mount_parameter_name(name, "stiffness")}: '
                         f'{np.max(values["stiffness"]):.3g} N/m is unusually stiff for a '
                         'mount (N/m expected, not N/mm?)')
+    _check_branches(name, values)
     return Mount(name=name, position=values['position'],
                  orientation_deg=values['orientation_deg'], stiffness=values['stiffness'],
                  damping=values['damping'], damper_position=values['damper_position'],
-                 damper_orientation_deg=values['damper_orientation_deg'])
+                 damper_orientation_deg=values['damper_orientation_deg'],
+                 maxwell_stiffness=values['maxwell_stiffness'],
+                 maxwell_damping=values['maxwell_damping'], track=values['track'])
+
+
+def _check_branches(name: str, values: Mapping[str, np.ndarray]) -> None:
+    """Check the Maxwell and track branches of a mount: matching lengths, all >= 0."""
+    stiffness, damping = values['maxwell_stiffness'], values['maxwell_damping']
+    if len(stiffness) != len(damping):
+        raise ParameterError(mount_parameter_name(name, 'maxwell_damping'),
+                             f'must have as many elements as maxwell_stiffness '
+                             f'({len(stiffness)}), got {len(damping)}')
+    if len(values['track']) not in (0, 3):
+        raise ParameterError(mount_parameter_name(name, 'track'), 'must be [k_t, c_t, m_t] or '
+                             f'empty, got {len(values["track"])} elements')
+    for field_name in DYNAMIC_MOUNT_FIELDS:
+        if np.any(values[field_name] < 0.0):
+            raise ParameterError(mount_parameter_name(name, field_name),
+                                 f'must not be negative (passive), got '
+                                 f'{_fmt(values[field_name])}')
 
 
 def _unknown_parameter_warnings(params: Mapping[str, Any], names: list[str]) -> list[str]:
@@ -365,6 +402,10 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
     if not 2 <= points <= 100000:
         raise ParameterError('analysis.points', f'must be 2 to 100000, got {points}')
     allow_rigid = _get(params, _GLOBAL['analysis.allow_rigid_body_modes'])
+    evaluation_hz = _get(params, _GLOBAL['analysis.evaluation_hz'])
+    if evaluation_hz < 0.0:
+        raise ParameterError('analysis.evaluation_hz', f'must not be negative, got '
+                             f'{evaluation_hz:g}')
     torque_qos = _get(params, _GLOBAL['torque_qos'])
     if torque_qos not in TORQUE_QOS_CHOICES:
         raise ParameterError('torque_qos', f'must be one of {", ".join(TORQUE_QOS_CHOICES)}, '
@@ -377,7 +418,8 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
     _check_stiffness(system, allow_rigid)
     return Configuration(
         system=system,
-        settings=AnalysisSettings(tolerance, (band[0], band[1]), points, allow_rigid),
+        settings=AnalysisSettings(tolerance, (band[0], band[1]), points, allow_rigid,
+                                  evaluation_hz),
         frame_id=_get(params, _GLOBAL['frame_id']),
         record_path=_get(params, _GLOBAL['record.path']),
         torque_qos=torque_qos,
@@ -407,6 +449,8 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         'decouple.apply': bool(config.decouple_apply),
         'mount_names': system.mount_names,
     }
+    if settings.evaluation_hz:
+        params['analysis.evaluation_hz'] = float(settings.evaluation_hz)
     for mount in system.mounts:
         values = {
             'position': mount.position, 'orientation_deg': mount.orientation_deg,
@@ -414,6 +458,9 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
             'damper_position': mount.damper_position,
             'damper_orientation_deg': mount.damper_orientation_deg,
         }
+        for field_name in DYNAMIC_MOUNT_FIELDS:  # written only when used
+            if len(getattr(mount, field_name)):
+                values[field_name] = getattr(mount, field_name)
         for field_name, value in values.items():
             name = mount_parameter_name(mount.name, field_name)
             params[name] = [] if value is None else [float(v) for v in value]

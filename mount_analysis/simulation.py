@@ -30,7 +30,8 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from mount_analysis.model import DesignArrays
-from mount_analysis.response import state_space, zoh_discretise
+from mount_analysis.mount_dynamics import state_space_model
+from mount_analysis.response import zoh_discretise
 
 DROP_REASONS = ('wrong_frame', 'non_finite', 'zero_stamp', 'not_later')
 NANOSECONDS = 1_000_000_000
@@ -93,12 +94,14 @@ class Simulation:
         """
         if design.size != 1:
             raise ValueError(f'the simulation runs one design, got a batch of {design.size}')
-        matrices = design.matrices().single()
-        self._system, self._inputs = state_space(matrices.M, matrices.K, matrices.C)
-        per_mount = np.concatenate([design.mount_stiffness_matrices()[0],
-                                    design.mount_damping_matrices()[0]], axis=2)
-        self._mount_count = per_mount.shape[0]
-        self._mount_map = np.ascontiguousarray(per_mount.reshape(-1, 12))
+        model = state_space_model(design)  # [q, dq/dt] plus the mounts' internal states
+        self._system, self._inputs = model.system, model.inputs
+        self._mount_count = len(design.mount_names)
+        self._mount_map = model.mount_map
+        if self._state_and_force.size != model.size + 6:  # internal states start at rest
+            resized = np.zeros(model.size + 6)
+            resized[:12], resized[-6:] = self._state_and_force[:12], self._state_and_force[-6:]
+            self._state_and_force = resized
         self._transitions: OrderedDict[int, np.ndarray] = OrderedDict()
         self.frame_id = frame_id
         self.mount_names = tuple(design.mount_names)
@@ -115,19 +118,19 @@ class Simulation:
 
         Used to re-simulate a log whose recording started mid-run.
         """
-        self._state_and_force[:12] = state
-        self._state_and_force[12:] = held_force
+        self._state_and_force[:-6] = state
+        self._state_and_force[-6:] = held_force
         self._previous_ns = int(previous_stamp_ns)
 
     @property
     def state(self) -> np.ndarray:
-        """Return a copy of the state [q, dq/dt] (12,)."""
-        return self._state_and_force[:12].copy()
+        """Return a copy of the state [q, dq/dt] (12,), then any internal states."""
+        return self._state_and_force[:-6].copy()
 
     @property
     def held_force(self) -> np.ndarray:
         """Return a copy of the generalised force being held (6,)."""
-        return self._state_and_force[12:].copy()
+        return self._state_and_force[-6:].copy()
 
     @property
     def previous_stamp_ns(self) -> int | None:
@@ -188,12 +191,12 @@ class Simulation:
             return reason
         buffer = self._state_and_force
         if self._previous_ns is None:
-            state = buffer[:12].copy()
+            state = buffer[:-6].copy()
         else:
             state = self.transition(stamp_ns - self._previous_ns) @ buffer
-            buffer[:12] = state
-        buffer[12:] = wrench
+            buffer[:-6] = state
+        buffer[-6:] = wrench
         self._previous_ns = stamp_ns
         self.simulated += 1
-        return StepResult(stamp_ns, state[:6], state[6:], buffer[12:].copy(),
+        return StepResult(stamp_ns, state[:6], state[6:12], buffer[-6:].copy(),
                           (self._mount_map @ state).reshape(self._mount_count, 6))

@@ -183,7 +183,8 @@ class TraStatus:
 
 
 def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
-               omega: np.ndarray, modes: UndampedModes | None = None) -> TraStatus:
+               omega: np.ndarray, modes: UndampedModes | None = None,
+               response: np.ndarray | None = None) -> TraStatus:
     """
     Evaluate the TRA decoupling conditions for a batch of designs.
 
@@ -199,6 +200,9 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
         Angular frequencies of the FRF coupling ratio (rad/s).
     modes : UndampedModes, optional
         Already computed undamped modes of the batch.
+    response : numpy.ndarray, shape (N, F, 6), optional
+        The torque FRF at ``omega`` (e.g. with frequency-dependent mounts); default: from
+        M, K and C.
 
     Returns
     -------
@@ -216,7 +220,8 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
         modes = undamped_modes(mass, stiffness)
     alignment = mode_alignment(mass, modes.shapes, direction)
     best = np.argmax(alignment, axis=-1)
-    response = frequency_response(mass, stiffness, damping, matrices.T, omega)
+    if response is None:
+        response = frequency_response(mass, stiffness, damping, matrices.T, omega)
     return TraStatus(
         direction=direction,
         stiffness_residual=stiffness_residual,

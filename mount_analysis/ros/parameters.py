@@ -88,7 +88,7 @@ def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
         read_only=spec.read_only)
     if spec.length is not None:
         result.additional_constraints = f'{spec.length} elements'
-        if spec.name.rsplit('.', 1)[-1] in ('damper_position', 'damper_orientation_deg'):
+        if spec.name.rsplit('.', 1)[-1] in ('damper_position', 'damper_orientation_deg', 'track'):
             result.additional_constraints += ' or none'
     if spec.name in RANGES:
         selected = RANGES[spec.name]

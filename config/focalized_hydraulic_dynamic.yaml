@@ -1,0 +1,51 @@
+# Focalized engine of Park & Singh (J. Sound Vib. 313(3-5):841-857, 2008), section 3.4, with
+# mounts 1 and 2 hydraulic: the linear fixed-decoupler model of a hydraulic engine mount (rubber
+# k_r, b_r in parallel with the upper chamber's compliance C_1 feeding the inertia track of
+# inertance I_i and resistance R_i into a soft lower chamber), mapped onto the compression axis
+# through the effective piston area A_p: k_t = A_p^2 / C_1, c_t = A_p^2 R_i, m_t = A_p^2 I_i.
+# With A_p = 5.0e-3 m^2, C_1 = 4.17e-11 m^5/N, R_i = 2.0e8 N s/m^5, I_i = 6.0e6 kg/m^4
+# (docs/hydraulic_mount.md gives the source and the mapping): k_t = 600 kN/m, c_t = 5000 N s/m,
+# m_t = 150 kg; the track resonance sqrt(k_t/m_t) is at 10.1 Hz and the loss angle peaks at
+# 49.5 deg near 8.5 Hz. Static stiffness, positions and orientations as config/focalized.yaml
+# (Table 4, row C_p), so the stiffness is TRA-decoupled in the static limit; mounts 3 and 4 are
+# plain rubber (c_a = 300 N s/m, as config/focalized_hydraulic.yaml).
+/**:
+  ros__parameters:
+    body:
+      mass: 50.5                                 # kg
+      inertia: [1.65, 2.43, 2.54, 0.0, 0.0, 0.0]  # kg m^2: Ixx, Iyy, Izz, Ixy, Ixz, Iyz
+    excitation:
+      torque_axis: [1.0, 0.0, 0.0]               # crankshaft axis
+    damping:
+      model: mount
+      rayleigh: [0.0, 0.0]
+    tra:
+      tolerance: 0.01
+    analysis:
+      band_hz: [1.0, 80.0]                       # covers the six modes (25-56 Hz)
+      evaluation_hz: 25.0                        # idle firing frequency (4 cylinders, 750 rpm)
+    frame_id: powertrain
+    mount_names: [m1, m2, m3, m4]
+    mounts:
+      m1:
+        position: [0.318, -0.198, -0.094]        # m
+        orientation_deg: [30.0, 0.0, 0.0]        # compression axis tilted towards +y
+        stiffness: [840000.0, 336000.0, 336000.0]  # N/m: k_a (= k_r), k_b, k_c
+        damping: [300.0, 120.0, 120.0]           # N s/m: c_a (= b_r), c_b, c_c
+        track: [600000.0, 5000.0, 150.0]         # k_t (N/m), c_t (N s/m), m_t (kg)
+      m2:
+        position: [0.318, 0.198, -0.094]
+        orientation_deg: [-30.0, 0.0, 0.0]       # compression axis tilted towards -y
+        stiffness: [840000.0, 336000.0, 336000.0]
+        damping: [300.0, 120.0, 120.0]
+        track: [600000.0, 5000.0, 150.0]
+      m3:
+        position: [-0.318, -0.198, -0.094]
+        orientation_deg: [30.0, 0.0, 0.0]
+        stiffness: [840000.0, 336000.0, 336000.0]
+        damping: [300.0, 120.0, 120.0]
+      m4:
+        position: [-0.318, 0.198, -0.094]
+        orientation_deg: [-30.0, 0.0, 0.0]
+        stiffness: [840000.0, 336000.0, 336000.0]
+        damping: [300.0, 120.0, 120.0]
