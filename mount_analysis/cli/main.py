@@ -27,6 +27,7 @@ from mount_analysis import __version__
 from mount_analysis.cli import design as cli_design
 from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
+from mount_analysis.cli import tra_band
 from mount_analysis.cli.common import point_count, positive_float
 from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
 from mount_analysis.cli.common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
@@ -198,11 +199,22 @@ def _tra_arguments(parser: argparse.ArgumentParser) -> None:
     add_json_argument(parser)
     parser.add_argument('--check', action='store_true',
                         help=f'exit with status {EXIT_COUPLED} when the TRA is not decoupled')
+    parser.add_argument('--over-band', action='store_true',
+                        help='both residuals at every frequency of the band, from K = Re K* '
+                             'and C = Im K* / w of frequency-dependent mounts')
+    parser.add_argument('--plot', metavar='FILE.png',
+                        help='with --over-band: plot the residuals against frequency (PNG)')
+    parser.add_argument('--title', help='title of the --over-band figure')
+    add_band_arguments(parser)
 
 
 def run_tra(args: argparse.Namespace) -> int:
     """Print the torque-roll-axis decoupling status."""
     config = load_configuration(args.config)
+    if args.over_band:
+        return tra_band.run(args, config, frequency_grid(args, config), write_plot)
+    if args.plot:
+        raise CliError('--plot: needs --over-band')
     document = tra_document(analyse(config))
     if args.json:
         print_json(document)
