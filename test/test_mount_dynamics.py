@@ -54,7 +54,7 @@ def one_mount(**mount):
 
 
 def test_single_maxwell_branch_is_the_standard_linear_solid():
-    """z and roll of a body on one standard-linear-solid mount, solved by hand (2 dof)."""
+    """Heave and roll of a body on one standard-linear-solid mount, solved by hand (2 dof)."""
     k0, c0, k1, c1 = 2.0e5, 40.0, 3.0e5, 900.0
     config = configuration_from_parameters(one_mount(maxwell_stiffness=[k1],
                                                      maxwell_damping=[c1]))
