@@ -25,6 +25,7 @@ import numpy as np
 
 from mount_analysis import __version__
 from mount_analysis.cli import design as cli_design
+from mount_analysis.cli import fit_mount as cli_fit_mount
 from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
 from mount_analysis.cli import tra_band
@@ -345,6 +346,7 @@ COMMANDS: tuple[Command, ...] = (
     Command('identify', cli_design.IDENTIFY_HELP, cli_design.add_identify_arguments,
             cli_design.run_identify),
     Command('replay', replay.HELP, replay.add_arguments, replay.run),
+    Command('fit-mount', cli_fit_mount.HELP, cli_fit_mount.add_arguments, cli_fit_mount.run),
 )
 
 
