@@ -3,6 +3,7 @@
 import json
 from pathlib import Path
 
+from dynamic_utils import augmented_system
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import frf_document, impulse_document, matrices_document
 from mount_analysis.documents import modes_document, tra_document
@@ -187,47 +188,28 @@ def test_time_response_equals_inverse_fft_of_exact_frf(dynamic):
 
 def test_simulation_steps_the_augmented_state(dynamic):
     """The event-driven simulation = an expm of the augmented system built here by hand."""
-    design = dynamic.system.design()
-    matrices = design.matrices().single()
-    system = np.zeros((16, 16))
-    system[:6, 6:12] = np.eye(6)
-    inverse = np.linalg.inv(matrices.M)
-    stiffness = matrices.K.copy()
-    columns = []
-    for i in (0, 1):  # the tracks of m1 and m2: x_f, v_f
-        theta = np.radians(dynamic.system.mounts[i].orientation_deg[0])
-        axis = np.array([0.0, np.sin(theta), np.cos(theta)])  # r = Theta[:, 2], phi = psi = 0
-        lever = np.cross(dynamic.system.mounts[i].position, axis)  # theta . (r x axis)
-        g = np.concatenate([axis, lever])
-        k, c, m = dynamic.system.mounts[i].track
-        stiffness += k * np.outer(g, g)
-        row = 12 + 2 * i
-        system[row, row + 1] = 1.0
-        system[row + 1, :6] = k * g / m
-        system[row + 1, row:row + 2] = -k / m, -c / m
-        columns.append((row, k * g))
-    system[6:12, :6] = -inverse @ stiffness
-    system[6:12, 6:12] = -inverse @ matrices.C
-    for row, column in columns:
-        system[6:12, row] = inverse @ column
+    system, inputs, wrench = augmented_system(dynamic)
+    size = system.shape[0]
     rng = np.random.default_rng(5)
     stamps = np.cumsum(rng.choice([1_000_000, 2_000_000, 1_500_000], size=400)) + 10 ** 18
     forces = rng.normal(scale=[30, 30, 30, 20, 20, 20], size=(400, 6))
-    simulation = Simulation(design, 'powertrain')
+    simulation = Simulation(dynamic.system.design(), 'powertrain')
     results = [simulation.accept(int(s), '', f) for s, f in zip(stamps, forces)]
-    state, expected = np.zeros(16), [np.zeros(16)]
+    state, expected = np.zeros(size), [np.zeros(size)]
     for k in range(1, 400):
-        block = np.zeros((22, 22))
-        block[:16, :16] = system
-        block[6:12, 16:] = inverse
+        block = np.zeros((size + 6, size + 6))
+        block[:size, :size], block[:size, size:] = system, inputs
         step = expm(block * (stamps[k] - stamps[k - 1]) * 1e-9)
-        state = step[:16, :16] @ state + step[:16, 16:] @ forces[k - 1]
+        state = step[:size, :size] @ state + step[:size, size:] @ forces[k - 1]
         expected.append(state)
     expected = np.array(expected)
     position = np.array([r.position for r in results])
     scale = np.abs(expected[:, :6]).max(axis=0)
     assert np.all(np.abs(position - expected[:, :6]) <= 1e-9 * scale)
-    assert simulation.state.shape == (16,)
+    total = np.array([r.mount_wrenches.sum(axis=0) for r in results])
+    reaction = expected @ wrench.T
+    assert np.all(np.abs(total - reaction) <= 1e-9 * np.abs(reaction).max(axis=0))
+    assert simulation.state.shape == (size,)
 
 
 def test_modes_split_body_and_internal(dynamic):
