@@ -74,7 +74,7 @@ def publish(publisher, stamps, wrenches):
 
 
 def test_streamed_response_equals_augmented_expm(node):
-    """JointState and mount forces = a hand-built expm of the 16-state augmented system."""
+    """The response and mount forces = a hand-built expm of the 16-state augmented system."""
     client = node.node
     torque = client.create_publisher(WrenchStamped, '/torque', QOS)
     responses, forces = [], {name: [] for name in MOUNTS}
