@@ -182,6 +182,18 @@ def effective_matrices(design: DesignArrays, omega: float) -> SystemMatrices:
     return SystemMatrices(matrices.M, stiffness, viscous, matrices.T)
 
 
+def evaluation_matrices(design: DesignArrays, evaluation_hz: float = 0.0) -> SystemMatrices:
+    """
+    Return the matrices the TRA conditions are evaluated with, batched.
+
+    :meth:`DesignArrays.matrices` itself without branches; with them
+    :func:`effective_matrices` at ``evaluation_hz``.
+    """
+    if not design.has_internal_states:
+        return design.matrices()
+    return effective_matrices(design, 2.0 * np.pi * evaluation_hz)
+
+
 @dataclass(frozen=True)
 class StateSpaceModel:
     """

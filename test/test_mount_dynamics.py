@@ -233,3 +233,40 @@ def test_residual_over_band_shows_where_roll_is_decoupled(dynamic):
     assert band.decoupled.tolist() == [False, True, False]
     tra = tra_document(analyse(dynamic))
     assert tra['decoupled'] and tra['evaluation_hz'] == 25.0
+
+
+def test_decouple_retunes_the_track(tmp_path):
+    """Idle at 22 Hz: decouple moves m_t (and the rubber) of both hydraulic mounts to decouple."""
+    from mount_analysis.design.decouple import solve
+    from mount_analysis.design.variables import DesignError, DesignProblem
+
+    params = dict(load_parameters_file(DYNAMIC), **{'analysis.evaluation_hz': 22.0})
+    config = configuration_from_parameters(params)
+    assert not tra_document(analyse(config))['decoupled']
+    specs = ['mounts.m1.track[2]=-30%:+30%', 'mounts.m1.damping[0]=50:400',
+             'mounts.m1.stiffness[0]=-30%:+30%', 'mounts.m2.track[2]=mounts.m1.track[2]',
+             'mounts.m2.damping[0]=mounts.m1.damping[0]',
+             'mounts.m2.stiffness[0]=mounts.m1.stiffness[0]']
+    outcome = solve(config, specs)
+    assert outcome.success
+    changed = dict(params, **outcome.problem.parameter_changes(outcome.values))
+    assert changed['mounts.m1.track'][2] != 100.0
+    assert changed['mounts.m2.track'] == changed['mounts.m1.track']
+    assert tra_document(analyse(configuration_from_parameters(changed)))['decoupled']
+    with pytest.raises(DesignError, match='has no track'):
+        DesignProblem(config, ['mounts.m3.track[0]'])
+    with pytest.raises(DesignError, match='out of range'):
+        DesignProblem(config, ['mounts.m1.track[3]'])
+
+
+def test_robustness_moves_the_track_resonance(dynamic):
+    """The track-frequency factor scales sqrt(k_t / m_t) by exactly 1 + tol u."""
+    from mount_analysis.studies.tolerance import make_plan, perturb, Tolerances
+
+    plan = make_plan(dynamic, Tolerances(stiffness=0.0, track_frequency=0.1), 'corners')
+    assert [factor.name for factor in plan.factors] == ['m1.track_frequency',
+                                                        'm2.track_frequency']
+    designs = perturb(plan.base, plan.factors, np.array([[1.0, -1.0], [0.5, 0.0]]))
+    resonance = np.sqrt(designs.track[..., 0] / designs.track[..., 2])[:, :2]
+    nominal = np.sqrt(4.0e5 / 100.0)
+    np.testing.assert_allclose(resonance / nominal, [[1.1, 0.9], [1.05, 1.0]], rtol=1e-12)

@@ -62,6 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--damping-tolerance', type=fraction, default=0.0, metavar='F',
                         help='relative tolerance on every c_a, c_b, c_c (default 0; needs '
                              'damping.model mount)')
+    parser.add_argument('--track-frequency-tolerance', type=fraction, default=0.0, metavar='F',
+                        help='relative tolerance on the inertia-track resonance sqrt(k_t/m_t) '
+                             'of every mount with a track (default 0)')
     add_json_argument(parser)
     parser.add_argument('--plot', metavar='FILE.png',
                         help='write histograms of the natural frequencies and residuals')
@@ -82,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         tolerances = Tolerances(stiffness=args.tolerance, position_m=args.position_tolerance,
                                 angle_deg=args.angle_tolerance, damping=args.damping_tolerance,
-                                per_mount=args.per_mount)
+                                per_mount=args.per_mount,
+                                track_frequency=args.track_frequency_tolerance)
         plan = make_plan(config, tolerances, 'corners' if args.corners else 'monte_carlo',
                          args.samples, args.seed, args.distribution)
     except ValueError as error:

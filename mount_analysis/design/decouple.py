@@ -39,6 +39,7 @@ from mount_analysis.design.variables import DesignProblem
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import tra_document
 from mount_analysis.model import SystemMatrices
+from mount_analysis.mount_dynamics import evaluation_matrices
 from mount_analysis.design.solvers import constrained_fit, CountedResiduals, global_search
 from mount_analysis.design.solvers import local_fit
 from mount_analysis.params import Configuration, configuration_from_parameters
@@ -113,7 +114,8 @@ def default_variable_specs(config: Configuration) -> list[str]:
     """
     system = config.system
     with_damping = system.damping_model == 'mount'
-    residual = tra_conditions(system.design().matrices(), with_damping).residuals[0]
+    residual = tra_conditions(evaluation_matrices(system.design(), config.settings.evaluation_hz),
+                              with_damping).residuals[0]
     tolerance = config.settings.tolerance
     springs = [f'mounts.{m}.position[2]~{DEFAULT_POSITION_RANGE_M}' for m in system.mount_names]
     if not with_damping:
@@ -187,7 +189,8 @@ class _Objective:
         return self.problem.old + u * self.problem.scale
 
     def _conditions(self, u: np.ndarray) -> TraConditions:
-        return tra_conditions(self.problem.designs(self.physical(u)).matrices(),
+        return tra_conditions(evaluation_matrices(self.problem.designs(self.physical(u)),
+                                                  self.problem.config.settings.evaluation_hz),
                               self.with_damping)
 
     def conditions(self, u: np.ndarray) -> TraConditions:
@@ -254,7 +257,9 @@ def solve(config: Configuration, specs: Sequence[str], batched: bool = True) -> 
     upper = (problem.upper - problem.old) / problem.scale
     start = np.zeros(problem.size)
     with_damping = config.system.damping_model == 'mount'
-    before = tra_conditions(config.system.matrices().batch(), with_damping).residuals[0]
+    evaluation_hz = config.settings.evaluation_hz
+    before = tra_conditions(evaluation_matrices(config.system.design(), evaluation_hz),
+                            with_damping).residuals[0]
     inside = bool(np.all(lower <= 0.0) and np.all(upper >= 0.0))
     tied = [tie.old for tie in problem.ties]
     unchanged = np.array_equal(problem.all_values(problem.old[None])[0],
@@ -264,7 +269,8 @@ def solve(config: Configuration, specs: Sequence[str], batched: bool = True) -> 
     else:
         best, method = _search(objective, start, lower, upper, batched)
     values = problem.final_values(best)
-    after = tra_conditions(problem.designs(values[None]).matrices(), with_damping).residuals[0]
+    after = tra_conditions(evaluation_matrices(problem.designs(values[None]), evaluation_hz),
+                           with_damping).residuals[0]
     return DecoupleOutcome(problem, values, before, after,
                            bool(np.max(after) < tolerance), method,
                            objective.counter.points, objective.counter.calls,

@@ -9,6 +9,9 @@ element index, or a derived scalar of one mount:
 - ``mounts.<m>.<field>[i]`` (i = 0..2) with field one of ``position``, ``orientation_deg``,
   ``stiffness``, ``damping``, ``damper_position``, ``damper_orientation_deg`` (a damper field of
   a mount without one starts from the spring's value and makes the damper separate);
+- ``mounts.<m>.track[i]`` (k_t, c_t, m_t of a mount with an inertia track) and
+  ``mounts.<m>.maxwell_stiffness[j]``, ``mounts.<m>.maxwell_damping[j]`` (its Maxwell
+  branches; a track resonance moved by +-10 % is m_t = -17%:+23%);
 - ``mounts.<m>.stiffness_ratio`` (L_k = k_a/k_b; k_a and k_c/k_b stay fixed),
   ``mounts.<m>.damping_ratio`` (L_c = c_a/c_b; c_a and c_c/c_b stay fixed),
   ``mounts.<m>.stiffness_scale`` and ``mounts.<m>.damping_scale`` (factors on all three rates,
@@ -40,12 +43,14 @@ from mount_analysis.params import Configuration, parameters_from_configuration, 
 INERTIA_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 MOUNT_VECTOR_FIELDS = ('position', 'orientation_deg', 'stiffness', 'damping',
                        'damper_position', 'damper_orientation_deg')
+BRANCH_FIELDS = ('maxwell_stiffness', 'maxwell_damping', 'track')
+TRACK_UNITS = ('N/m', 'N s/m', 'kg')
 MOUNT_SCALAR_FIELDS = ('stiffness_ratio', 'damping_ratio', 'stiffness_scale', 'damping_scale')
 UNITS = {
     'mass': 'kg', 'inertia': 'kg m^2', 'position': 'm', 'damper_position': 'm',
     'orientation_deg': 'deg', 'damper_orientation_deg': 'deg', 'stiffness': 'N/m',
     'damping': 'N s/m', 'stiffness_ratio': '1', 'damping_ratio': '1', 'stiffness_scale': '1',
-    'damping_scale': '1',
+    'damping_scale': '1', 'maxwell_stiffness': 'N/m', 'maxwell_damping': 'N s/m',
 }
 # Default range of a variable given by its name alone: ('absolute', half-width) around the
 # current value, or ('factor', f) for [value / f, value * f], or ('relative', fraction).
@@ -56,10 +61,12 @@ DEFAULT_RANGES = {
     'stiffness_scale': ('factor', 2.0), 'damping_scale': ('factor', 2.0),
     'mass': ('relative', 0.2), 'inertia': ('relative', 0.2), 'stiffness': ('relative', 0.2),
     'damping': ('relative', 0.2), 'rayleigh': ('relative', 0.2),
+    'maxwell_stiffness': ('relative', 0.2), 'maxwell_damping': ('relative', 0.2),
+    'track': ('relative', 0.2),
 }
 BOUND_SNAP = 1e-9
 POSITIVE_KINDS = ('mass', 'stiffness_ratio', 'damping_ratio', 'stiffness_scale',
-                  'damping_scale')
+                  'damping_scale') + BRANCH_FIELDS
 
 _NAME = r'[A-Za-z][A-Za-z0-9_]*'
 _VARIABLE_PATTERNS = (
@@ -67,6 +74,8 @@ _VARIABLE_PATTERNS = (
     re.compile(r'^body\.(?P<kind>inertia)\[(?P<index>\d+)\]$'),
     re.compile(r'^damping\.(?P<kind>rayleigh)\[(?P<index>\d+)\]$'),
     re.compile(rf'^mounts\.(?P<mount>{_NAME})\.(?P<kind>{"|".join(MOUNT_VECTOR_FIELDS)})'
+               r'\[(?P<index>\d+)\]$'),
+    re.compile(rf'^mounts\.(?P<mount>{_NAME})\.(?P<kind>{"|".join(BRANCH_FIELDS)})'
                r'\[(?P<index>\d+)\]$'),
     re.compile(rf'^mounts\.(?P<mount>{_NAME})\.(?P<kind>{"|".join(MOUNT_SCALAR_FIELDS)})$'),
 )
@@ -167,9 +176,14 @@ def parse_variable(name: str, config: Configuration) -> Variable:
     if groups.get('index') is not None:
         index = int(groups['index'])
         length = {'inertia': 6, 'rayleigh': 2}.get(kind, 3)
+        if kind in BRANCH_FIELDS:
+            length = len(getattr(config.system.mounts[mount], kind))
+            if length == 0:
+                raise DesignError(name, f'mount {groups["mount"]!r} has no {kind} to vary')
         if index >= length:
             raise DesignError(name, f'element index {index} out of range 0..{length - 1}')
-    unit = UNITS.get(kind, '1/s' if index == 0 else 's')
+    unit = TRACK_UNITS[index] if kind == 'track' else UNITS.get(
+        kind, '1/s' if index == 0 else 's')
     return Variable(name, kind, mount, index, unit)
 
 
@@ -457,8 +471,10 @@ class DesignProblem:
             else:
                 field_name = kind.split('_')[0] if kind in MOUNT_SCALAR_FIELDS else kind
                 name = f'mounts.{names[variable.mount]}.{field_name}'
-                changes[name] = [float(v) for v in
-                                 getattr(design, field_name)[0, variable.mount]]
+                values = getattr(design, field_name)[0, variable.mount]
+                if field_name in BRANCH_FIELDS[:2]:  # without the padding of shorter lists
+                    values = values[:design.branch_counts[variable.mount]]
+                changes[name] = [float(v) for v in values]
         return changes
 
 
@@ -473,7 +489,7 @@ def apply_values(base: DesignArrays, variables: Sequence[Variable], values: np.n
     """
     count = values.shape[0]
     arrays = {name: np.repeat(getattr(base, name), count, axis=0)
-              for name in ('mass', 'inertia', 'rayleigh') + MOUNT_VECTOR_FIELDS}
+              for name in ('mass', 'inertia', 'rayleigh') + MOUNT_VECTOR_FIELDS + BRANCH_FIELDS}
     derived = []
     for k, variable in enumerate(variables):
         column = values[:, k]
@@ -486,7 +502,7 @@ def apply_values(base: DesignArrays, variables: Sequence[Variable], values: np.n
             arrays['inertia'][:, j, i] = column
         elif kind == 'rayleigh':
             arrays['rayleigh'][:, variable.index] = column
-        elif kind in MOUNT_VECTOR_FIELDS:
+        elif kind in MOUNT_VECTOR_FIELDS + BRANCH_FIELDS:
             arrays[kind][:, variable.mount, variable.index] = column
         else:
             derived.append((variable, column))

@@ -43,6 +43,7 @@ import numpy as np
 
 from mount_analysis import __version__
 from mount_analysis.modal import undamped_modes
+from mount_analysis.mount_dynamics import evaluation_matrices
 from mount_analysis.model import DesignArrays, DOF_NAMES, SystemMatrices
 from mount_analysis.params import Configuration
 from mount_analysis.tra import tra_status
@@ -76,6 +77,9 @@ class Tolerances:
         Relative damping tolerance, 0 to 1.
     per_mount : bool
         One stiffness (and damping) scale factor per mount instead of one per rate.
+    track_frequency : float
+        Relative tolerance, 0 to 1, of the inertia-track resonance sqrt(k_t / m_t) of every
+        mount with a track (moved through m_t).
 
     """
 
@@ -84,10 +88,11 @@ class Tolerances:
     angle_deg: float = 0.0
     damping: float = 0.0
     per_mount: bool = False
+    track_frequency: float = 0.0
 
     def __post_init__(self) -> None:
         """Check the ranges."""
-        for name in ('stiffness', 'damping'):
+        for name in ('stiffness', 'damping', 'track_frequency'):
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
                 raise ValueError(f'{name} tolerance must be in [0, 1], got {value:g}')
@@ -106,7 +111,8 @@ class Factor:
     name : str
         E.g. 'm1.k_a', 'm1.stiffness' (per-mount scale), 'm1.position.x', 'm1.angle.theta'.
     field : str
-        The DesignArrays field: 'stiffness', 'damping', 'position' or 'orientation_deg'.
+        The DesignArrays field: 'stiffness', 'damping', 'position' or 'orientation_deg'; or
+        'track_frequency' (the track resonance, moved by m_t / (1 + tol u)^2).
     mount : int
     components : tuple of int
         Which of the field's three components the factor moves.
@@ -125,7 +131,8 @@ class Factor:
 
 
 def tolerance_factors(mount_names: Sequence[str], tolerances: Tolerances,
-                      damping_model: str = 'mount') -> tuple[Factor, ...]:
+                      damping_model: str = 'mount',
+                      track_mounts: Sequence[bool] = ()) -> tuple[Factor, ...]:
     """
     Return the factors of the tolerance box, in a fixed order (zero tolerances omitted).
 
@@ -158,6 +165,12 @@ def tolerance_factors(mount_names: Sequence[str], tolerances: Tolerances,
         for i, mount in enumerate(mount_names):
             factors.extend(Factor(f'{mount}.{label}.{axis}', field_name, i, (j,), tolerance,
                                   False) for j, axis in enumerate(names))
+    if tolerances.track_frequency > 0.0:
+        if not any(track_mounts):
+            raise ValueError('a track-frequency tolerance needs a mount with a track')
+        factors.extend(Factor(f'{mount}.track_frequency', 'track_frequency', i, (2,),
+                              tolerances.track_frequency, True)
+                       for i, (mount, has) in enumerate(zip(mount_names, track_mounts)) if has)
     if not factors:
         raise ValueError('the tolerance box is empty: give at least one non-zero tolerance')
     return tuple(factors)
@@ -181,6 +194,8 @@ class StudyPlan:
     distribution : {'uniform', 'normal'}
     tra_tolerance : float
         Largest TRA residual counted as decoupled.
+    evaluation_hz : float
+        Where frequency-dependent mounts are evaluated (see ``analysis.evaluation_hz``).
 
     """
 
@@ -191,6 +206,7 @@ class StudyPlan:
     seed: int
     distribution: str
     tra_tolerance: float
+    evaluation_hz: float = 0.0
 
     def unit_samples(self, start: int, stop: int) -> np.ndarray:
         """Return the unit factor values u of designs start..stop-1, shape (stop-start, k)."""
@@ -251,7 +267,8 @@ def make_plan(config: Configuration, tolerances: Tolerances, method: str,
 
     """
     system = config.system
-    factors = tolerance_factors(system.mount_names, tolerances, system.damping_model)
+    factors = tolerance_factors(system.mount_names, tolerances, system.damping_model,
+                                system.design().track_mounts)
     if method == 'corners':
         if len(factors) > MAX_CORNER_FACTORS:
             raise ValueError(f'{len(factors)} factors make 2^{len(factors)} corners (at most '
@@ -270,7 +287,7 @@ def make_plan(config: Configuration, tolerances: Tolerances, method: str,
     if seed < 0:
         raise ValueError('the seed must not be negative')
     return StudyPlan(system.design(), factors, method, int(samples), int(seed), distribution,
-                     float(config.settings.tolerance))
+                     float(config.settings.tolerance), float(config.settings.evaluation_hz))
 
 
 def perturb(base: DesignArrays, factors: Sequence[Factor], unit: np.ndarray) -> DesignArrays:
@@ -295,11 +312,14 @@ def perturb(base: DesignArrays, factors: Sequence[Factor], unit: np.ndarray) -> 
     designs = base.repeat(unit.shape[0])
     arrays = {name: getattr(designs, name).copy() for name in
               ('stiffness', 'damping', 'position', 'orientation_deg', 'damper_position',
-               'damper_orientation_deg')}
+               'damper_orientation_deg', 'track')}
     follower = {'position': 'damper_position', 'orientation_deg': 'damper_orientation_deg'}
     for j, factor in enumerate(factors):
         value = factor.tolerance * unit[:, j, None]
         columns = list(factor.components)
+        if factor.field == 'track_frequency':  # sqrt(k_t / m_t) times (1 + value)
+            arrays['track'][:, factor.mount, columns] /= (1.0 + value) ** 2
+            continue
         if factor.relative:
             arrays[factor.field][:, factor.mount, columns] *= 1.0 + value
             continue
@@ -446,7 +466,8 @@ def _analyse_robustly(matrices: SystemMatrices, damping_model: str,
     return DesignResults.concatenate(parts)
 
 
-def analyse_designs(designs: DesignArrays, tolerance: float) -> DesignResults:
+def analyse_designs(designs: DesignArrays, tolerance: float,
+                    evaluation_hz: float = 0.0) -> DesignResults:
     """
     Run the study's analyses on a batch of designs.
 
@@ -456,6 +477,8 @@ def analyse_designs(designs: DesignArrays, tolerance: float) -> DesignResults:
         The batch.
     tolerance : float
         Largest TRA residual counted as decoupled.
+    evaluation_hz : float
+        Where frequency-dependent mounts are evaluated (K = Re K*, C = Im K* / w).
 
     Returns
     -------
@@ -466,14 +489,14 @@ def analyse_designs(designs: DesignArrays, tolerance: float) -> DesignResults:
         designs.damping >= 0.0, axis=(1, 2))
     if not physical.any():
         return DesignResults.failed(designs.size)
-    chosen = _select(designs.matrices(), physical)
+    chosen = _select(evaluation_matrices(designs, evaluation_hz), physical)
     part = _analyse_robustly(chosen, designs.damping_model, tolerance)
     return _spread(part, physical, np.ones(chosen.M.shape[0], dtype=bool))
 
 
 def evaluate_chunk(plan: StudyPlan, start: int, stop: int) -> DesignResults:
     """Generate and analyse designs start..stop-1 of a study (the unit of distributed work)."""
-    return analyse_designs(plan.designs(start, stop), plan.tra_tolerance)
+    return analyse_designs(plan.designs(start, stop), plan.tra_tolerance, plan.evaluation_hz)
 
 
 def progress_bar(total: int, enabled: bool):
@@ -543,7 +566,7 @@ def robustness_document(plan: StudyPlan, results: DesignResults,
     dict
 
     """
-    nominal = analyse_designs(plan.base, plan.tra_tolerance)
+    nominal = analyse_designs(plan.base, plan.tra_tolerance, plan.evaluation_hz)
     valid = results.valid
     modes = []
     for r in range(6):
