@@ -267,6 +267,23 @@ def test_robustness_moves_the_track_resonance(dynamic):
     assert [factor.name for factor in plan.factors] == ['m1.track_frequency',
                                                         'm2.track_frequency']
     designs = perturb(plan.base, plan.factors, np.array([[1.0, -1.0], [0.5, 0.0]]))
-    resonance = np.sqrt(designs.track[..., 0] / designs.track[..., 2])[:, :2]
+    resonance = np.sqrt(designs.track[:, :2, 0] / designs.track[:, :2, 2])
     nominal = np.sqrt(4.0e5 / 100.0)
     np.testing.assert_allclose(resonance / nominal, [[1.1, 0.9], [1.05, 1.0]], rtol=1e-12)
+
+
+def test_cli_frf_json_is_the_exact_frf(capsys):
+    """frf --json of the example = C (i w I - A)^-1 B T of the hand-built augmented system."""
+    from mount_analysis.cli import main as cli
+
+    assert cli.main(['frf', str(DYNAMIC), '--json', '--f-min', '2', '--f-max', '60',
+                     '--points', '300']) == 0
+    document = json.loads(capsys.readouterr().out)
+    config = configuration_from_parameters(load_parameters_file(DYNAMIC))
+    system, inputs, _ = augmented_system(config)
+    torque = config.system.matrices().T
+    expected = np.array([np.linalg.solve(1j * w * np.eye(system.shape[0]) - system,
+                                         inputs @ torque)[:6]
+                         for w in 2 * np.pi * np.array(document['frequency_hz'])])
+    response = np.array(document['real']) + 1j * np.array(document['imag'])
+    assert np.abs(response - expected).max() <= 1e-9 * np.abs(expected).max()
