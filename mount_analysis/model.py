@@ -16,6 +16,8 @@ from typing import Sequence
 
 import numpy as np
 
+from mount_analysis.branch_arrays import branch_arrays, branch_structure
+
 DOF_NAMES = ('x', 'y', 'z', 'theta_x', 'theta_y', 'theta_z')
 DAMPING_MODELS = ('mount', 'rayleigh', 'none')
 
@@ -256,12 +258,9 @@ class Mount:
         (c_a, c_b, c_c) in N s/m, along the damper's r, p and q axes.
     damper_position, damper_orientation_deg : array_like, shape (3,), optional
         Where the damping element sits and how it is oriented; default: as the spring.
-    maxwell_stiffness, maxwell_damping : array_like, shape (B,), optional
-        Maxwell branches (spring k_j in series with damper c_j, N/m and N s/m) in parallel
-        with k_a and c_a along the compression axis; empty: none.
-    track : array_like, shape (3,) or (0,), optional
-        Inertia-track branch [k_t, c_t, m_t] (N/m, N s/m, kg) along the compression axis;
-        empty: none (see :mod:`mount_analysis.mount_dynamics`).
+    maxwell_stiffness, maxwell_damping, track : array_like, optional
+        Maxwell branches k_j, c_j (B,) and inertia track [k_t, c_t, m_t] along the compression
+        axis (:mod:`mount_analysis.mount_dynamics`); empty: none.
 
     """
 
@@ -363,29 +362,6 @@ class SystemMatrices:
         return SystemMatrices(self.M[None], self.K[None], self.C[None], self.T[None])
 
 
-def _branch_structure(system: MountingSystem) -> tuple[tuple[int, bool], ...]:
-    """Return (number of Maxwell branches, has a track) of each mount."""
-    return tuple((len(m.maxwell_stiffness), len(m.track) > 0) for m in system.mounts)
-
-
-def _branch_arrays(systems: Sequence[MountingSystem]) -> dict:
-    """Return the padded Maxwell and track arrays of a batch and their shared structure."""
-    structure = _branch_structure(systems[0])
-    count, width = len(structure), max([b for b, _ in structure] + [0])
-    maxwell = np.zeros((2, len(systems), count, width))
-    track = np.zeros((len(systems), count, 3))
-    for n, system in enumerate(systems):
-        for i, mount in enumerate(system.mounts):
-            branches = len(mount.maxwell_stiffness)
-            maxwell[0, n, i, :branches] = mount.maxwell_stiffness
-            maxwell[1, n, i, :branches] = mount.maxwell_damping
-            if len(mount.track):
-                track[n, i] = mount.track
-    return {'maxwell_stiffness': maxwell[0], 'maxwell_damping': maxwell[1], 'track': track,
-            'branch_counts': tuple(b for b, _ in structure),
-            'track_mounts': tuple(t for _, t in structure)}
-
-
 @dataclass(frozen=True)
 class DesignArrays:
     """
@@ -402,14 +378,10 @@ class DesignArrays:
     damping_model : str
         Shared by the whole batch.
     mount_names : tuple of str
-    maxwell_stiffness, maxwell_damping : numpy.ndarray, shape (N, n, B)
-        Maxwell branches of each mount, padded with zeros to the longest list B.
-    track : numpy.ndarray, shape (N, n, 3)
-        Inertia-track branch [k_t, c_t, m_t] of each mount (zeros where there is none).
-    branch_counts : tuple of int
-        Number of Maxwell branches of each mount (shared by the batch).
-    track_mounts : tuple of bool
-        Which mounts have an inertia track (shared by the batch).
+    maxwell_stiffness, maxwell_damping, track : numpy.ndarray, shape (N, n, B), (N, n, 3)
+        Branches of each mount, zero-padded (see :mod:`mount_analysis.branch_arrays`).
+    branch_counts, track_mounts : tuple of int, tuple of bool
+        Maxwell branches per mount, and which mounts have a track (shared by the batch).
 
     """
 
@@ -450,7 +422,7 @@ class DesignArrays:
                 raise ValueError('all designs of a batch need the same mount names')
             if system.damping_model != first.damping_model:
                 raise ValueError('all designs of a batch need the same damping model')
-            if _branch_structure(system) != _branch_structure(first):
+            if branch_structure(system) != branch_structure(first):
                 raise ValueError('all designs of a batch need the same mount branches')
 
         def per_mount(getter) -> np.ndarray:
@@ -470,7 +442,7 @@ class DesignArrays:
             rayleigh=np.array([s.rayleigh for s in systems], dtype=float).reshape(-1, 2),
             damping_model=first.damping_model,
             mount_names=tuple(first.mount_names),
-            **_branch_arrays(systems),
+            **branch_arrays(systems),
         )
 
     def repeat(self, count: int) -> 'DesignArrays':
