@@ -273,7 +273,7 @@ def test_robustness_moves_the_track_resonance(dynamic):
 
 
 def test_cli_frf_json_is_the_exact_frf(capsys):
-    """frf --json of the example = C (i w I - A)^-1 B T of the hand-built augmented system."""
+    """The frf --json of the example = C (i w I - A)^-1 B T of the hand-built state space."""
     from mount_analysis.cli import main as cli
 
     assert cli.main(['frf', str(DYNAMIC), '--json', '--f-min', '2', '--f-max', '60',
