@@ -114,7 +114,7 @@ class Simulation:
     def restore(self, state: Sequence[float], held_force: Sequence[float],
                 previous_stamp_ns: int) -> None:
         """
-        Continue from a known point: state [q, dq/dt] (12,), held force (6,) and its stamp.
+        Continue from a known point: state (as :attr:`state`), held force (6,) and its stamp.
 
         Used to re-simulate a log whose recording started mid-run.
         """

@@ -110,3 +110,30 @@ def test_streamed_response_equals_augmented_expm(node):
                           for f in forces[name]]) for name in MOUNTS)
     reaction = expected @ wrench.T
     assert np.all(np.abs(total - reaction) <= 1e-9 * np.abs(reaction).max(axis=0))
+
+
+def test_branch_parameters_change_at_runtime(node):
+    """A negative track is refused naming it; removing both tracks is accepted and applied."""
+    from rcl_interfaces.srv import SetParametersAtomically
+    from rclpy.parameter import Parameter
+
+    def set_atomically(values):
+        request = SetParametersAtomically.Request(parameters=[  # [] needs its type
+            Parameter(name, Parameter.Type.DOUBLE_ARRAY, value).to_parameter_msg()
+            for name, value in values.items()])
+        return node.call(SetParametersAtomically, f'{NODE}/set_parameters_atomically',
+                         request).result
+
+    refused = set_atomically({'mounts.m1.track': [1.0, -2.0, 3.0]})
+    assert not refused.successful and 'mounts.m1.track' in refused.reason
+    original = load_configuration(PARAMS_FILE).system.mounts[0].track.tolist()
+    try:
+        assert set_atomically({'mounts.m1.track': [0.5 * v for v in original]}).successful
+        document = json.loads(node.call(Trigger, f'{NODE}/get_modes', Trigger.Request()).message)
+        assert len(document['internal_modes']) == 2
+        assert set_atomically({'mounts.m1.track': [], 'mounts.m2.track': []}).successful
+        document = json.loads(node.call(Trigger, f'{NODE}/get_modes', Trigger.Request()).message)
+        assert 'internal_modes' not in document
+    finally:
+        assert set_atomically({'mounts.m1.track': original,
+                               'mounts.m2.track': original}).successful

@@ -183,6 +183,11 @@ def run_modes(args: argparse.Namespace) -> int:
     print(f'Damped (complex) modes, damping model {document["damping_model"]}:')
     print(tables.damped_modes_table(document).text('  '))
     print()
+    if 'internal_modes' in document:
+        print(f'Internal modes of the mounts\' branches (TRA figures at '
+              f'{document["evaluation_hz"]:g} Hz; 0: static):')
+        print(tables.internal_modes_table(document).text('  '))
+        print()
     print(f'Non-proportionality index sigma (Eq. 31, SI): '
           f'{document["nonproportionality_index"]:.4g}; normalised: '
           f'{document["nonproportionality_index_normalised"]:.4g} (0 = proportional, max 1)')

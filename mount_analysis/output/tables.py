@@ -125,6 +125,15 @@ def damped_modes_table(modes: dict[str, Any]) -> Table:
     return Table.build(headers, rows, [True] * 6)
 
 
+def internal_modes_table(modes: dict[str, Any]) -> Table:
+    """Return the internal modes of frequency-dependent mounts (label, f_n, zeta, body share)."""
+    rows = [[mode['label'], number(mode['natural_frequency_hz']),
+             fixed(100.0 * mode['damping_ratio'], 2),
+             fixed(100.0 * mode['body_energy_fraction'], 1)]
+            for mode in modes['internal_modes']]
+    return Table.build(('branch', 'f_n (Hz)', 'zeta %', 'body energy %'), rows)
+
+
 def ked_table(modes: dict[str, Any]) -> Table:
     """Return the kinetic-energy distribution (%), one row per dof, one column per mode."""
     undamped = modes['undamped']
