@@ -23,8 +23,8 @@ import numpy as np
 from mount_analysis.modal import column_forms, ComplexModes, TWO_PI
 from mount_analysis.modal import _normalise_complex
 from mount_analysis.model import DesignArrays
-from mount_analysis.mount_dynamics import compression_axes, effective_matrices
-from mount_analysis.mount_dynamics import state_space_model
+from mount_analysis.mount_dynamics import branch_damping, branch_dynamic_stiffness
+from mount_analysis.mount_dynamics import compression_axes, state_space_model
 from mount_analysis.tra import eigen_residual, tra_direction
 
 BODY_MODES = 6
@@ -175,14 +175,24 @@ class BandResiduals:
 
 def residuals_over_band(design: DesignArrays, frequency_hz: np.ndarray,
                         tolerance: float) -> BandResiduals:
-    """Return the TRA residuals of design 0 at every frequency (Hz)."""
+    """Return the TRA residuals of design 0 at every frequency (Hz), one batch of F."""
     frequency_hz = np.asarray(frequency_hz, dtype=float)
-    stiffness, damping = [], []
-    for f in frequency_hz:
-        matrices = effective_matrices(design, TWO_PI * f)
-        direction = tra_direction(matrices.M[:1], matrices.T[:1])
-        stiffness.append(eigen_residual(matrices.M[:1], matrices.K[:1], direction)[0])
-        damping.append(eigen_residual(matrices.M[:1], matrices.C[:1], direction)[0])
-    stiffness_array, damping_array = np.array(stiffness), np.array(damping)
-    return BandResiduals(frequency_hz, stiffness_array, damping_array,
-                         (stiffness_array < tolerance) & (damping_array < tolerance))
+    single = design if design.size == 1 else design.repeat(1)
+    batch = single.repeat(frequency_hz.size)
+    matrices = batch.matrices()
+    omega = TWO_PI * frequency_hz
+    axes = compression_axes(single)[0]
+    outer = axes[:, :, None] * axes[:, None, :]
+    extra = branch_dynamic_stiffness(single.maxwell_stiffness[0], single.maxwell_damping[0],
+                                     single.track[0], omega)
+    damping = branch_damping(single.maxwell_stiffness[0], single.maxwell_damping[0],
+                             single.track[0], omega)
+    stiffness = matrices.K + np.einsum('mf,mij->fij', extra.real, outer)
+    viscous = matrices.C + np.einsum('mf,mij->fij', damping, outer)
+    direction = tra_direction(matrices.M, matrices.T)
+    stiffness_residual = eigen_residual(matrices.M, stiffness, direction)
+    damping_residual = eigen_residual(matrices.M, viscous, direction)
+    if design.damping_model != 'mount' and not design.has_internal_states:
+        damping_residual = np.zeros_like(damping_residual)  # proportional: as tra_status
+    return BandResiduals(frequency_hz, stiffness_residual, damping_residual,
+                         (stiffness_residual < tolerance) & (damping_residual < tolerance))
