@@ -287,3 +287,20 @@ def test_cli_frf_json_is_the_exact_frf(capsys):
                          for w in 2 * np.pi * np.array(document['frequency_hz'])])
     response = np.array(document['real']) + 1j * np.array(document['imag'])
     assert np.abs(response - expected).max() <= 1e-9 * np.abs(expected).max()
+
+
+def test_impulse_response_runs_on_the_augmented_state(dynamic):
+    """The impulse document of the example = expm(A t) x(0+) of the hand-built system."""
+    system, _, _ = augmented_system(dynamic)
+    matrices = dynamic.system.matrices()
+    document = impulse_document(dynamic, 0.3, 2e-3)
+    start = np.zeros(system.shape[0])
+    start[6:12] = np.linalg.solve(matrices.M, matrices.T)
+    expected = np.array([(expm(system * t) @ start)[:6] for t in document['t']])
+    q = np.array(document['q'])
+    assert q.shape == (151, 6)
+    assert np.abs(q - expected).max() <= 1e-9 * np.abs(expected).max()
+    static = impulse_document(configuration_from_parameters(dict(
+        load_parameters_file(DYNAMIC), **{'mounts.m1.track': [], 'mounts.m2.track': []})),
+        0.3, 2e-3)
+    assert np.abs(np.array(static['q']) - q).max() > 1e-3 * np.abs(q).max()
