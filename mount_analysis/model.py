@@ -447,8 +447,8 @@ class DesignArrays:
 
     def repeat(self, count: int) -> 'DesignArrays':
         """Return a batch of ``count`` copies of design 0 (the start of a study)."""
-        def tile(array: np.ndarray) -> np.ndarray:
-            return np.repeat(array[:1], count, axis=0)
+        def tile(array: np.ndarray | None) -> np.ndarray | None:
+            return None if array is None else np.repeat(array[:1], count, axis=0)
 
         return replace(
             self, mass=tile(self.mass), inertia=tile(self.inertia),
