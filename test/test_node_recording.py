@@ -32,6 +32,7 @@ from mount_analysis.model import DOF_NAMES
 from mount_analysis.params import load_configuration, parameters_from_configuration
 from mount_analysis.logs.writer import McapRecorder
 from mount_analysis.logs.schemas import message_definition
+from mount_analysis.ros.republish import message_class
 from mount_analysis.torque_signals import sweep
 import numpy as np
 import pytest
@@ -182,7 +183,7 @@ def test_mcap_ros2_and_rclpy_decode_the_same_messages(session):
     with open(session['files'][0], 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for schema, channel, message, decoded in reader.iter_decoded_messages():
-            ros = deserialize_message(message.data, replay.message_class(schema.name))
+            ros = deserialize_message(message.data, message_class(schema.name))
             assert _same(ros, decoded), channel.topic
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
     sweep_count = session['sweep']

@@ -21,20 +21,16 @@ Progress goes to stderr (tqdm) for long files.  Exit status: 0 ok (also for a tr
 one without model metadata, with a warning), 1 when ``--check`` finds a deviation above
 ``--tolerance``, 2 when the file is unusable (missing, not an MCAP file) or a requested
 analysis cannot be made (``--check``/``--frf`` without model metadata).  Only ``--publish``
-imports rclpy.
+imports rclpy (:mod:`mount_analysis.ros.republish`).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import os
 import sys
-import time
 from typing import Any, Optional, Sequence
-
-import yaml
 
 from mount_analysis.cli.common import positive_float
 from mount_analysis.documents import json_ready
@@ -51,7 +47,6 @@ EXIT_OK = 0
 EXIT_MISMATCH = 1
 EXIT_UNUSABLE = 2
 PROGRESS_MIN_BYTES = 16 * 1024 * 1024
-DEFAULT_DEPTH = 1000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -213,156 +208,6 @@ def _warn(message: str) -> None:
     print(f'{PROG}: warning: {message}', file=sys.stderr)
 
 
-# -- publishing ----------------------------------------------------------------------------
-
-
-def message_class(type_name: str) -> Any:
-    """
-    Return the rclpy message class of ``pkg/msg/Type``.
-
-    Parameters
-    ----------
-    type_name : str
-        A schema name such as ``sensor_msgs/msg/JointState``.
-
-    Returns
-    -------
-    type
-
-    Raises
-    ------
-    LookupError
-        If the package or the type is not installed.
-
-    """
-    parts = type_name.split('/')
-    if len(parts) != 3 or parts[1] != 'msg':
-        raise LookupError(f'{type_name!r} is not a message type name pkg/msg/Type')
-    try:
-        from rosidl_runtime_py.utilities import get_message
-    except ImportError:  # not in the PyPI wheels: import pkg.msg directly
-        get_message = None
-    try:
-        if get_message is not None:
-            return get_message(type_name)
-        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
-    except (ImportError, AttributeError, ValueError) as error:
-        raise LookupError(f'message type {type_name} is not installed: {error}') from None
-
-
-def qos_from_yaml(text: str) -> Any:
-    """
-    Return the rclpy QoS profile of a recorded ``offered_qos_profiles`` text.
-
-    Parameters
-    ----------
-    text : str
-        The channel metadata (YAML list of profiles); the first profile is used.
-
-    Returns
-    -------
-    rclpy.qos.QoSProfile
-        Keep-last; reliable and volatile unless the profile says otherwise.
-
-    """
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    try:
-        profiles = yaml.safe_load(text) if text else None
-    except yaml.YAMLError:
-        profiles = None
-    profile = profiles[0] if isinstance(profiles, list) and profiles else {}
-    profile = profile if isinstance(profile, dict) else {}
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=max(int(profile.get('depth') or DEFAULT_DEPTH), 1),
-        reliability=ReliabilityPolicy.BEST_EFFORT
-        if profile.get('reliability') == 'best_effort' else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL
-        if profile.get('durability') == 'transient_local' else DurabilityPolicy.VOLATILE)
-
-
-def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float,
-            ros_args: Sequence[str]) -> int:
-    """
-    Republish the recorded messages with their recorded timing scaled by ``rate``.
-
-    Parameters
-    ----------
-    log : Log
-        A log read with the messages kept.
-    rate : float
-        Speed factor: a message recorded t seconds after the first goes out t / rate after.
-    topics : sequence of str, optional
-        The topics to republish; default all whose type is installed.
-    delay : float
-        Longest wait, after creating the publishers, for every topic to have a subscriber.
-    ros_args : sequence of str
-        ``--ros-args ...`` for rclpy.
-
-    Returns
-    -------
-    int
-        Exit status: 0, 2 when a requested topic is not in the log or not publishable.
-
-    """
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
-    wanted = list(log.channels) if topics is None else list(topics)
-    missing = [topic for topic in wanted if topic not in log.channels]
-    if missing:
-        _error(f'--topics: not in the log: {", ".join(missing)}')
-        return EXIT_UNUSABLE
-    rclpy.init(args=[PROG, *ros_args], signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('mount_analysis_replay')
-    publishers = {}
-    try:
-        for topic in wanted:
-            channel = log.channels[topic]
-            try:
-                publishers[topic] = node.create_publisher(
-                    message_class(channel.type_name), topic, qos_from_yaml(channel.qos))
-            except LookupError as error:
-                if topics is not None:
-                    _error(f'--topics: {topic}: {error}')
-                    return EXIT_UNUSABLE
-                _warn(f'{topic} is not republished: {error}')
-        end = time.monotonic() + max(delay, 0.0)
-        while time.monotonic() < end and not all(
-                publisher.get_subscription_count() > 0 for publisher in publishers.values()):
-            rclpy.spin_once(node, timeout_sec=0.05)
-        sent = _send(log, publishers, rate)
-        for publisher in publishers.values():
-            publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
-        print(f'republished {sent} messages on {len(publishers)} topics at rate {rate:g}',
-              file=sys.stderr)
-    except KeyboardInterrupt:
-        _warn('interrupted')
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return EXIT_OK
-
-
-def _send(log: Log, publishers: dict[str, Any], rate: float) -> int:
-    """Publish the kept messages of the given topics in log-time order, in real time."""
-    start_wall, first, sent = time.monotonic(), None, 0
-    for message in log.iter_messages():
-        publisher = publishers.get(message.channel.topic)
-        if publisher is None:
-            continue
-        if first is None:
-            first = message.log_time_ns
-        due = start_wall + (message.log_time_ns - first) * 1e-9 / rate
-        wait = due - time.monotonic()
-        if wait > 0:
-            time.sleep(wait)
-        publisher.publish(message.data)
-        sent += 1
-    return sent
-
-
 # -- entry points --------------------------------------------------------------------------
 
 
@@ -416,9 +261,20 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write('\n')
     if args.publish and status != EXIT_UNUSABLE:
         sys.stdout.flush()
-        status = max(status, publish(log, args.rate, args.topics, args.delay,
-                                     getattr(args, 'ros_args', [])))
+        status = max(status, _publish(args, log))
     return status
+
+
+def _publish(args: argparse.Namespace, log: Log) -> int:
+    """Run ``--publish`` (the one option that needs ROS); return the exit status."""
+    from mount_analysis.ros.republish import publish, RepublishError
+
+    try:
+        publish(log, args.rate, args.topics, args.delay, getattr(args, 'ros_args', []), _warn)
+    except RepublishError as error:
+        _error(f'--topics: {error}')
+        return EXIT_UNUSABLE
+    return EXIT_OK
 
 
 def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:

@@ -1,0 +1,185 @@
+"""
+Republish the messages of an MCAP log on their recorded topics, with their recorded timing.
+
+``mount-analysis replay LOG.mcap --publish`` runs :func:`publish`: the CDR bytes go out as
+recorded, each topic with the QoS it was offered with (from the channel metadata), and the
+recorded log times scaled by a speed factor.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from typing import Any, Callable, Optional, Sequence
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+import yaml
+
+from mount_analysis.logs.reader import Log
+
+NODE_NAME = 'mount_analysis_replay'
+DEFAULT_DEPTH = 1000
+ACK_TIMEOUT_S = 2.0
+
+
+class RepublishError(ValueError):
+    """A requested topic cannot be republished; the message names it."""
+
+
+def message_class(type_name: str) -> Any:
+    """
+    Return the rclpy message class of ``pkg/msg/Type``.
+
+    Parameters
+    ----------
+    type_name : str
+        A schema name such as ``sensor_msgs/msg/JointState``.
+
+    Returns
+    -------
+    type
+
+    Raises
+    ------
+    LookupError
+        If the package or the type is not installed.
+
+    """
+    parts = type_name.split('/')
+    if len(parts) != 3 or parts[1] != 'msg':
+        raise LookupError(f'{type_name!r} is not a message type name pkg/msg/Type')
+    try:
+        from rosidl_runtime_py.utilities import get_message
+    except ImportError:  # not in the PyPI wheels: import pkg.msg directly
+        get_message = None
+    try:
+        if get_message is not None:
+            return get_message(type_name)
+        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
+    except (ImportError, AttributeError, ValueError) as error:
+        raise LookupError(f'message type {type_name} is not installed: {error}') from None
+
+
+def qos_from_yaml(text: str) -> QoSProfile:
+    """
+    Return the rclpy QoS profile of a recorded ``offered_qos_profiles`` text.
+
+    Parameters
+    ----------
+    text : str
+        The channel metadata (YAML list of profiles); the first profile is used.
+
+    Returns
+    -------
+    rclpy.qos.QoSProfile
+        Keep-last; reliable and volatile unless the profile says otherwise.
+
+    """
+    try:
+        profiles = yaml.safe_load(text) if text else None
+    except yaml.YAMLError:
+        profiles = None
+    profile = profiles[0] if isinstance(profiles, list) and profiles else {}
+    profile = profile if isinstance(profile, dict) else {}
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=max(int(profile.get('depth') or DEFAULT_DEPTH), 1),
+        reliability=ReliabilityPolicy.BEST_EFFORT
+        if profile.get('reliability') == 'best_effort' else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL
+        if profile.get('durability') == 'transient_local' else DurabilityPolicy.VOLATILE)
+
+
+def _publishers(node: Any, log: Log, wanted: Sequence[str], explicit: bool,
+                warn: Callable[[str], None]) -> dict[str, Any]:
+    """Create a publisher per wanted topic; skip (with a warning) types not installed."""
+    publishers = {}
+    for topic in wanted:
+        channel = log.channels[topic]
+        try:
+            publishers[topic] = node.create_publisher(
+                message_class(channel.type_name), topic, qos_from_yaml(channel.qos))
+        except LookupError as error:
+            if explicit:
+                raise RepublishError(f'{topic}: {error}') from None
+            warn(f'{topic} is not republished: {error}')
+    return publishers
+
+
+def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float,
+            ros_args: Sequence[str], warn: Callable[[str], None]) -> int:
+    """
+    Republish the recorded messages with their recorded timing scaled by ``rate``.
+
+    Parameters
+    ----------
+    log : Log
+        A log read with the messages kept.
+    rate : float
+        Speed factor: a message recorded t seconds after the first goes out t / rate after.
+    topics : sequence of str, optional
+        The topics to republish; default all whose type is installed.
+    delay : float
+        Longest wait, after creating the publishers, for every topic to have a subscriber.
+    ros_args : sequence of str
+        ``--ros-args ...`` for rclpy.
+    warn : callable
+        Called with the text of each warning (a topic skipped, an interruption).
+
+    Returns
+    -------
+    int
+        The number of messages sent.
+
+    Raises
+    ------
+    RepublishError
+        When a requested topic is not in the log or its type is not installed.
+
+    """
+    wanted = list(log.channels) if topics is None else list(topics)
+    missing = [topic for topic in wanted if topic not in log.channels]
+    if missing:
+        raise RepublishError(f'not in the log: {", ".join(missing)}')
+    rclpy.init(args=['replay', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node(NODE_NAME)
+    sent = 0
+    try:
+        publishers = _publishers(node, log, wanted, topics is not None, warn)
+        end = time.monotonic() + max(delay, 0.0)
+        while time.monotonic() < end and not all(
+                publisher.get_subscription_count() > 0 for publisher in publishers.values()):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        sent = _send(log, publishers, rate)
+        for publisher in publishers.values():
+            publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
+        print(f'republished {sent} messages on {len(publishers)} topics at rate {rate:g}',
+              file=sys.stderr)
+    except KeyboardInterrupt:
+        warn('interrupted')
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return sent
+
+
+def _send(log: Log, publishers: dict[str, Any], rate: float) -> int:
+    """Publish the kept messages of the given topics in log-time order, in real time."""
+    start_wall, first, sent = time.monotonic(), None, 0
+    for message in log.iter_messages():
+        publisher = publishers.get(message.channel.topic)
+        if publisher is None:
+            continue
+        if first is None:
+            first = message.log_time_ns
+        due = start_wall + (message.log_time_ns - first) * 1e-9 / rate
+        wait = due - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+        publisher.publish(message.data)
+        sent += 1
+    return sent
