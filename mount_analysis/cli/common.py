@@ -24,8 +24,39 @@ EXIT_COUPLED = 1
 EXIT_BAD_INPUT = 2
 
 
+# Modules only some commands import (lazily), and what to install when one is missing.
+OPTIONAL_MODULES = {
+    'matplotlib': 'pip install matplotlib',
+    'tqdm': 'pip install tqdm',
+    'dask': 'pip install "mount_analysis[dask]"',
+    'distributed': 'pip install "mount_analysis[dask]"',
+    'rclpy': 'ROS 2 Jazzy: pip install "mount_analysis[ros]" or source a ROS install',
+}
+
+
 class CliError(Exception):
     """Bad input to a command; the message is one line naming the option or parameter."""
+
+
+def missing_module_message(error: ModuleNotFoundError) -> str | None:
+    """
+    Return one line saying what to install for a missing optional module, else None.
+
+    Parameters
+    ----------
+    error : ModuleNotFoundError
+        Raised by a command's lazy import.
+
+    Returns
+    -------
+    str or None
+        ``needs NAME, which is not installed: INSTALL``; None for any other module (a bug).
+
+    """
+    root = (error.name or '').split('.')[0]
+    if root not in OPTIONAL_MODULES:
+        return None
+    return f'needs {root}, which is not installed: {OPTIONAL_MODULES[root]}'
 
 
 def add_config_argument(parser: argparse.ArgumentParser) -> None:

@@ -19,6 +19,7 @@ from mount_analysis.design.decouple import decouple_document, result_yaml
 from mount_analysis.design.identify import FREQUENCY_KINDS, identify_document, load_shapes
 from mount_analysis.cli.common import add_config_argument, add_json_argument, EXIT_COUPLED
 from mount_analysis.cli.common import EXIT_OK, print_json, print_warnings
+from mount_analysis.output.summaries import decouple_text, identify_text
 from mount_analysis.params import load_configuration, ParameterError
 
 DECOUPLE_HELP = 'find the smallest design change that decouples the TRA'
@@ -96,75 +97,11 @@ def run_decouple(args: argparse.Namespace) -> int:
         print_json(document)
     else:
         print_warnings(config)
-        print(decouple_summary(document))
+        print(decouple_text(document))
         if args.out:
             print(f'wrote {args.out}' if document['success']
                   else f'{args.out} not written: not decoupled')
     return EXIT_OK if document['success'] else EXIT_COUPLED
-
-
-def _variables_table(document: dict[str, Any], extra: bool = False):
-    from mount_analysis.output.tables import number, Table
-
-    headers = ['variable', 'unit', 'low', 'high', 'old', 'new']
-    rows = []
-    for v in document['variables']:
-        row = [v['name'], v['unit'], number(v['low'], 5), number(v['high'], 5),
-               number(v['old'], 6), number(v['new'], 6)]
-        if extra:
-            notes = (['at bound'] if v['at_bound'] else []) + (
-                ['poorly determined'] if v['poorly_determined'] else [])
-            change = v['change_percent']
-            row += ['-' if change is None else f'{change:+.2f}', ', '.join(notes)]
-        rows.append(row)
-    if extra:
-        headers += ['change %', 'note']
-    return Table.build(headers, rows, [False, False, True, True, True, True]
-                       + ([True, False] if extra else []))
-
-
-def _ties_text(document: dict[str, Any]) -> list[str]:
-    from mount_analysis.output.tables import number
-
-    return [f'tied: {t["name"]} = {"-" if t["sign"] < 0 else ""}{t["source"]} '
-            f'({number(t["old"], 6)} -> {number(t["new"], 6)})' for t in document['ties']]
-
-
-def decouple_summary(document: dict[str, Any]) -> str:
-    """Return the readable summary of a ``mount_analysis/decouple/1`` document."""
-    from mount_analysis.output.tables import number, Table
-
-    before, after = document['before'], document['after'] or {}
-    after_tra = after.get('tra', {})
-    rows = [
-        ['stiffness residual', number(before['tra']['stiffness_residual'], 3),
-         number(after_tra.get('stiffness_residual'), 3)],
-    ]
-    if 'damping' in document['conditions']:
-        rows.append(['damping residual', number(before['tra']['damping_residual'], 3),
-                     number(after_tra.get('damping_residual'), 3)])
-    rows += [
-        ['FRF coupling ratio', number(before['frf_coupling_ratio'], 3),
-         number(after.get('frf_coupling_ratio'), 3)],
-        ['natural frequencies (Hz)',
-         ' '.join(number(f, 4) for f in before['natural_frequencies_hz']),
-         ' '.join(number(f, 4) for f in after.get('natural_frequencies_hz', []))],
-        ['decoupled', 'yes' if before['tra']['decoupled'] else 'no',
-         'yes' if after_tra.get('decoupled') else 'no'],
-    ]
-    comparison = Table.build(['', 'before', 'after'], rows, [False, True, True])
-    lines = [
-        f'decouple {document["source"] or ""}: {document["message"]}',
-        '',
-        _variables_table(document).text(),
-        *_ties_text(document),
-        '',
-        comparison.text(),
-        '',
-        f'{document["evaluations"]} designs evaluated in {document["batched_calls"]} batched '
-        f'calls, {document["time_s"]:.3f} s ({document["method"]})',
-    ]
-    return '\n'.join(lines)
 
 
 def add_identify_arguments(parser: argparse.ArgumentParser) -> None:
@@ -213,52 +150,7 @@ def run_identify(args: argparse.Namespace) -> int:
         print_json(document)
     else:
         print_warnings(config)
-        print(identify_summary(document))
+        print(identify_text(document))
         if args.out:
             print(f'wrote {args.out}')
     return EXIT_OK
-
-
-def identify_summary(document: dict[str, Any]) -> str:
-    """Return the readable summary of a ``mount_analysis/identify/1`` document."""
-    from mount_analysis.output.tables import number, Table
-
-    before, after = document['before'], document['after']
-    measured = document['measured']
-    with_zeta = any(z is not None for z in measured['damping_ratio'])
-    headers = ['measured', 'Hz', 'mode', 'before Hz', 'error %', 'after Hz', 'error %']
-    if with_zeta:
-        headers += ['zeta', 'before', 'after']
-    rows = []
-    for k, pair in enumerate(document['pairing']['pairs']):
-        row = [str(k + 1), number(measured['frequency_hz'][k], 4), str(pair['mode'] + 1),
-               number(before['paired_frequency_hz'][k], 4),
-               _signed(before['frequency_error_percent'][k]),
-               number(after['paired_frequency_hz'][k], 4),
-               _signed(after['frequency_error_percent'][k])]
-        if with_zeta:
-            row += [number(measured['damping_ratio'][k], 3),
-                    number(before['paired_damping_ratio'][k], 3),
-                    number(after['paired_damping_ratio'][k], 3)]
-        rows.append(row)
-    modes = Table.build(headers, rows)
-    pairing = document['pairing']
-    lines = [
-        f'identify {document["source"] or ""} ({document["frequencies"]} frequencies): '
-        f'{document["message"]}',
-        '',
-        modes.text(),
-        f'pairing by {pairing["method"]}' + (', refitted once after the pairing changed'
-                                             if pairing['refits'] else ''),
-        '',
-        _variables_table(document, extra=True).text(),
-        *_ties_text(document),
-        '',
-        f'{document["evaluations"]} designs evaluated in {document["batched_calls"]} batched '
-        f'calls, {document["time_s"]:.3f} s',
-    ]
-    return '\n'.join(lines)
-
-
-def _signed(value: float | None) -> str:
-    return '-' if value is None else f'{value:+.2f}'

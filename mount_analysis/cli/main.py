@@ -30,7 +30,7 @@ from mount_analysis.cli import replay
 from mount_analysis.cli.common import point_count, positive_float
 from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
 from mount_analysis.cli.common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
-from mount_analysis.cli.common import print_json, print_warnings
+from mount_analysis.cli.common import missing_module_message, print_json, print_warnings
 from mount_analysis.output import tables
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import frf_document, impulse_document
@@ -378,6 +378,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         0 on success, 1 for ``tra --check`` of a coupled design, 2 for bad input.
 
     """
+    args = None
     try:
         args = build_parser().parse_args(argv)
         return args.command.run(args)
@@ -385,6 +386,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exit_request.code if isinstance(exit_request.code, int) else EXIT_OK
     except (CliError, ParameterError) as error:
         return _fail(str(error))
+    except ModuleNotFoundError as error:  # an optional module a command imports lazily
+        message = missing_module_message(error)
+        if message is None:
+            raise
+        return _fail(f'{args.command.name if args else PROG} {message}')
     except BrokenPipeError:  # e.g. piped into head: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK

@@ -32,13 +32,14 @@ import os
 import sys
 from typing import Any, Optional, Sequence
 
-from mount_analysis.cli.common import positive_float
+from mount_analysis.cli.common import missing_module_message, positive_float
 from mount_analysis.documents import json_ready
 from mount_analysis.logs.check import check
 from mount_analysis.logs.format import ReplayError
 from mount_analysis.logs.frf_estimate import estimate_frf
 from mount_analysis.logs.summary import summary
-from mount_analysis.output.plots import frf_comparison_figure
+from mount_analysis.output.summaries import replay_check_text, replay_frf_text
+from mount_analysis.output.summaries import replay_summary_text
 from mount_analysis.logs.reader import Log, LogError, read_log
 
 PROG = 'replay'
@@ -118,88 +119,6 @@ def _read(path: str, keep_messages: bool, progress: bool) -> Log:
 # -- output --------------------------------------------------------------------------------
 
 
-def _seconds(document: dict[str, Any], time_ns: int) -> str:
-    start = document['start_ns']
-    return f'{(time_ns - start) * 1e-9:+.3f} s' if start is not None else f'{time_ns} ns'
-
-
-def summary_text(document: dict[str, Any]) -> str:
-    """
-    Return the summary document as readable text.
-
-    Parameters
-    ----------
-    document : dict
-        From :func:`mount_analysis.logs.summary.summary`.
-
-    Returns
-    -------
-    str
-
-    """
-    state = ('TRUNCATED (no footer; read up to byte '
-             f'{document["bytes_read"]} of {document["file_size"]})'
-             if document['truncated'] else 'complete')
-    lines = [f'{document["file"]}: {document["profile"] or "no"} profile, {state}',
-             f'{document["message_count"]} messages over {document["duration_s"]:.3f} s']
-    width = max([len(t['topic']) for t in document['topics']] + [5])
-    lines.append('topics:')
-    for topic in document['topics']:
-        lines.append(f'  {topic["topic"]:<{width}}  {topic["type"]:<34} {topic["count"]:>9}'
-                     f'  ({topic["schema_encoding"]}/{topic["message_encoding"]})')
-    model = document['model']
-    if model is None:
-        lines.append('model: none recorded')
-    else:
-        lines.append(f'model: mount_analysis {model["version"]}, '
-                     f'{len(model["mount_names"])} mounts ({", ".join(model["mount_names"])}), '
-                     f'damping {model["damping_model"]}, '
-                     f'{len(model["changes"])} parameter change(s)')
-        for change in model['changes']:
-            values = ', '.join(f'{key}={value}' for key, value in change['changed'].items())
-            lines.append(f'  {_seconds(document, change["time_ns"])}: {values or "no change"}')
-    for problem in document['problems']:
-        lines.append(f'warning: {problem}')
-    return '\n'.join(lines)
-
-
-def check_text(result: dict[str, Any]) -> str:
-    """Return the ``--check`` result as text."""
-    deviation = result['max_abs_deviation']
-    dropped = sum(result['dropped'].values())
-    lines = [
-        f'check: {result["messages"]} torque messages, {result["accepted"]} accepted, '
-        f'{dropped} dropped, {result["compared"]} responses compared',
-        f'  largest deviation: position {deviation["position"]:.3g}, velocity '
-        f'{deviation["velocity"]:.3g}, effort {deviation["effort"]:.3g}, mount wrench '
-        f'{deviation["mount_wrench"]:.3g} (SI)',
-        f'  largest relative deviation {result["max_relative_deviation"]:.3g} '
-        f'(tolerance {result["tolerance"]:g}): '
-        + ('OK, the log re-simulates to round-off' if result['ok'] else 'MISMATCH')]
-    lines += [f'  problem: {problem}' for problem in result['problems']]
-    lines += [f'  note: {note}' for note in result.get('notes', [])]
-    return '\n'.join(lines)
-
-
-def frf_text(document: dict[str, Any], plot: str) -> str:
-    """Return the ``--frf`` figures as text."""
-    low, high = document['band_hz']
-    lines = [f'frf: H1 over {low:g}-{high:g} Hz ({document["frequencies"]} frequencies), '
-             f'{document["samples"]} samples at {document["sample_rate_hz"]:.6g} Hz, '
-             f'segment {document["segment"]}; counted where coherence > '
-             f'{document["coherence_threshold"]:g}']
-    for name, figures in document['dofs'].items():
-        if figures['zero']:
-            lines.append(f'  {name:<8} model FRF ~0')
-        else:
-            lines.append(f'  {name:<8} max relative error {figures["max_relative_error"]:.2%}, '
-                         f'error/peak {figures["max_error_of_peak"]:.2%}, min coherence '
-                         f'{figures["min_coherence"]:.4f}')
-    lines += [f'  warning: {problem}' for problem in document['problems']]
-    lines.append(f'  plot written to {plot}')
-    return '\n'.join(lines)
-
-
 def _error(message: str) -> None:
     print(f'{PROG}: error: {message}', file=sys.stderr)
 
@@ -237,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_UNUSABLE
     document = summary(log)
     if not args.json:
-        print(summary_text(document))
+        print(replay_summary_text(document))
     elif document['problems']:
         for problem in document['problems']:
             _warn(problem)
@@ -251,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             document['check'] = result
             if not args.json:
-                print(check_text(result))
+                print(replay_check_text(result))
             if not result['ok']:
                 status = EXIT_MISMATCH
     if args.frf:
@@ -289,16 +208,18 @@ def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
     except ReplayError as error:
         _error(str(error))
         return EXIT_UNUSABLE
+    from mount_analysis.output.plots import frf_comparison_figure, save_figure
+
     figure = frf_comparison_figure(
         estimate, f'{os.path.basename(args.file)}: FRF estimated from the log (H1) vs the model')
     try:
-        figure.savefig(args.frf, format='png', dpi=110)
+        save_figure(figure, args.frf)
     except OSError as error:
         _error(f'--frf {args.frf}: cannot write: {error.strerror or error}')
         return EXIT_UNUSABLE
     document['frf'] = estimate.document()
     if not args.json:
-        print(frf_text(document['frf'], args.frf))
+        print(replay_frf_text(document['frf'], args.frf))
     return EXIT_OK
 
 
@@ -337,6 +258,12 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     parsed.ros_args = ros_args
     try:
         return run(parsed)
+    except ModuleNotFoundError as error:  # an optional module an option imports lazily
+        message = missing_module_message(error)
+        if message is None:
+            raise
+        _error(message)
+        return EXIT_UNUSABLE
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK

@@ -20,6 +20,7 @@ from mount_analysis.output.tables import fixed
 
 if TYPE_CHECKING:
     from mount_analysis.logs.frf_estimate import FrfEstimate
+    from mount_analysis.studies.tolerance import DesignResults
 
 # Per dof: panel label and (scale from SI, unit) of the FRF and of the time response.
 DOF_LABELS = ('x', 'y', 'z', r'$\theta_x$', r'$\theta_y$', r'$\theta_z$')
@@ -33,6 +34,7 @@ SINGLE_STYLE = ('black', '-')
 FRF_FLOOR = 1e-6
 TIME_FLOOR = 1e-4
 DPI = 110
+HISTOGRAM_BINS = 40
 
 
 @dataclass(frozen=True)
@@ -324,4 +326,55 @@ def frf_comparison_figure(estimate: FrfEstimate, title: str) -> Any:
             handles = axis.get_legend_handles_labels()[0] + line
     figure.legend(handles, ['model', 'H1 from the log', 'coherence'],
                   loc='outside lower center', ncols=3)
+    return figure
+
+
+def robustness_figure(results: DesignResults, document: dict[str, Any]) -> Figure:
+    """
+    Return histograms of each natural frequency and of the TRA residuals.
+
+    Parameters
+    ----------
+    results : DesignResults
+        The per-design results of the study.
+    document : dict
+        Its ``mount_analysis/robustness/1`` document (nominal values, tolerance).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    """
+    figure = Figure(figsize=(13.0, 6.5), layout='constrained')
+    axes = figure.subplots(2, 4)
+    valid = results.valid
+    for r, mode in enumerate(document['modes']):
+        axis = axes.flat[r]
+        axis.hist(results.frequency_hz[valid, r], bins=HISTOGRAM_BINS, color='tab:blue')
+        axis.axvline(mode['nominal_frequency_hz'], color='k', linestyle='--', label='nominal')
+        axis.set_title(f'mode {r + 1} ({mode["nominal_dominant_dof"] or "-"})')
+        axis.set_xlabel('natural frequency (Hz)')
+        axis.set_ylabel('designs')
+    tolerance = document['tra_tolerance']
+    for axis, key, label in ((axes.flat[6], 'stiffness_residual', 'stiffness residual (30a)'),
+                             (axes.flat[7], 'damping_residual', 'damping residual (30b)')):
+        values = getattr(results, key)[valid]
+        positive = values[values > 0.0]
+        if positive.size:
+            # The bins span the values and the tolerance, so that both show.
+            span = np.log10([positive.min(), positive.max(), tolerance])
+            bins = np.logspace(span.min() - 0.1, span.max() + 0.1, HISTOGRAM_BINS)
+            axis.hist(positive, bins=bins, color='tab:orange')
+            axis.set_xscale('log')
+        axis.axvline(tolerance, color='tab:red', label=f'tolerance {tolerance:g}')
+        nominal = document['tra'][f'nominal_{key}']
+        if nominal > 0.0:
+            axis.axvline(nominal, color='k', linestyle='--', label='nominal')
+        axis.set_title(label)
+        axis.set_xlabel('residual (sine of an angle)')
+        axis.legend(fontsize='small')
+    decoupled_fraction = document['tra']['decoupled_fraction']
+    figure.suptitle(f'Tolerance study: {document["designs"]} designs '
+                    f'({document["method"].replace("_", " ")}), {document["failed"]} failed, '
+                    f'{100.0 * decoupled_fraction:.2f} % decoupled')
     return figure

@@ -35,6 +35,7 @@ from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
+from mount_analysis.output import tables
 from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
 
 TARGET = '/mount_analysis'
@@ -47,12 +48,8 @@ class DemoError(RuntimeError):
 
 
 def child_environment(domain: int) -> dict[str, str]:
-    """Return the environment of the node and the torque source."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    root = str(Path(__file__).resolve().parents[1])
-    env['PYTHONPATH'] = os.pathsep.join([root] + [p for p in env.get('PYTHONPATH', '').split(
-        os.pathsep) if p])
-    return env
+    """Return the environment of the node and the torque source: own domain, localhost only."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
 
 
 def spin_until(node: Node, predicate: Any, timeout: float) -> bool:
@@ -80,26 +77,18 @@ def mount_names(node: Node, process: subprocess.Popen, log_path: Path) -> list[s
 
 
 def print_modes(modes: dict[str, Any]) -> None:
-    """Print the undamped and damped modes as a table."""
-    print(f'\nModes (damping model {modes["damping_model"]}):')
-    print('  #  f_n (Hz)  dominant  KED (%)  TRA align  |  f_n damped (Hz)  zeta (%)')
-    dofs = modes['dof_names']
-    for r, (mode, damped) in enumerate(zip(modes['undamped'], modes['damped']), 1):
-        ked = mode['ked_percent'][dofs.index(mode['dominant_dof'])]
-        print(f'  {r}  {mode["frequency_hz"]:8.2f}  {mode["dominant_dof"]:>8}  {ked:7.1f}'
-              f'  {mode["tra_alignment"]:9.3f}  |  {damped["natural_frequency_hz"]:15.2f}'
-              f'  {100 * damped["damping_ratio"]:8.2f}')
+    """Print the undamped and damped modes as the command line's tables."""
+    print('\nUndamped modes (KED = kinetic-energy distribution):')
+    print(tables.undamped_modes_table(modes).text('  '))
+    print(f'\nDamped (complex) modes, damping model {modes["damping_model"]}:')
+    print(tables.damped_modes_table(modes).text('  '))
 
 
 def print_tra(status: dict[str, Any]) -> None:
-    """Print the TRA decoupling status."""
-    verdict = 'DECOUPLED' if status['decoupled'] else 'NOT decoupled'
-    print(f'\nTRA status: roll mode {verdict} (tolerance {status["tolerance"]:g})')
-    print(f'  stiffness residual {status["stiffness_residual"]:.3e}, damping residual '
-          f'{status["damping_residual"]:.3e}')
-    print(f'  mode best aligned with the TRA: #{status["tra_mode_index"] + 1} '
-          f'(alignment {status["tra_mode_alignment"]:.4f}); FRF coupling ratio '
-          f'{status["frf_coupling_ratio"]:.3e}')
+    """Print the TRA decoupling status as the command line's table."""
+    print(f'\nTRA status: {tables.tra_verdict(status)} (tolerance {status["tolerance"]:g}, '
+          f'damping model {status["damping_model"]})')
+    print(tables.tra_table(status).text('  '))
 
 
 def write_csv(path: Path, responses: list[JointState], forces: dict[int, list[float]],
@@ -129,7 +118,7 @@ def run(arguments: argparse.Namespace) -> None:
     """Run the demo (raises DemoError when a step fails)."""
     out = Path(arguments.out)
     out.mkdir(parents=True, exist_ok=True)
-    domain = 1 + os.getpid() % 100
+    domain = arguments.domain_id if arguments.domain_id is not None else 1 + os.getpid() % 100
     env = child_environment(domain)
     node_command = [sys.executable, '-m', 'mount_analysis.ros.node', '--ros-args']
     if arguments.params_file:
@@ -218,6 +207,8 @@ def main(args: list[str] | None = None) -> int:
                         help='firing-torque amplitude (N m)')
     parser.add_argument('--rate', type=float, default=1000.0, help='torque sample rate (Hz)')
     parser.add_argument('--out', default='out', help='output directory')
+    parser.add_argument('--domain-id', type=int, metavar='N',
+                        help='ROS_DOMAIN_ID of the demo (default: one from the process id)')
     arguments = parser.parse_args(args)
     try:
         run(arguments)
