@@ -32,7 +32,6 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from mount_analysis import __version__
 from mount_analysis.design.variables import DesignError, DesignProblem
@@ -260,6 +259,8 @@ def pair_modes(measurements: Measurements, modes: ModalData) -> tuple[np.ndarray
     cosines = np.stack([
         mode_alignment(modes.mass[:1], modes.shapes[:1], measurements.shapes[k][None])[0]
         for k in with_shape])
+    from scipy.optimize import linear_sum_assignment  # imported here: slow to import
+
     rows, columns = linear_sum_assignment(-cosines)
     pairing[with_shape[rows]] = columns
     alignment[with_shape[rows]] = cosines[rows, columns]

@@ -8,10 +8,12 @@ and a differential-evolution population is one call too.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import differential_evolution, least_squares, minimize, OptimizeResult
+
+if TYPE_CHECKING:
+    from scipy.optimize import OptimizeResult
 
 BatchedResiduals = Callable[[np.ndarray], np.ndarray]
 JACOBIAN_STEP = 1e-6
@@ -80,6 +82,8 @@ def local_fit(function: BatchedResiduals, start: np.ndarray, lower: np.ndarray,
         Of :func:`scipy.optimize.least_squares`.
 
     """
+    from scipy.optimize import least_squares  # here, not at the top: 0.1-0.2 s to import
+
     start = np.clip(start, lower, upper)
 
     def single(u: np.ndarray) -> np.ndarray:
@@ -124,6 +128,8 @@ def global_search(function: BatchedResiduals, lower: np.ndarray, upper: np.ndarr
     def stop(intermediate_result: OptimizeResult) -> bool:
         return good_enough(intermediate_result.x)
 
+    from scipy.optimize import differential_evolution
+
     result = differential_evolution(cost, list(zip(lower, upper)), vectorized=True,
                                     updating='deferred', polish=False, seed=seed,
                                     maxiter=max_generations, tol=1e-10, callback=stop)
@@ -160,6 +166,8 @@ def constrained_fit(change: BatchedResiduals, constraints: BatchedResiduals,
 
     condition = {'type': 'ineq', 'fun': lambda u: constraints(u[None])[0],
                  'jac': lambda u: batched_jacobian(constraints, u)}
+    from scipy.optimize import minimize
+
     return minimize(cost, np.clip(start, lower, upper), jac=gradient, method='SLSQP',
                     bounds=list(zip(lower, upper)), constraints=[condition],
                     options={'maxiter': 100, 'ftol': 1e-10})
