@@ -26,7 +26,8 @@ import time
 from typing import Callable
 
 from mount_analysis.design.decouple import solve
-from mount_analysis.design.identify import identify_document, modal_data
+from mount_analysis.design.identify import identify_document
+from mount_analysis.design.measurements import modal_data
 from mount_analysis.params import configuration_from_parameters, load_parameters_file
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'

@@ -10,7 +10,8 @@ import math
 from pathlib import Path
 
 from mount_analysis.design.variables import DesignError
-from mount_analysis.design.identify import identify_document, load_shapes
+from mount_analysis.design.identify import identify_document
+from mount_analysis.design.measurements import load_shapes
 from mount_analysis.params import configuration_from_parameters, load_parameters_file
 import numpy as np
 import pytest

@@ -16,7 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from mount_analysis.design.decouple import decouple_document, result_yaml
-from mount_analysis.design.identify import FREQUENCY_KINDS, identify_document, load_shapes
+from mount_analysis.design.identify import FREQUENCY_KINDS, identify_document
+from mount_analysis.design.measurements import load_shapes
+from mount_analysis.design.specs import DesignError
 from mount_analysis.cli.common import add_config_argument, add_json_argument, EXIT_COUPLED
 from mount_analysis.cli.common import EXIT_OK, print_json, print_warnings
 from mount_analysis.output.summaries import decouple_text, identify_text
@@ -29,6 +31,9 @@ VARY_HELP = ('design variable and bounds: NAME=LOW:HIGH (SI units; a signed %% i
              'NAME alone (default range); NAME like mounts.m1.position[2], '
              'mounts.m1.damper_position[1], mounts.m1.orientation_deg[0], '
              'mounts.m1.stiffness_ratio, mounts.m1.stiffness_scale, body.inertia[0], body.mass')
+# The arguments of identify_document that its errors name, and the options that give them.
+IDENTIFY_OPTIONS = {'measured_hz': '--measured-hz', 'measured_zeta': '--measured-zeta',
+                    'frequencies': '--frequencies', 'variable_specs': '--vary'}
 TIE_HELP = ('tie NAME to another variable, equal or negated, e.g. '
             'mounts.m2.position[1]=-mounts.m1.position[1]')
 
@@ -143,8 +148,15 @@ def run_identify(args: argparse.Namespace) -> int:
     """
     config = load_configuration(args.config)
     shapes = load_shapes(args.shapes, len(args.measured_hz)) if args.shapes else None
-    document = identify_document(config, _specs(args), args.measured_hz, args.measured_zeta,
-                                 args.frequencies, shapes, source=args.config)
+    try:
+        document = identify_document(config, _specs(args), args.measured_hz,
+                                     args.measured_zeta, args.frequencies, shapes,
+                                     source=args.config)
+    except DesignError as error:  # name the option that gave the argument
+        option = IDENTIFY_OPTIONS.get(error.parameter)
+        if option is None:
+            raise
+        raise ParameterError(option, error.rule) from None
     _write_out(document, args.out, 'identify')
     if args.json:
         print_json(document)

@@ -35,6 +35,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from mount_analysis import __version__
+from mount_analysis.design.changes import changed_parameters, tie_entries, variable_entries
 from mount_analysis.design.variables import DesignProblem
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import tra_document
@@ -42,8 +43,7 @@ from mount_analysis.model import SystemMatrices
 from mount_analysis.design.solvers import constrained_fit, CountedResiduals, global_search
 from mount_analysis.design.solvers import local_fit
 from mount_analysis.params import Configuration, configuration_from_parameters
-from mount_analysis.params import ParameterError, parameters_from_configuration
-from mount_analysis.params import parameters_to_yaml
+from mount_analysis.params import ParameterError, parameters_to_yaml
 from mount_analysis.tra import tra_direction
 
 SCHEMA = 'mount_analysis/decouple/1'
@@ -354,15 +354,12 @@ def decouple_document(config: Configuration, variable_specs: Sequence[str],
     outcome = solve(config, variable_specs)
     problem = outcome.problem
     parameters = problem.parameters(outcome.values)
-    changes = problem.parameter_changes(outcome.values)
-    old_parameters = parameters_from_configuration(config)
     invalid = None
     try:
         after = _summary(analyse(configuration_from_parameters(parameters)))
     except ParameterError as error:
         invalid, after = str(error), None
     tolerance = config.settings.tolerance
-    values = problem.all_values(outcome.values[None])[0]
     names = ('stiffness', 'damping')
     return {
         'schema': SCHEMA,
@@ -373,18 +370,9 @@ def decouple_document(config: Configuration, variable_specs: Sequence[str],
         'damping_model': config.system.damping_model,
         'tolerance': float(tolerance),
         'conditions': list(names[:outcome.residual_after.size]),
-        'variables': [
-            {'name': free.variable.name, 'unit': free.variable.unit, 'low': free.low,
-             'high': free.high, 'old': free.old, 'new': float(values[i])}
-            for i, free in enumerate(problem.free)],
-        'ties': [
-            {'name': tie.variable.name, 'source': tie.source_name,
-             'sign': -1 if tie.sign < 0.0 else 1, 'old': tie.old,
-             'new': float(values[problem.size + k])}
-            for k, tie in enumerate(problem.ties)],
-        'changed_parameters': {
-            name: {'old': old_parameters[name], 'new': value}
-            for name, value in changes.items() if value != old_parameters[name]},
+        'variables': variable_entries(problem, outcome.values),
+        'ties': tie_entries(problem, outcome.values),
+        'changed_parameters': changed_parameters(config, problem, outcome.values),
         'residual_before': dict(zip(names, map(float, outcome.residual_before))),
         'residual_after': dict(zip(names, map(float, outcome.residual_after))),
         'before': _summary(analyse(config)),

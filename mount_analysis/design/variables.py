@@ -20,22 +20,23 @@ A specification string either varies a variable or ties it to another one:
   an endpoint written as a signed percentage is relative to the current value
   (``NAME=-5%:+5%``);
 - ``NAME~5%`` (relative) or ``NAME~0.01`` (absolute): vary within +-that of the current value;
-- ``NAME``: vary within the default range of its kind (:data:`DEFAULT_RANGES`);
+- ``NAME``: vary within the default range of its kind
+  (:data:`mount_analysis.design.specs.DEFAULT_RANGES`);
 - ``NAME=OTHER`` or ``NAME=-OTHER``: tie NAME to another variable (varied or not), equal or
   negated; a tied variable is not free and follows its source exactly.
 """
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, replace
 from typing import Any, Sequence
 
 import numpy as np
 
+from mount_analysis.design.specs import bounds, DesignError, is_tie, split_spec
 from mount_analysis.model import DesignArrays
-from mount_analysis.params import Configuration, parameters_from_configuration, ParameterError
+from mount_analysis.params import Configuration, parameters_from_configuration
 
 INERTIA_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 MOUNT_VECTOR_FIELDS = ('position', 'orientation_deg', 'stiffness', 'damping',
@@ -47,19 +48,7 @@ UNITS = {
     'damping': 'N s/m', 'stiffness_ratio': '1', 'damping_ratio': '1', 'stiffness_scale': '1',
     'damping_scale': '1',
 }
-# Default range of a variable given by its name alone: ('absolute', half-width) around the
-# current value, or ('factor', f) for [value / f, value * f], or ('relative', fraction).
-DEFAULT_RANGES = {
-    'position': ('absolute', 0.05), 'damper_position': ('absolute', 0.05),
-    'orientation_deg': ('absolute', 10.0), 'damper_orientation_deg': ('absolute', 10.0),
-    'stiffness_ratio': ('factor', 2.0), 'damping_ratio': ('factor', 2.0),
-    'stiffness_scale': ('factor', 2.0), 'damping_scale': ('factor', 2.0),
-    'mass': ('relative', 0.2), 'inertia': ('relative', 0.2), 'stiffness': ('relative', 0.2),
-    'damping': ('relative', 0.2), 'rayleigh': ('relative', 0.2),
-}
 BOUND_SNAP = 1e-9
-POSITIVE_KINDS = ('mass', 'stiffness_ratio', 'damping_ratio', 'stiffness_scale',
-                  'damping_scale')
 
 _NAME = r'[A-Za-z][A-Za-z0-9_]*'
 _VARIABLE_PATTERNS = (
@@ -70,16 +59,6 @@ _VARIABLE_PATTERNS = (
                r'\[(?P<index>\d+)\]$'),
     re.compile(rf'^mounts\.(?P<mount>{_NAME})\.(?P<kind>{"|".join(MOUNT_SCALAR_FIELDS)})$'),
 )
-_NUMBER = r'[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?'
-_ENDPOINT = re.compile(rf'^(?P<number>{_NUMBER})(?P<percent>%?)$')
-
-
-class DesignError(ParameterError):
-    """
-    A design-variable specification that cannot be used (a ``ValueError``).
-
-    ``parameter`` holds the offending specification or name, ``rule`` what is wrong with it.
-    """
 
 
 @dataclass(frozen=True)
@@ -198,83 +177,6 @@ def current_value(variable: Variable, config: Configuration) -> float:
     return float(vector[variable.index])
 
 
-def _endpoint(text: str, value: float, spec: str) -> float:
-    match = _ENDPOINT.match(text.strip())
-    if not match:
-        raise DesignError(spec, f'bound {text.strip()!r} is not a number or a percentage')
-    number = float(match['number'])
-    if not match['percent']:
-        return number
-    if value == 0.0:
-        raise DesignError(spec, 'a relative (%) bound needs a non-zero current value; '
-                          'give absolute bounds')
-    return value * (1.0 + number / 100.0)
-
-
-def _default_bounds(variable: Variable, value: float, spec: str) -> tuple[float, float]:
-    mode, amount = DEFAULT_RANGES[variable.kind]
-    if mode == 'absolute':
-        return value - amount, value + amount
-    if mode == 'factor':
-        return value / amount, value * amount
-    if value == 0.0:
-        raise DesignError(spec, 'has no default range at a current value of 0; give bounds')
-    return tuple(sorted((value * (1.0 - amount), value * (1.0 + amount))))
-
-
-def _bounds(spec: str, variable: Variable, value: float, rhs: str | None,
-            plus_minus: str | None) -> tuple[float, float]:
-    if plus_minus is not None:
-        text = plus_minus.strip()
-        if text.endswith('%'):
-            width = abs(_endpoint(text, value, spec) - value)
-        else:
-            width = _endpoint(text, value, spec)
-        if width <= 0.0:
-            raise DesignError(spec, f'the range +-{text} is empty')
-        low, high = value - width, value + width
-    elif rhs is None:
-        low, high = _default_bounds(variable, value, spec)
-    else:
-        low_text, high_text = rhs.split(':', 1)
-        low, high = _endpoint(low_text, value, spec), _endpoint(high_text, value, spec)
-    if not (math.isfinite(low) and math.isfinite(high)):
-        raise DesignError(spec, 'bounds must be finite')
-    if low > high:
-        raise DesignError(spec, f'LOW {low:g} is above HIGH {high:g}')
-    if low == high:
-        raise DesignError(spec, f'the range {low:g}:{high:g} is empty (leave the variable '
-                          'out to keep it fixed)')
-    if variable.kind in POSITIVE_KINDS and low <= 0.0:
-        raise DesignError(spec, f'{variable.kind} must stay positive (LOW {low:g})')
-    return low, high
-
-
-@dataclass(frozen=True)
-class _Spec:
-    text: str
-    name: str
-    rhs: str | None
-    plus_minus: str | None
-
-
-def _split(spec: str) -> _Spec:
-    text = spec.strip()
-    if not text:
-        raise DesignError(repr(spec), 'is empty')
-    if '=' in text:
-        name, rhs = text.split('=', 1)
-        return _Spec(text, name.strip(), rhs.strip(), None)
-    if '~' in text:
-        name, width = text.split('~', 1)
-        return _Spec(text, name.strip(), None, width)
-    return _Spec(text, text, None, None)
-
-
-def _is_tie(rhs: str | None) -> bool:
-    return rhs is not None and ':' not in rhs
-
-
 class DesignProblem:
     """
     Free variables, ties and their application to a configuration, for whole batches.
@@ -297,7 +199,7 @@ class DesignProblem:
     def __init__(self, config: Configuration, specs: Sequence[str]) -> None:
         self.config = config
         self.base = config.system.design()
-        parsed = [_split(spec) for spec in specs]
+        parsed = [split_spec(spec) for spec in specs]
         seen: dict[str, str] = {}
         for item in parsed:
             if item.name in seen:
@@ -308,7 +210,7 @@ class DesignProblem:
         tie_specs: list[tuple[Variable, str, float]] = []
         for item in parsed:
             variable = parse_variable(item.name, config)
-            if _is_tie(item.rhs):
+            if is_tie(item.rhs):
                 source = item.rhs
                 sign = 1.0
                 if source[:1] in '+-':
@@ -323,7 +225,8 @@ class DesignProblem:
                 tie_specs.append((variable, source_variable.name, sign))
             else:
                 value = current_value(variable, config)
-                low, high = _bounds(item.text, variable, value, item.rhs, item.plus_minus)
+                low, high = bounds(item.text, variable.kind, value, item.rhs,
+                                   item.plus_minus)
                 free.append(FreeVariable(variable, low, high, value))
         self.free: tuple[FreeVariable, ...] = tuple(free)
         self.ties: tuple[Tie, ...] = self._resolve_ties(tie_specs)
