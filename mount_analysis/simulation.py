@@ -13,7 +13,7 @@ stamp t_k carrying generalised force f_k (``[force; torque]`` about the CG, body
 The first message (and the first after :meth:`Simulation.reset`) starts from rest: it yields
 the rest state at its own stamp and only sets the held force.
 
-A message is dropped, counted per reason and leaves the state untouched when
+A message is dropped, counted per :class:`DropReason` and leaves the state untouched when
 
 - ``wrong_frame``: its frame_id is neither the configured body frame nor empty;
 - ``non_finite``: a component is NaN or infinite;
@@ -24,16 +24,58 @@ A message is dropped, counted per reason and leaves the state untouched when
 from __future__ import annotations
 
 from collections import OrderedDict
+from enum import Enum
 import math
-from typing import NamedTuple, Sequence
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 
 from mount_analysis.model import DesignArrays
 from mount_analysis.response import state_space, zoh_discretise
 
-DROP_REASONS = ('wrong_frame', 'non_finite', 'zero_stamp', 'not_later')
 NANOSECONDS = 1_000_000_000
+
+
+class DropReason(str, Enum):
+    """
+    Why a message was dropped.
+
+    A member is also its value, the name in documents and diagnostics: it compares, hashes,
+    prints and serialises to JSON as that string.
+    """
+
+    WRONG_FRAME = 'wrong_frame'
+    NON_FINITE = 'non_finite'
+    ZERO_STAMP = 'zero_stamp'
+    NOT_LATER = 'not_later'
+
+    def __str__(self) -> str:
+        """Return the value, as the documents write it."""
+        return self.value
+
+    __format__ = str.__format__
+
+
+DROP_REASONS = tuple(DropReason)
+
+
+def header_stamp_ns(message: Any) -> int:
+    """
+    Return the header stamp of a stamped message in integer nanoseconds.
+
+    Parameters
+    ----------
+    message : object
+        Anything with ``header.stamp.sec`` and ``header.stamp.nanosec`` (a ROS message, a
+        decoded log record).
+
+    Returns
+    -------
+    int
+
+    """
+    stamp = message.header.stamp
+    return int(stamp.sec) * NANOSECONDS + int(stamp.nanosec)
 
 
 class StepResult(NamedTuple):
@@ -150,20 +192,21 @@ class Simulation:
                 self._transitions.popitem(last=False)
         return matrix
 
-    def check(self, stamp_ns: int, frame_id: str, wrench: Sequence[float]) -> str | None:
+    def check(self, stamp_ns: int, frame_id: str,
+              wrench: Sequence[float]) -> DropReason | None:
         """Return the drop reason of a message, or None when it would be accepted."""
         if frame_id and frame_id != self.frame_id:
-            return 'wrong_frame'
+            return DropReason.WRONG_FRAME
         if not all(map(math.isfinite, wrench)):
-            return 'non_finite'
+            return DropReason.NON_FINITE
         if stamp_ns == 0:
-            return 'zero_stamp'
+            return DropReason.ZERO_STAMP
         if self._previous_ns is not None and stamp_ns <= self._previous_ns:
-            return 'not_later'
+            return DropReason.NOT_LATER
         return None
 
     def accept(self, stamp_ns: int, frame_id: str,
-               wrench: Sequence[float]) -> StepResult | str:
+               wrench: Sequence[float]) -> StepResult | DropReason:
         """
         Take one message: step and return the new state, or return the drop reason.
 
@@ -178,8 +221,8 @@ class Simulation:
 
         Returns
         -------
-        StepResult or str
-            The state at ``stamp_ns``, or one of :data:`DROP_REASONS`.
+        StepResult or DropReason
+            The state at ``stamp_ns``, or why the message was dropped.
 
         """
         reason = self.check(stamp_ns, frame_id, wrench)

@@ -272,10 +272,10 @@ def test_log_without_model_metadata(tmp_path, capsys):
     assert code == 0 and document['model'] is None and 'no usable model metadata' in err
     assert {t['topic'] for t in document['topics']} >= {'/torque', '/mount_analysis/response'}
     code, out, err = run_replay(capsys, path, '--check')
-    assert code == replay.EXIT_UNUSABLE and '--check needs the recorded model' in err
+    assert code == replay.EXIT_UNUSABLE and '--check: needs the recorded model' in err
     assert '/torque' in out
     code, _, err = run_replay(capsys, path, '--frf', tmp_path / 'x.png')
-    assert code == replay.EXIT_UNUSABLE and '--frf needs the recorded model' in err
+    assert code == replay.EXIT_UNUSABLE and '--frf: needs the recorded model' in err
 
 
 def test_unknown_schema_is_reported_and_the_rest_read(tmp_path, capsys):
@@ -320,3 +320,21 @@ def test_cli_subcommand(tmp_path, capsys):
     assert cli.main(['replay', str(path), '--json', '--check']) == 0
     document = json.loads(capsys.readouterr().out)
     assert document['schema'] == 'mount_analysis/replay/1' and document['check']['ok']
+
+
+def test_replay_events_are_typed_and_ordered_change_reset_torque():
+    """At one time a parameter change applies before a reset, and both before a torque message."""
+    from types import SimpleNamespace
+
+    from mount_analysis.logs.check import EventKind, replay_events
+    from mount_analysis.logs.format import RESET_RECORD
+
+    log = SimpleNamespace(metadata_records=lambda name: (
+        [{'time_ns': '20'}, {'time_ns': '5'}] if name == RESET_RECORD else []))
+    records = [SimpleNamespace(time_ns=0), SimpleNamespace(time_ns=20)]
+    torque = [(20, 19, 'torque at 20'), (5, 4, 'torque at 5'), (30, 29, 'torque at 30')]
+    events = replay_events(log, records, torque)
+    assert [(e.time_ns, e.kind) for e in events] == [
+        (5, EventKind.RESET), (5, EventKind.TORQUE), (20, EventKind.MODEL_CHANGE),
+        (20, EventKind.RESET), (20, EventKind.TORQUE), (30, EventKind.TORQUE)]
+    assert events[2].item is records[1] and events[1].item == 'torque at 5'

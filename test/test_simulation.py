@@ -1,9 +1,11 @@
 """Tests of the event-driven ZOH simulation against an independent matrix exponential."""
 
+import json
 from pathlib import Path
+from types import SimpleNamespace
 
 from mount_analysis.params import load_configuration
-from mount_analysis.simulation import DROP_REASONS, Simulation
+from mount_analysis.simulation import DROP_REASONS, DropReason, header_stamp_ns, Simulation
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -174,3 +176,23 @@ def test_transition_cache_is_bounded(config):
 def test_rejects_batches(config):
     with pytest.raises(ValueError):
         Simulation(config.system.design().repeat(2), 'powertrain')
+
+
+def test_a_drop_reason_is_typed_and_still_its_documented_name(config):
+    """accept() returns a DropReason member; documents and diagnostics see the plain name."""
+    simulation = Simulation(config.system.design(), 'powertrain')
+    reason = simulation.accept(0, '', [0.0] * 6)
+    assert isinstance(reason, DropReason) and reason is DropReason.ZERO_STAMP
+    assert reason == 'zero_stamp' and f'{reason}' == 'zero_stamp' and str(reason) == 'zero_stamp'
+    assert json.loads(json.dumps({'dropped': dict(simulation.dropped)}))['dropped'] == {
+        'wrong_frame': 0, 'non_finite': 0, 'zero_stamp': 1, 'not_later': 0}
+    assert [r.value for r in DROP_REASONS] == ['wrong_frame', 'non_finite', 'zero_stamp',
+                                               'not_later']
+
+
+def test_header_stamp_ns_counts_whole_nanoseconds():
+    """The stamp's sec and nanosec make one exact integer (float is exact only to 2^53 ns)."""
+    stamp = SimpleNamespace(sec=1_800_000_000, nanosec=999_999_999)
+    message = SimpleNamespace(header=SimpleNamespace(stamp=stamp))
+    assert header_stamp_ns(message) == 1_800_000_000_999_999_999
+    assert isinstance(header_stamp_ns(message), int)

@@ -165,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             result = check(log, args.tolerance)
         except ReplayError as error:
-            _error(str(error))
+            _error(f'--check: {error}')
             status = EXIT_UNUSABLE
         else:
             document['check'] = result
@@ -206,7 +206,7 @@ def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
     try:
         estimate = estimate_frf(log, band, args.segment)
     except ReplayError as error:
-        _error(str(error))
+        _error(f'--frf: {error}')
         return EXIT_UNUSABLE
     from mount_analysis.output.plots import frf_comparison_figure, save_figure
 

@@ -34,7 +34,7 @@ import numpy as np
 from mount_analysis.logs.reader import Log
 from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import ParameterError, parameters_from_configuration
-from mount_analysis.simulation import NANOSECONDS, Simulation, StepResult
+from mount_analysis.simulation import Simulation, StepResult
 
 
 SUMMARY_SCHEMA = 'mount_analysis/replay/1'
@@ -47,7 +47,11 @@ JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
 
 
 class ReplayError(ValueError):
-    """A log lacks what an analysis needs (model metadata, topics, samples); says what."""
+    """
+    A log lacks what an analysis needs (model metadata, topics, samples); says what.
+
+    The message does not name the analysis: the caller does (``replay --check: ...``).
+    """
 
 
 def state_document(simulation: Simulation) -> dict[str, Any]:
@@ -228,12 +232,6 @@ def topic_roles(log: Log) -> TopicRoles:
     response = joints[0] if len(joints) == 1 else ''
     prefix = response.rsplit('/', 1)[0] + '/mounts/' if response else ''
     return TopicRoles(wrenches[0] if len(wrenches) == 1 else '', response, prefix)
-
-
-def stamp_ns(message: Any) -> int:
-    """Return a stamped message's header stamp in integer nanoseconds."""
-    stamp = message.header.stamp
-    return int(stamp.sec) * NANOSECONDS + int(stamp.nanosec)
 
 
 def xyz_values(xyz: Any) -> list[float]:

@@ -16,9 +16,9 @@ import numpy as np
 from mount_analysis.logs.reader import Log, LogError
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.response import frequency_response
-from mount_analysis.simulation import NANOSECONDS
+from mount_analysis.simulation import header_stamp_ns, NANOSECONDS
 from mount_analysis.logs.format import decoded_messages, MODEL_RECORD, recorded_models, ReplayError
-from mount_analysis.logs.format import RESET_RECORD, stamp_ns, topic_roles
+from mount_analysis.logs.format import ModelRecord, RESET_RECORD, topic_roles
 
 
 # Coherence above which an FRF estimate counts, and the fraction of a dof's peak magnitude in
@@ -29,6 +29,12 @@ SIGNIFICANT_FRACTION = 0.1
 # (translations, rotations) is numerically zero: no relative error is computed for it.
 ZERO_FRACTION = 1e-6
 MIN_SEGMENTS = 4
+# Fewest response samples an estimate is made from, and the smallest Welch segment.
+MIN_SAMPLES = 64
+MIN_SEGMENT = 16
+# The compared band ends at this fraction of the sample rate: short of the Nyquist frequency
+# (0.5), where the zero-order-hold correction and aliasing make the estimate unreliable.
+NYQUIST_MARGIN = 0.45
 
 
 @dataclass(frozen=True)
@@ -147,6 +153,48 @@ def _default_segment(samples: int) -> int:
     return 1 << max(int(math.floor(math.log2(max(samples, 2) * 2 / (MIN_SEGMENTS + 1)))), 1)
 
 
+Samples = list[tuple[int, int, Any]]  # (log time, publish time, decoded message)
+
+
+def _recorded_samples(log: Log) -> tuple[list[ModelRecord], Samples, list[str]]:
+    """Return the model records, the responses before any change or reset, and problems."""
+    records, problems = recorded_models(log)
+    if not records:
+        raise ReplayError(f'needs the recorded model, but the log has no usable '
+                          f'{MODEL_RECORD} metadata')
+    roles = topic_roles(log)
+    try:
+        response = decoded_messages(log, roles.response)
+    except LogError as error:
+        raise ReplayError(f'cannot decode the responses: {error}') from None
+    end = min([r.time_ns for r in records[1:]]
+              + [int(d.get('time_ns', 0)) for d in log.metadata_records(RESET_RECORD)],
+              default=None)
+    if end is not None:
+        problems.append('the model changed or the simulation was reset during the log: only '
+                        'the samples before that are used')
+        response = [item for item in response if item[0] < end]
+    if len(response) < MIN_SAMPLES:
+        raise ReplayError(f'needs at least {MIN_SAMPLES} response samples, the log has '
+                          f'{len(response)} on {roles.response or "no response topic"}')
+    return records, response, problems
+
+
+def _torque_and_position(response: Samples, torque_vector: np.ndarray,
+                         problems: list[str]) -> tuple[np.ndarray, float]:
+    """Return [torque, q] sampled uniformly (samples, 7) and the sample interval (s)."""
+    stamps_ns = np.array([header_stamp_ns(m) for _, _, m in response], dtype=np.int64)
+    stamps = (stamps_ns - stamps_ns[0]).astype(float) / NANOSECONDS
+    effort = np.array([list(m.effort) for _, _, m in response])
+    position = np.array([list(m.position) for _, _, m in response])
+    u = effort @ torque_vector / float(torque_vector @ torque_vector)
+    residual = effort - np.outer(u, torque_vector)
+    if np.linalg.norm(residual) > 1e-6 * max(np.linalg.norm(effort), np.finfo(float).tiny):
+        problems.append('the recorded input has components other than the torque about the '
+                        'torque axis: the single-input estimate is biased by them')
+    return _uniform(stamps, np.column_stack([u, position]), problems)
+
+
 def estimate_frf(log: Log, band_hz: Optional[tuple[float, float]] = None,
                  segment: Optional[int] = None) -> FrfEstimate:
     """
@@ -167,10 +215,10 @@ def estimate_frf(log: Log, band_hz: Optional[tuple[float, float]] = None,
         A log read with the response topic kept.
     band_hz : tuple of float, optional
         The band compared; default the recorded model's ``analysis.band_hz``, clipped to
-        0.45 of the sample rate.
+        :data:`NYQUIST_MARGIN` of the sample rate.
     segment : int, optional
         Samples per Welch segment; default the largest power of two that gives at least
-        four segments.
+        :data:`MIN_SEGMENTS` segments.
 
     Returns
     -------
@@ -184,44 +232,17 @@ def estimate_frf(log: Log, band_hz: Optional[tuple[float, float]] = None,
     """
     from scipy import signal
 
-    records, problems = recorded_models(log)
-    if not records:
-        raise ReplayError(f'--frf needs the recorded model, but the log has no usable '
-                          f'{MODEL_RECORD} metadata')
-    roles = topic_roles(log)
-    try:
-        response = decoded_messages(log, roles.response)
-    except LogError as error:
-        raise ReplayError(f'--frf cannot decode the responses: {error}') from None
-    end = min([r.time_ns for r in records[1:]]
-              + [int(d.get('time_ns', 0)) for d in log.metadata_records(RESET_RECORD)],
-              default=None)
-    if end is not None:
-        problems.append('the model changed or the simulation was reset during the log: only '
-                        'the samples before that are used')
-        response = [item for item in response if item[0] < end]
-    if len(response) < 64:
-        raise ReplayError(f'--frf needs at least 64 response samples, the log has '
-                          f'{len(response)} on {roles.response or "no response topic"}')
+    records, response, problems = _recorded_samples(log)
     matrices = records[0].config.system.design().matrices()
-    torque_vector = matrices.T[0]
-    stamps_ns = np.array([stamp_ns(m) for _, _, m in response], dtype=np.int64)
-    stamps = (stamps_ns - stamps_ns[0]).astype(float) / NANOSECONDS
-    effort = np.array([list(m.effort) for _, _, m in response])
-    position = np.array([list(m.position) for _, _, m in response])
-    u = effort @ torque_vector / float(torque_vector @ torque_vector)
-    residual = effort - np.outer(u, torque_vector)
-    if np.linalg.norm(residual) > 1e-6 * max(np.linalg.norm(effort), np.finfo(float).tiny):
-        problems.append('the recorded input has components other than the torque about the '
-                        'torque axis: the single-input estimate is biased by them')
-    values, step = _uniform(stamps, np.column_stack([u, position]), problems)
+    values, step = _torque_and_position(response, matrices.T[0], problems)
     rate = 1.0 / step
     count = values.shape[0]
     size = _default_segment(count) if segment is None else int(segment)
-    if not 16 <= size <= count:
-        raise ReplayError(f'the Welch segment must have 16 to {count} samples, got {size}')
+    if not MIN_SEGMENT <= size <= count:
+        raise ReplayError(f'the Welch segment must have {MIN_SEGMENT} to {count} samples, '
+                          f'got {size}')
     low, high = records[0].config.settings.band_hz if band_hz is None else band_hz
-    high = min(high, 0.45 * rate)
+    high = min(high, NYQUIST_MARGIN * rate)
     if not low < high:
         raise ReplayError(f'the band {low:g}-{high:g} Hz is empty at {rate:g} Hz sampling')
     frequency, s_uu = signal.welch(values[:, 0], rate, nperseg=size)

@@ -37,6 +37,7 @@ from sensor_msgs.msg import JointState
 
 from mount_analysis.output import tables
 from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
+from mount_analysis.simulation import header_stamp_ns
 
 TARGET = '/mount_analysis'
 STARTUP_TIMEOUT_S = 20.0
@@ -98,20 +99,15 @@ def write_csv(path: Path, responses: list[JointState], forces: dict[int, list[fl
     header = (['t_s'] + [f'q_{d}' for d in dofs] + [f'v_{d}' for d in dofs]
               + [f'effort_{d}' for d in dofs]
               + [f'{mount}_force_{a}' for a in ('x', 'y', 'z')])
-    start = stamp_ns(responses[0]) if responses else 0
+    start = header_stamp_ns(responses[0]) if responses else 0
     with path.open('w', newline='') as handle:
         writer = csv.writer(handle)
         writer.writerow(header)
         for response in responses:
-            ns = stamp_ns(response)
+            ns = header_stamp_ns(response)
             writer.writerow([f'{(ns - start) * 1e-9:.9f}'] + list(response.position)
                             + list(response.velocity) + list(response.effort)
                             + forces.get(ns, [float('nan')] * 3))
-
-
-def stamp_ns(message: Any) -> int:
-    """Return a message's header stamp in nanoseconds."""
-    return message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
 
 
 def run(arguments: argparse.Namespace) -> None:
@@ -140,8 +136,9 @@ def run(arguments: argparse.Namespace) -> None:
         node.create_subscription(JointState, f'{TARGET}/response', responses.append, QOS)
         node.create_subscription(
             WrenchStamped, f'{TARGET}/mounts/{mount}/force',
-            lambda m: forces.__setitem__(stamp_ns(m), [m.wrench.force.x, m.wrench.force.y,
-                                                       m.wrench.force.z]), QOS)
+            lambda m: forces.__setitem__(
+                header_stamp_ns(m), [m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]),
+            QOS)
         client = MountAnalysisClient(node, TARGET, timeout_s=10.0)
         modes = client.get_modes()
         status = client.get_tra_status()

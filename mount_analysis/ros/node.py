@@ -50,7 +50,8 @@ from mount_analysis.ros.recorder import NodeRecorder
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
 from mount_analysis.params import ParameterError
 from mount_analysis.logs.writer import RecordingError
-from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
+from mount_analysis.simulation import DROP_REASONS, DropReason, header_stamp_ns, Simulation
+from mount_analysis.simulation import StepResult
 
 STREAM_DEPTH = 1000
 DRAIN_LIMIT = 100
@@ -246,9 +247,9 @@ class MountAnalysisNode(Node):
         force, torque = message.wrench.force, message.wrench.torque
         stamp = message.header.stamp
         result = self._simulation.accept(
-            stamp.sec * 1_000_000_000 + stamp.nanosec, message.header.frame_id,
+            header_stamp_ns(message), message.header.frame_id,
             (force.x, force.y, force.z, torque.x, torque.y, torque.z))
-        if isinstance(result, str):
+        if isinstance(result, DropReason):
             self.get_logger().warning(f'dropped a torque message ({result})',
                                       throttle_duration_sec=5.0)
             return

@@ -45,7 +45,7 @@ from mount_analysis.logs.format import model_metadata, RESET_RECORD
 from mount_analysis.params import Configuration
 from mount_analysis.logs.writer import McapRecorder, RecordingError
 from mount_analysis.logs.schemas import offered_qos_profiles_yaml
-from mount_analysis.simulation import Simulation
+from mount_analysis.simulation import header_stamp_ns, Simulation
 
 MAX_CHUNK_AGE_S = 0.5
 
@@ -69,11 +69,9 @@ def type_name(message_type: Any) -> str:
 
 
 def _header_stamp_ns(message: Any) -> Optional[int]:
-    header = getattr(message, 'header', None)
-    stamp = getattr(header, 'stamp', None)
-    if stamp is None:
-        return None
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    """Return a message's header stamp (ns), or None for a message without a header."""
+    stamp = getattr(getattr(message, 'header', None), 'stamp', None)
+    return None if stamp is None else header_stamp_ns(message)
 
 
 def _numbered(path: str, count: int) -> str:
