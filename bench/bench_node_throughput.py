@@ -26,16 +26,15 @@ import time
 
 import numpy as np
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO_ROOT))
+from geometry_msgs.msg import WrenchStamped
+from mount_analysis.params import default_config_path, load_configuration
+from mount_analysis.response import state_space, zoh_discretise
+from mount_analysis.simulation import Simulation
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 
-from geometry_msgs.msg import WrenchStamped  # noqa: E402
-from mount_analysis.params import default_config_path, load_configuration  # noqa: E402
-from mount_analysis.response import state_space, zoh_discretise  # noqa: E402
-from mount_analysis.simulation import Simulation  # noqa: E402
-import rclpy  # noqa: E402
-from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
+REPO_ROOT = Path(__file__).resolve().parents[1]
 
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -120,8 +119,7 @@ def cpu_seconds(pid: int) -> float:
 def throughput(path: Path, messages: int, window: int) -> dict[str, float]:
     """Run the node as a process and measure closed-loop messages per second."""
     domain = 1 + os.getpid() % 100
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               PYTHONPATH=os.pathsep.join([str(REPO_ROOT), os.environ.get('PYTHONPATH', '')]))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     process = subprocess.Popen(
         [sys.executable, '-m', 'mount_analysis.ros.node', '--ros-args', '--params-file', str(path),
          '--log-level', 'warn'], env=env, start_new_session=True)

@@ -18,9 +18,7 @@ import subprocess
 import sys
 import time
 
-import mount_analysis
-
-CONFIG = Path(mount_analysis.__file__).resolve().parents[1] / 'config' / 'focalized.yaml'
+CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'focalized.yaml'
 # The console script's code, so that the module is imported under its own name.
 COMMAND = [sys.executable, '-c',
            'import sys; from mount_analysis.cli.main import main; sys.exit(main())']

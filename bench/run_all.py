@@ -1,15 +1,14 @@
 """
 Run every bench script (bench/bench_*.py) one after the other and print all their figures.
 
-Usage: ``python bench/run_all.py [--quick]`` from a clone whose package is importable (the
-project venv: ``bash scripts/setup_venv.sh`` then ``.venv/bin/python bench/run_all.py``).
+Usage: ``python bench/run_all.py [--quick]`` with the package installed (the project venv:
+``bash scripts/setup_venv.sh`` then ``.venv/bin/python bench/run_all.py``).
 Each script runs in its own process with this interpreter; a failing script is reported and
-the others still run. ``--quick`` passes smaller sizes to this issue's scripts (a smoke run:
-the figures are then less reliable).
+the others still run. ``--quick`` passes smaller sizes to the longer scripts (a smoke run: the
+figures are then less reliable).
 """
 
 import argparse
-import os
 from pathlib import Path
 import subprocess
 import sys
@@ -32,10 +31,6 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--quick', action='store_true', help='smaller sizes (smoke run)')
     args = parser.parse_args()
-    environment = dict(os.environ)
-    environment['PYTHONPATH'] = os.pathsep.join(
-        [str(REPO_ROOT)] + ([environment['PYTHONPATH']] if environment.get('PYTHONPATH')
-                            else []))
     failed = []
     for script in sorted(BENCH_DIR.glob('bench_*.py')):
         extra = QUICK_ARGUMENTS.get(script.name, []) if args.quick else []
@@ -43,7 +38,7 @@ def main() -> int:
         start = time.perf_counter()
         try:
             status = subprocess.run([sys.executable, str(script)] + extra, cwd=REPO_ROOT,
-                                    env=environment, timeout=TIMEOUT_S).returncode
+                                    timeout=TIMEOUT_S).returncode
         except subprocess.TimeoutExpired:
             status = 'timeout'
         print(f'=== {script.name}: {"ok" if status == 0 else f"FAILED ({status})"} in '

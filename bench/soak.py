@@ -18,6 +18,7 @@ node, and the rate achieved. Exit status 0 when nothing was lost and the node en
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 from pathlib import Path
@@ -26,16 +27,32 @@ import statistics
 import struct
 import sys
 import time
+import types
 from typing import Any
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO_ROOT / 'test'))
-sys.path.insert(0, str(REPO_ROOT))
+from sensor_msgs.msg import JointState
 
-from fault_utils import DiagnosticsWatcher, KEEP_ALL, NANOSECONDS, rss_kib  # noqa: E402
-from fault_utils import StreamProcess, stream_arguments, SUSTAINABLE_RATE_HZ  # noqa: E402
-from rostest_utils import start_node, TestClient, wait_for_service_process  # noqa: E402
-from sensor_msgs.msg import JointState  # noqa: E402
+REPO_ROOT = Path(__file__).resolve().parents[1]
+TEST_DIR = REPO_ROOT / 'test'
+
+
+def load_test_helper(name: str) -> types.ModuleType:
+    """Load one of the test suite's helper modules (test/NAME.py) under its own name."""
+    spec = importlib.util.spec_from_file_location(name, TEST_DIR / f'{name}.py')
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # fault_utils imports rostest_utils by this name
+    spec.loader.exec_module(module)
+    return module
+
+
+rostest_utils = load_test_helper('rostest_utils')
+fault_utils = load_test_helper('fault_utils')
+DiagnosticsWatcher, KEEP_ALL = fault_utils.DiagnosticsWatcher, fault_utils.KEEP_ALL
+NANOSECONDS, rss_kib = fault_utils.NANOSECONDS, fault_utils.rss_kib
+StreamProcess, stream_arguments = fault_utils.StreamProcess, fault_utils.stream_arguments
+SUSTAINABLE_RATE_HZ = fault_utils.SUSTAINABLE_RATE_HZ
+start_node, TestClient = rostest_utils.start_node, rostest_utils.TestClient
+wait_for_service_process = rostest_utils.wait_for_service_process
 
 START_NS = 1000 * NANOSECONDS
 STEP_NS = 1_000_000

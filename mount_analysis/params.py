@@ -524,7 +524,7 @@ def default_config_path() -> Path:
         from ament_index_python.packages import get_package_share_directory
 
         candidates.append(Path(get_package_share_directory(NODE_NAME)) / 'config')
-    except Exception:  # noqa: B902 - not installed as an ament package: try the others
+    except (ImportError, LookupError, OSError):  # not an ament install: try the others
         pass
     candidates.append(Path(sys.prefix) / 'share' / NODE_NAME / 'config')
     candidates.append(Path(__file__).resolve().parent.parent / 'config')
