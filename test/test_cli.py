@@ -124,7 +124,7 @@ def test_matrices_json_is_three_6x6_si_matrices(capsys: pytest.CaptureFixture) -
         np.testing.assert_allclose(value, expected, rtol=1e-10, atol=1e-9 * abs(expected).max())
 
 
-def test_modes_json_lists_ascending_modes_with_the_issue_keys(
+def test_modes_json_lists_ascending_modes_with_the_documented_keys(
         capsys: pytest.CaptureFixture) -> None:
     """Modes: undamped/damped lists with the listed keys, ascending, KED summing to 100 %."""
     document = run_json(capsys, 'modes', HYDRAULIC)

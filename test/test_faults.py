@@ -1,5 +1,5 @@
 """
-Fault and load tests of the mount_analysis node run as its own process (issue 7).
+Fault and load tests of the mount_analysis node run as its own process.
 
 The node runs the built-in default engine; one node process serves the stream tests, the
 signal and recording-target tests start their own. Torque comes from ``test/torque_stream.py``

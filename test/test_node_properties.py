@@ -1,5 +1,5 @@
 """
-Property-based tests of the running node: random parameter sets as runtime changes (issue 7).
+Property-based tests of the running node: random parameter sets as runtime changes.
 
 One node process (the default engine) gets hypothesis-generated valid and invalid whole
 parameter sets (the strategies of test_properties.py) through ``set_parameters_atomically``.

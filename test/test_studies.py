@@ -12,7 +12,8 @@ from pathlib import Path
 from mount_analysis.cli import main as cli
 from mount_analysis.studies import tolerance as studies
 from mount_analysis.params import load_configuration
-from mount_analysis.studies.tolerance import analyse_designs, make_plan, robustness_document
+from mount_analysis.studies.statistics import robustness_document, statistics
+from mount_analysis.studies.tolerance import analyse_designs, make_plan
 from mount_analysis.studies.tolerance import run_study, Tolerances
 import numpy as np
 import pytest
@@ -131,12 +132,12 @@ def test_samples_do_not_depend_on_the_chunking(focalized):
 def test_statistics_are_those_of_numpy():
     """min, max, mean, population std, p5 and p95 of the finite values."""
     values = np.array([3.0, 1.0, np.nan, 2.0, 10.0])
-    stats = studies.statistics(values)
+    stats = statistics(values)
     finite = np.array([3.0, 1.0, 2.0, 10.0])
     assert stats == {'min': 1.0, 'max': 10.0, 'mean': 4.0, 'std': pytest.approx(finite.std()),
                      'p5': pytest.approx(np.percentile(finite, 5)),
                      'p95': pytest.approx(np.percentile(finite, 95))}
-    assert studies.statistics(np.array([np.nan])) is None
+    assert statistics(np.array([np.nan])) is None
 
 
 def test_document_statistics_and_decoupled_fraction(hydraulic):

@@ -71,7 +71,7 @@ def doubly_symmetric_system(random_system, mirrored) -> MountingSystem:
 
 
 def test_tra_of_a_body_with_products_of_inertia() -> None:
-    """The issue's worked example: q_TRA rotation direction (0.992113, 0.0347851, 0.120426)."""
+    """A worked example: q_TRA rotation direction (0.992113, 0.0347851, 0.120426)."""
     inertia = Body.tensor_from_components([2.519, 4.458, 4.409, -0.1678, -0.5385, 0.0947])
     mass = np.zeros((1, 6, 6))
     mass[0, :3, :3] = 70.0 * np.eye(3)

@@ -18,7 +18,8 @@ from mount_analysis.cli.common import print_json, print_warnings
 from mount_analysis.output.summaries import robustness_text
 from mount_analysis.params import load_configuration, ParameterError
 from mount_analysis.studies.tolerance import DEFAULT_CHUNK_SIZE, DISTRIBUTIONS
-from mount_analysis.studies.tolerance import make_plan, robustness_document, run_study, Tolerances
+from mount_analysis.studies.statistics import robustness_document
+from mount_analysis.studies.tolerance import make_plan, run_study, Tolerances
 
 HELP = 'tolerance study (corners or Monte Carlo) of the modes and the TRA'
 

@@ -20,7 +20,7 @@ from mount_analysis.output.tables import fixed
 
 if TYPE_CHECKING:
     from mount_analysis.logs.frf_estimate import FrfEstimate
-    from mount_analysis.studies.tolerance import DesignResults
+    from mount_analysis.studies.results import DesignResults
 
 # Per dof: panel label and (scale from SI, unit) of the FRF and of the time response.
 DOF_LABELS = ('x', 'y', 'z', r'$\theta_x$', r'$\theta_y$', r'$\theta_z$')

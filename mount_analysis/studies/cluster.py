@@ -15,7 +15,8 @@ from __future__ import annotations
 from contextlib import contextmanager
 from typing import Any, Iterator
 
-from mount_analysis.studies.tolerance import DEFAULT_CHUNK_SIZE, DesignResults, evaluate_chunk
+from mount_analysis.studies.results import DesignResults
+from mount_analysis.studies.tolerance import DEFAULT_CHUNK_SIZE, evaluate_chunk
 from mount_analysis.studies.tolerance import progress_bar, StudyPlan
 
 LOCAL = 'local'

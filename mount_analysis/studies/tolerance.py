@@ -1,5 +1,5 @@
 """
-Tolerance studies on the batched analyses: corners and Monte Carlo, and their statistics.
+Tolerance studies on the batched analyses: corners and Monte Carlo.
 
 A study perturbs one nominal design within a tolerance box and runs the batched analyses
 (undamped modes with KED, TRA decoupling status) on every perturbed design at once.
@@ -37,17 +37,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 import sys
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
-from mount_analysis import __version__
 from mount_analysis.modal import undamped_modes
-from mount_analysis.model import DesignArrays, DOF_NAMES, SystemMatrices
+from mount_analysis.model import DesignArrays, SystemMatrices
 from mount_analysis.params import Configuration
+from mount_analysis.studies.results import DesignResults
 from mount_analysis.tra import tra_status
 
-SCHEMA = 'mount_analysis/robustness/1'
 SAMPLE_BLOCK = 1000
 DEFAULT_CHUNK_SIZE = 10000
 MAX_CORNER_FACTORS = 20
@@ -311,70 +310,6 @@ def perturb(base: DesignArrays, factors: Sequence[Factor], unit: np.ndarray) -> 
     return replace(designs, **arrays)
 
 
-@dataclass(frozen=True)
-class DesignResults:
-    """
-    Per-design results of a study (failed designs hold NaN, -1 and False).
-
-    Attributes
-    ----------
-    valid : numpy.ndarray of bool, shape (S,)
-    frequency_hz : numpy.ndarray, shape (S, 6)
-        Undamped natural frequencies, ascending.
-    ked_purity_percent : numpy.ndarray, shape (S, 6)
-        Largest kinetic-energy entry of each mode (100: a pure single-dof mode).
-    dominant_dof : numpy.ndarray of int, shape (S, 6)
-    stiffness_residual, damping_residual : numpy.ndarray, shape (S,)
-        TRA decoupling residuals of Eqs. (30a,b).
-    static_coupling_ratio : numpy.ndarray, shape (S,)
-        |Q_perp|_M / |Q_par|_M of the static torque deflection K^-1 T.
-    tra_mode_index : numpy.ndarray of int, shape (S,)
-        The mode best aligned with the TRA.
-    tra_mode_alignment : numpy.ndarray, shape (S,)
-    decoupled : numpy.ndarray of bool, shape (S,)
-
-    """
-
-    valid: np.ndarray
-    frequency_hz: np.ndarray
-    ked_purity_percent: np.ndarray
-    dominant_dof: np.ndarray
-    stiffness_residual: np.ndarray
-    damping_residual: np.ndarray
-    static_coupling_ratio: np.ndarray
-    tra_mode_index: np.ndarray
-    tra_mode_alignment: np.ndarray
-    decoupled: np.ndarray
-
-    @classmethod
-    def failed(cls, count: int) -> 'DesignResults':
-        """Return results of ``count`` failed designs."""
-        def nan(*shape: int) -> np.ndarray:
-            return np.full((count,) + shape, np.nan)
-
-        def missing(*shape: int) -> np.ndarray:
-            return np.full((count,) + shape, -1, dtype=np.int64)
-
-        return cls(np.zeros(count, dtype=bool), nan(6), nan(6), missing(6), nan(), nan(),
-                   nan(), missing(), nan(), np.zeros(count, dtype=bool))
-
-    @property
-    def size(self) -> int:
-        """Return the number of designs."""
-        return int(self.valid.shape[0])
-
-    def put(self, index: np.ndarray, other: 'DesignResults') -> None:
-        """Write ``other`` (len(index) designs) into rows ``index`` of these results."""
-        for item in fields(self):
-            getattr(self, item.name)[index] = getattr(other, item.name)
-
-    @staticmethod
-    def concatenate(parts: Sequence['DesignResults']) -> 'DesignResults':
-        """Join per-chunk results in order."""
-        return DesignResults(**{item.name: np.concatenate([getattr(p, item.name) for p in parts])
-                                for item in fields(DesignResults)})
-
-
 def _analyse_matrices(matrices: SystemMatrices, damping_model: str,
                       tolerance: float) -> DesignResults:
     """Analyse a batch; rows whose K is not positive definite or give non-finite values fail."""
@@ -510,82 +445,3 @@ def run_study(plan: StudyPlan, chunk_size: int = DEFAULT_CHUNK_SIZE,
             parts.append(evaluate_chunk(plan, start, stop))
             bar.update(stop - start)
     return DesignResults.concatenate(parts)
-
-
-def statistics(values: np.ndarray) -> dict[str, float] | None:
-    """Return min, max, mean, std (population), p5 and p95 of finite values (None if none)."""
-    values = np.asarray(values, dtype=float)
-    values = values[np.isfinite(values)]
-    if values.size == 0:
-        return None
-    p5, p95 = np.percentile(values, [5.0, 95.0])
-    return {'min': float(values.min()), 'max': float(values.max()),
-            'mean': float(values.mean()), 'std': float(values.std()),
-            'p5': float(p5), 'p95': float(p95)}
-
-
-def robustness_document(plan: StudyPlan, results: DesignResults,
-                        run: dict[str, Any] | None = None) -> dict[str, Any]:
-    """
-    Return ``mount_analysis/robustness/1``: the statistics of a study.
-
-    Parameters
-    ----------
-    plan : StudyPlan
-        The study.
-    results : DesignResults
-        Of every design of the plan, in sample order.
-    run : dict, optional
-        How it was run (engine, chunk size): stored under 'run', outside the statistics.
-
-    Returns
-    -------
-    dict
-
-    """
-    nominal = analyse_designs(plan.base, plan.tra_tolerance)
-    valid = results.valid
-    modes = []
-    for r in range(6):
-        nominal_dof = int(nominal.dominant_dof[0, r])
-        kept = results.dominant_dof[valid, r] == nominal_dof
-        modes.append({
-            'mode': r + 1,
-            'nominal_frequency_hz': float(nominal.frequency_hz[0, r]),
-            'nominal_dominant_dof': DOF_NAMES[nominal_dof] if nominal_dof >= 0 else None,
-            'frequency_hz': statistics(results.frequency_hz[valid, r]),
-            'ked_purity_percent': statistics(results.ked_purity_percent[valid, r]),
-            'nominal_ked_purity_percent': float(nominal.ked_purity_percent[0, r]),
-            'dominant_dof_kept_fraction': float(kept.mean()) if kept.size else None,
-        })
-    count = results.size
-    decoupled = int(np.count_nonzero(results.decoupled))
-    return {
-        'schema': SCHEMA,
-        'version': __version__,
-        'method': plan.method,
-        'distribution': plan.distribution if plan.method == 'monte_carlo' else None,
-        'seed': plan.seed if plan.method == 'monte_carlo' else None,
-        'factors': [{'name': f.name, 'tolerance': f.tolerance,
-                     'kind': 'relative' if f.relative else 'absolute'}
-                    for f in plan.factors],
-        'damping_model': plan.base.damping_model,
-        'tra_tolerance': plan.tra_tolerance,
-        'designs': count,
-        'valid': int(np.count_nonzero(valid)),
-        'failed': int(count - np.count_nonzero(valid)),
-        'dof_names': list(DOF_NAMES),
-        'modes': modes,
-        'tra': {
-            'nominal_stiffness_residual': float(nominal.stiffness_residual[0]),
-            'nominal_damping_residual': float(nominal.damping_residual[0]),
-            'nominal_decoupled': bool(nominal.decoupled[0]),
-            'stiffness_residual': statistics(results.stiffness_residual[valid]),
-            'damping_residual': statistics(results.damping_residual[valid]),
-            'static_coupling_ratio': statistics(results.static_coupling_ratio[valid]),
-            'tra_mode_alignment': statistics(results.tra_mode_alignment[valid]),
-            'decoupled_count': decoupled,
-            'decoupled_fraction': decoupled / count,
-        },
-        'run': dict(run or {}),
-    }

@@ -1,0 +1,114 @@
+"""
+Rules of the repository as a whole, checked on the files.
+
+- No module of the package is over 500 lines and no function over 80.
+- The README's layout section lists the package's modules as they are on disk.
+- Nothing refers to files outside the repository or to the work items that changed it.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+import re
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+PACKAGE_DIR = REPO_ROOT / 'mount_analysis'
+MAX_MODULE_LINES = 500
+MAX_FUNCTION_LINES = 80
+# Modules being split elsewhere at the time of writing; each must not grow, and leaves this list
+# once it is under the limit.
+OVER_THE_LIMIT_FOR_NOW = {'mount_analysis/params.py': 535}
+TEXT_FILES = ('mount_analysis/**/*.py', 'test/*.py', 'bench/*.py', '*.md', 'docs/*.md',
+              'bench/*.md', 'scripts/*', 'config/*.yaml')
+
+
+def package_files() -> list[Path]:
+    """Return every module of the package."""
+    return sorted(PACKAGE_DIR.rglob('*.py'))
+
+
+def text_files() -> list[Path]:
+    """Return the sources, tests, bench scripts, documents, scripts and configs."""
+    return sorted(path for pattern in TEXT_FILES for path in REPO_ROOT.glob(pattern)
+                  if path.name != Path(__file__).name)
+
+
+def long_functions(path: Path) -> list[str]:
+    """Return the functions of a module longer than the limit (decorators and docstring in)."""
+    tree = ast.parse(path.read_text(encoding='utf-8'), str(path))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            first = min([node.lineno] + [d.lineno for d in node.decorator_list])
+            length = node.end_lineno - first + 1
+            if length > MAX_FUNCTION_LINES:
+                found.append(f'{path.relative_to(REPO_ROOT)}:{node.lineno} {node.name} '
+                             f'({length} lines)')
+    return found
+
+
+def test_no_module_over_500_lines() -> None:
+    """Every module of the package is at most 500 lines long (see OVER_THE_LIMIT_FOR_NOW)."""
+    counts = {str(path.relative_to(REPO_ROOT)): len(path.read_text(encoding='utf-8').splitlines())
+              for path in package_files()}
+    long = [f'{name} ({count} lines)' for name, count in counts.items()
+            if count > OVER_THE_LIMIT_FOR_NOW.get(name, MAX_MODULE_LINES)]
+    assert not long, '\n'.join(long)
+    done = [name for name in OVER_THE_LIMIT_FOR_NOW if counts.get(name, 0) <= MAX_MODULE_LINES]
+    assert not done, f'under the limit now, remove from OVER_THE_LIMIT_FOR_NOW: {done}'
+
+
+def test_no_function_over_80_lines() -> None:
+    """Every function and method of the package is at most 80 lines long."""
+    found = [line for path in package_files() for line in long_functions(path)]
+    assert not found, '\n'.join(found)
+
+
+def readme_layout() -> str:
+    """Return the code block of the README's ``## Layout`` section."""
+    text = (REPO_ROOT / 'README.md').read_text(encoding='utf-8')
+    section = text.split('\n## Layout\n', 1)[1].split('\n## ', 1)[0]
+    return section.split('```', 2)[1]
+
+
+def test_readme_layout_lists_the_modules_on_disk() -> None:
+    """Each package folder and module on disk is in the README's layout, and nothing else."""
+    layout = readme_layout()
+    on_disk, listed = set(), set()
+    folder = ''
+    for line in layout.strip().splitlines()[1:]:
+        if not line.startswith(' '):  # the package's block ends with the repository's files
+            break
+        match = re.match(r'^  (\w+/)', line)
+        if match:
+            folder = match.group(1)
+        elif not line.startswith('    '):
+            folder = ''
+        for name in re.findall(r'(?<![\w/])(\w+\.py)\b', line):
+            listed.add(folder + name)
+        if re.match(r'^  \w+\.py', line):
+            folder = ''
+    for path in PACKAGE_DIR.rglob('*.py'):
+        relative = path.relative_to(PACKAGE_DIR).as_posix()
+        if path.name != '__init__.py':
+            on_disk.add(relative)
+    assert sorted(listed ^ on_disk) == [], 'README layout differs from the tree on disk'
+
+
+@pytest.mark.parametrize('name', ['SPEC.md', '/work/shared', '../shared', 'shared/reference'])
+def test_nothing_refers_outside_the_repository(name: str) -> None:
+    """No source, test, bench script or document names files outside the repository."""
+    found = [str(p.relative_to(REPO_ROOT)) for p in text_files()
+             if name in p.read_text(encoding='utf-8')]
+    assert not found, '\n'.join(found)
+
+
+def test_no_comment_names_an_issue_number() -> None:
+    """Sources and tests say what the code does, not which work item asked for it."""
+    pattern = re.compile(r'\bissues?\s*#?\d+', re.IGNORECASE)
+    found = [f'{p.relative_to(REPO_ROOT)}: {m.group(0)}' for p in text_files()
+             for m in pattern.finditer(p.read_text(encoding='utf-8'))]
+    assert not found, '\n'.join(found)
