@@ -13,16 +13,14 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
-from mount_analysis.design.decouple import decouple_document, result_yaml
-from mount_analysis.design.identify import FREQUENCY_KINDS, identify_document
-from mount_analysis.design.measurements import load_shapes
+from mount_analysis.design.measurements import FREQUENCY_KINDS, load_shapes
 from mount_analysis.design.specs import DesignError
 from mount_analysis.cli.common import add_config_argument, add_json_argument, EXIT_COUPLED
 from mount_analysis.cli.common import EXIT_OK, print_json, print_warnings
 from mount_analysis.output.summaries import decouple_text, identify_text
-from mount_analysis.params import load_configuration, ParameterError
+from mount_analysis.params import Configuration, load_configuration, ParameterError
 
 DECOUPLE_HELP = 'find the smallest design change that decouples the TRA'
 IDENTIFY_HELP = 'fit parameters to measured natural frequencies (model updating)'
@@ -60,6 +58,8 @@ def _specs(args: argparse.Namespace) -> list[str]:
 
 
 def _write_out(document: dict[str, Any], path: str | None, command: str) -> None:
+    from mount_analysis.design.decouple import result_yaml
+
     if not path:
         return
     try:
@@ -69,16 +69,20 @@ def _write_out(document: dict[str, Any], path: str | None, command: str) -> None
             from None
 
 
+def _print_result(args: argparse.Namespace, config: Configuration, document: dict[str, Any],
+                  text: Callable[[dict[str, Any]], str], out_note: str) -> None:
+    """Print the document (--json), or the warnings, its text and, with --out, ``out_note``."""
+    if args.json:
+        print_json(document)
+        return
+    print_warnings(config)
+    print(text(document))
+    if args.out:
+        print(out_note)
+
+
 def add_decouple_arguments(parser: argparse.ArgumentParser) -> None:
-    """
-    Add the options of ``decouple`` to its sub-parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The command's sub-parser.
-
-    """
+    """Add the options of ``decouple`` to its sub-parser ``parser``."""
     add_config_argument(parser)
     _variable_arguments(parser, required=False)
     add_json_argument(parser)
@@ -93,32 +97,22 @@ def run_decouple(args: argparse.Namespace) -> int:
     status 0 when decoupled, 1 when not (the best design found is still reported; --out is
     written only when decoupled), 2 for bad input.
     """
+    # The solvers (scipy.optimize) are imported by the commands that run them, not at start-up.
+    from mount_analysis.design.decouple import decouple_document
+
     config = load_configuration(args.config)
     specs = _specs(args) or list(config.decouple_variables)
     document = decouple_document(config, specs, source=args.config)
     if document['success']:
         _write_out(document, args.out, 'decouple')
-    if args.json:
-        print_json(document)
-    else:
-        print_warnings(config)
-        print(decouple_text(document))
-        if args.out:
-            print(f'wrote {args.out}' if document['success']
+    _print_result(args, config, document, decouple_text,
+                  f'wrote {args.out}' if document['success']
                   else f'{args.out} not written: not decoupled')
     return EXIT_OK if document['success'] else EXIT_COUPLED
 
 
 def add_identify_arguments(parser: argparse.ArgumentParser) -> None:
-    """
-    Add the options of ``identify`` to its sub-parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The command's sub-parser.
-
-    """
+    """Add the options of ``identify`` to its sub-parser ``parser``."""
     add_config_argument(parser)
     parser.add_argument('--measured-hz', nargs='+', required=True, metavar='F',
                         help='measured natural frequencies (Hz), ascending, one per mode; '
@@ -146,6 +140,8 @@ def run_identify(args: argparse.Namespace) -> int:
     Measured modes are paired with model modes by shape (--shapes) or by order; a blank (-)
     skips a mode. Exit status 0, or 2 for bad input.
     """
+    from mount_analysis.design.identify import identify_document
+
     config = load_configuration(args.config)
     shapes = load_shapes(args.shapes, len(args.measured_hz)) if args.shapes else None
     try:
@@ -158,11 +154,5 @@ def run_identify(args: argparse.Namespace) -> int:
             raise
         raise ParameterError(option, error.rule) from None
     _write_out(document, args.out, 'identify')
-    if args.json:
-        print_json(document)
-    else:
-        print_warnings(config)
-        print(identify_text(document))
-        if args.out:
-            print(f'wrote {args.out}')
+    _print_result(args, config, document, identify_text, f'wrote {args.out}')
     return EXIT_OK

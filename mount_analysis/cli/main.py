@@ -214,11 +214,47 @@ def run_tra(args: argparse.Namespace) -> int:
     return EXIT_COUPLED if args.check and not document['decoupled'] else EXIT_OK
 
 
-def _frf_arguments(parser: argparse.ArgumentParser) -> None:
-    add_config_argument(parser)
-    add_json_argument(parser)
-    add_plot_arguments(parser)
-    add_band_arguments(parser)
+AddArguments = Callable[[argparse.ArgumentParser], None]
+
+
+def _response_arguments(add_range: AddArguments) -> AddArguments:
+    """Return the options of a response command: CONFIG, --json, the plot's, ``add_range``'s."""
+    def add(parser: argparse.ArgumentParser) -> None:
+        add_config_argument(parser)
+        add_json_argument(parser)
+        add_plot_arguments(parser)
+        add_range(parser)
+    return add
+
+
+def _designs_to_plot(args: argparse.Namespace, config: Configuration, document: dict[str, Any],
+                     make_document: Callable[[Configuration], dict[str, Any]]
+                     ) -> list[tuple[str, Configuration, dict[str, Any]]]:
+    """Return (legend label, configuration, document) of CONFIG and of --compare OTHER."""
+    designs = [(config, document)]
+    if args.compare:
+        other = load_configuration(args.compare)
+        designs.append((other, make_document(other)))
+    labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+    return [(label, c, d) for label, (c, d) in zip(labels, designs)]
+
+
+def _print_response(args: argparse.Namespace, config: Configuration, document: dict[str, Any],
+                    text: Callable[[], list[str]]) -> int:
+    """Print the document (--json) or the warnings, the text's lines and where the plot went."""
+    if args.json:
+        print_json(document)
+        return EXIT_OK
+    print_warnings(config)
+    print('\n'.join(text()))
+    if args.plot:
+        print(f'plot written to {args.plot}')
+    return EXIT_OK
+
+
+def _plot_title(args: argparse.Namespace, what: str, series: Sequence[Any]) -> str:
+    """Return --title, or what is drawn and the designs' labels."""
+    return args.title or f'{what}: ' + ' vs '.join(s.label for s in series)
 
 
 def run_frf(args: argparse.Namespace) -> int:
@@ -229,35 +265,17 @@ def run_frf(args: argparse.Namespace) -> int:
     if args.plot:
         from mount_analysis.output.plots import frf_figure, FrfSeries
 
-        designs = [(config, document)]
-        if args.compare:
-            other = load_configuration(args.compare)
-            designs.append((other, frf_document(other, frequency)))
-        labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+        designs = _designs_to_plot(args, config, document,
+                                   lambda other: frf_document(other, frequency))
         series = [FrfSeries.from_documents(label, frf, modes_document(analyse(c)))
-                  for label, (c, frf) in zip(labels, designs)]
-        title = args.title or 'Response to a unit crank torque: ' + ' vs '.join(
-            s.label for s in series)
-        write_plot(frf_figure(series, title), args.plot)
-    if args.json:
-        print_json(document)
-        return EXIT_OK
-    print_warnings(config)
-    print(f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, '
-          f'{frequency.size} points:')
-    print(tables.frf_peaks_table(document).text('  '))
-    print('Peak force into the chassis per mount:')
-    print(tables.mount_force_table(document).text('  '))
-    if args.plot:
-        print(f'plot written to {args.plot}')
-    return EXIT_OK
-
-
-def _impulse_arguments(parser: argparse.ArgumentParser) -> None:
-    add_config_argument(parser)
-    add_json_argument(parser)
-    add_plot_arguments(parser)
-    add_time_arguments(parser)
+                  for label, c, frf in designs]
+        write_plot(frf_figure(series, _plot_title(args, 'Response to a unit crank torque',
+                                                  series)), args.plot)
+    return _print_response(args, config, document, lambda: [
+        f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, {frequency.size} points:',
+        tables.frf_peaks_table(document).text('  '),
+        'Peak force into the chassis per mount:',
+        tables.mount_force_table(document).text('  ')])
 
 
 def run_impulse(args: argparse.Namespace) -> int:
@@ -268,25 +286,14 @@ def run_impulse(args: argparse.Namespace) -> int:
     if args.plot:
         from mount_analysis.output.plots import time_figure, TimeSeries
 
-        documents = [document]
-        if args.compare:
-            documents.append(impulse_document(load_configuration(args.compare), args.duration,
-                                              args.dt))
-        labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
-        series = [TimeSeries.from_document(label, impulse)
-                  for label, impulse in zip(labels, documents)]
-        title = args.title or 'Response to a 1 N m s torque impulse: ' + ' vs '.join(
-            s.label for s in series)
-        write_plot(time_figure(series, title), args.plot)
-    if args.json:
-        print_json(document)
-        return EXIT_OK
-    print_warnings(config)
-    print(f'Impulse response (1 N m s), {args.duration:g} s in steps of {args.dt:g} s:')
-    print(tables.impulse_peaks_table(document).text('  '))
-    if args.plot:
-        print(f'plot written to {args.plot}')
-    return EXIT_OK
+        designs = _designs_to_plot(args, config, document,
+                                   lambda other: impulse_document(other, args.duration, args.dt))
+        series = [TimeSeries.from_document(label, impulse) for label, _, impulse in designs]
+        write_plot(time_figure(series, _plot_title(args, 'Response to a 1 N m s torque impulse',
+                                                   series)), args.plot)
+    return _print_response(args, config, document, lambda: [
+        f'Impulse response (1 N m s), {args.duration:g} s in steps of {args.dt:g} s:',
+        tables.impulse_peaks_table(document).text('  ')])
 
 
 def _report_arguments(parser: argparse.ArgumentParser) -> None:
@@ -321,9 +328,9 @@ COMMANDS: tuple[Command, ...] = (
             run_modes),
     Command('tra', 'torque-roll-axis decoupling status', _tra_arguments, run_tra),
     Command('frf', 'frequency response to a unit crank torque (and mount forces)',
-            _frf_arguments, run_frf),
-    Command('impulse', 'response to a 1 N m s torque impulse', _impulse_arguments,
-            run_impulse),
+            _response_arguments(add_band_arguments), run_frf),
+    Command('impulse', 'response to a 1 N m s torque impulse',
+            _response_arguments(add_time_arguments), run_impulse),
     Command('report', 'design-review report (Markdown + HTML + PNG)', _report_arguments,
             run_report),
     Command('robustness', cli_robustness.HELP, cli_robustness.add_arguments,

@@ -25,15 +25,7 @@ HELP = 'tolerance study (corners or Monte Carlo) of the modes and the TRA'
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """
-    Add the options of ``robustness`` to its sub-parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The command's sub-parser.
-
-    """
+    """Add the options of ``robustness`` to its sub-parser ``parser``."""
     add_config_argument(parser)
     parser.add_argument('--tolerance', type=fraction, required=True, metavar='F',
                         help='relative stiffness tolerance, e.g. 0.1 for +-10 %% on every '

@@ -17,34 +17,14 @@ from mount_analysis.params import Configuration, parameters_from_configuration
 
 
 def variable_entries(problem: DesignProblem, values: np.ndarray) -> list[dict[str, Any]]:
-    """
-    Return one entry per free variable: name, unit, low, high, old, new.
-
-    Parameters
-    ----------
-    problem : DesignProblem
-        The variables.
-    values : numpy.ndarray, shape (n,)
-        The free variables' new values.
-
-    """
+    """Return, per free variable of ``problem``, name, unit, low, high, old, new (values)."""
     return [{'name': free.variable.name, 'unit': free.variable.unit, 'low': free.low,
              'high': free.high, 'old': free.old, 'new': float(values[i])}
             for i, free in enumerate(problem.free)]
 
 
 def tie_entries(problem: DesignProblem, values: np.ndarray) -> list[dict[str, Any]]:
-    """
-    Return one entry per tied variable: name, source, sign (+-1), old, new.
-
-    Parameters
-    ----------
-    problem : DesignProblem
-        The variables.
-    values : numpy.ndarray, shape (n,)
-        The free variables' new values.
-
-    """
+    """Return, per tied variable, name, source, sign (+-1), old and new for free ``values``."""
     every = problem.all_values(np.asarray(values, dtype=float)[None])[0]
     return [{'name': tie.variable.name, 'source': tie.source_name,
              'sign': -1 if tie.sign < 0.0 else 1, 'old': tie.old,

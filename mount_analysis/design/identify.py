@@ -32,13 +32,13 @@ import numpy as np
 
 from mount_analysis import __version__
 from mount_analysis.design.changes import changed_parameters, tie_entries, variable_entries
-from mount_analysis.design.measurements import Measurements, ModalData, modal_data, pair_modes
+from mount_analysis.design.measurements import FREQUENCY_KINDS, Measurements, ModalData
+from mount_analysis.design.measurements import modal_data, pair_modes
 from mount_analysis.design.solvers import batched_jacobian, CountedResiduals, local_fit
 from mount_analysis.design.variables import DesignError, DesignProblem, FreeVariable
 from mount_analysis.params import Configuration
 
 SCHEMA = 'mount_analysis/identify/1'
-FREQUENCY_KINDS = ('undamped', 'natural', 'damped')
 CHANGE_WEIGHT = 1e-3
 BOUND_FRACTION = 1e-6
 POLISH_TOLERANCE = 1e-12

@@ -21,6 +21,7 @@ from mount_analysis.design.specs import DesignError
 from mount_analysis.modal import complex_modes, mode_alignment, undamped_modes
 from mount_analysis.model import DesignArrays
 
+FREQUENCY_KINDS = ('undamped', 'natural', 'damped')
 BLANKS = ('-', '', 'nan', 'none', 'null', '_')
 MODE_COUNT = 6
 
@@ -234,7 +235,7 @@ def pair_modes(measurements: Measurements, modes: ModalData) -> tuple[np.ndarray
     cosines = np.stack([
         mode_alignment(modes.mass[:1], modes.shapes[:1], measurements.shapes[k][None])[0]
         for k in with_shape])
-    from scipy.optimize import linear_sum_assignment  # imported here: slow to import
+    from scipy.optimize import linear_sum_assignment  # only for a pairing by shape
 
     rows, columns = linear_sum_assignment(-cosines)
     pairing[with_shape[rows]] = columns

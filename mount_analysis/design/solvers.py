@@ -8,12 +8,10 @@ and a differential-evolution population is one call too.
 
 from __future__ import annotations
 
-from typing import Callable, TYPE_CHECKING
+from typing import Callable
 
 import numpy as np
-
-if TYPE_CHECKING:
-    from scipy.optimize import OptimizeResult
+from scipy.optimize import differential_evolution, least_squares, minimize, OptimizeResult
 
 BatchedResiduals = Callable[[np.ndarray], np.ndarray]
 JACOBIAN_STEP = 1e-6
@@ -62,12 +60,8 @@ def local_fit(function: BatchedResiduals, start: np.ndarray, lower: np.ndarray,
     ----------
     function : callable
         Batched residuals, u (S, n) -> (S, m).
-    start : numpy.ndarray, shape (n,)
-        Starting point (clipped into the bounds).
-    lower : numpy.ndarray, shape (n,)
-        Lower bounds.
-    upper : numpy.ndarray, shape (n,)
-        Upper bounds.
+    start, lower, upper : numpy.ndarray, shape (n,)
+        Starting point (clipped into the bounds) and bounds.
     batched : bool
         Use :func:`batched_jacobian` (one call per Jacobian); False: scipy's default
         2-point differences, one call per point (the baseline of the benchmark).
@@ -82,8 +76,6 @@ def local_fit(function: BatchedResiduals, start: np.ndarray, lower: np.ndarray,
         Of :func:`scipy.optimize.least_squares`.
 
     """
-    from scipy.optimize import least_squares  # here, not at the top: 0.1-0.2 s to import
-
     start = np.clip(start, lower, upper)
 
     def single(u: np.ndarray) -> np.ndarray:
@@ -128,8 +120,6 @@ def global_search(function: BatchedResiduals, lower: np.ndarray, upper: np.ndarr
     def stop(intermediate_result: OptimizeResult) -> bool:
         return good_enough(intermediate_result.x)
 
-    from scipy.optimize import differential_evolution
-
     result = differential_evolution(cost, list(zip(lower, upper)), vectorized=True,
                                     updating='deferred', polish=False, seed=seed,
                                     maxiter=max_generations, tol=1e-10, callback=stop)
@@ -145,12 +135,8 @@ def constrained_fit(change: BatchedResiduals, constraints: BatchedResiduals,
     ----------
     change, constraints : callable
         Batched, u (S, n) -> (S, m) and (S, c); derivatives by :func:`batched_jacobian`.
-    start : numpy.ndarray, shape (n,)
-        Starting point (clipped into the bounds).
-    lower : numpy.ndarray, shape (n,)
-        Lower bounds.
-    upper : numpy.ndarray, shape (n,)
-        Upper bounds.
+    start, lower, upper : numpy.ndarray, shape (n,)
+        Starting point (clipped into the bounds) and bounds.
 
     Returns
     -------
@@ -166,8 +152,6 @@ def constrained_fit(change: BatchedResiduals, constraints: BatchedResiduals,
 
     condition = {'type': 'ineq', 'fun': lambda u: constraints(u[None])[0],
                  'jac': lambda u: batched_jacobian(constraints, u)}
-    from scipy.optimize import minimize
-
     return minimize(cost, np.clip(start, lower, upper), jac=gradient, method='SLSQP',
                     bounds=list(zip(lower, upper)), constraints=[condition],
                     options={'maxiter': 100, 'ftol': 1e-10})

@@ -359,15 +359,7 @@ class McapRecorder:
                 self._finish_chunk()
 
     def flush(self) -> None:
-        """
-        Write out the current chunk now (if it has messages) and flush the file.
-
-        Raises
-        ------
-        RecordingError
-            On an I/O error, or if the recorder has failed or is closed.
-
-        """
+        """Write out the current chunk (if any) and flush the file; raises as :meth:`write`."""
         with self._lock:
             self._check_usable()
             self._finish_chunk()

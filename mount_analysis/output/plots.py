@@ -186,21 +186,7 @@ def frf_figure(series: Sequence[FrfSeries], title: str = 'Response to a unit tor
 
 def time_figure(series: Sequence[TimeSeries],
                 title: str = 'Response to a 1 N m s torque impulse') -> Figure:
-    """
-    Draw the six time-response panels of one or two designs.
-
-    Parameters
-    ----------
-    series : sequence of TimeSeries
-        One design, or two (the first drawn dashed, the second solid).
-    title : str
-        Figure title.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-
-    """
+    """Draw the six time-response panels of one or two designs (as :func:`frf_figure`)."""
     styles = _styles(len(series))
     values, group_max = _in_plot_units([s.q for s in series], TIME_UNITS)
     figure, axes = _panels(title)

@@ -67,15 +67,9 @@ def run_study_dask(plan: StudyPlan, scheduler: Any, chunk_size: int = DEFAULT_CH
         The study.
     scheduler : str or distributed.Client
         See :func:`connect`.
-    chunk_size : int
-        Designs per task.
-    progress : bool
-        Show a progress bar on stderr (when it is a terminal).
-
-    Returns
-    -------
-    DesignResults
-        All designs, in sample order.
+    chunk_size, progress
+        Designs per task, and the progress bar, as in
+        :func:`mount_analysis.studies.tolerance.run_study`, which returns the same results.
 
     """
     distributed = _distributed()
