@@ -165,12 +165,8 @@ def complex_modes(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) 
 
     Parameters
     ----------
-    mass : numpy.ndarray, shape (N, 6, 6)
-        Mass matrices.
-    stiffness : numpy.ndarray, shape (N, 6, 6)
-        Stiffness matrices.
-    damping : numpy.ndarray, shape (N, 6, 6)
-        Viscous damping matrices (proportional or not).
+    mass, stiffness, damping : numpy.ndarray, shape (N, 6, 6)
+        M, K and the viscous C (proportional or not) of each design.
 
     Returns
     -------

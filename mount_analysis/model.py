@@ -78,19 +78,7 @@ def lever_matrix(position: np.ndarray) -> np.ndarray:
 
 
 def point_transfer_matrix(position: np.ndarray) -> np.ndarray:
-    """
-    Return [I L] of Eq. (6): the displacement of a body point from q.
-
-    Parameters
-    ----------
-    position : array_like, shape (..., 3)
-        Point r in the body frame (m).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3, 6)
-
-    """
+    """Return [I L] of Eq. (6), shape (..., 3, 6): how body point r (m, ..., 3) moves with q."""
     lever = lever_matrix(position)
     transfer = np.zeros(lever.shape[:-1] + (6,))
     transfer[..., :, :3] = np.eye(3)

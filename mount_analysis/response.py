@@ -34,12 +34,8 @@ def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndar
 
     Parameters
     ----------
-    mass : numpy.ndarray, shape (N, 6, 6)
-        Mass matrices.
-    stiffness : numpy.ndarray, shape (N, 6, 6)
-        Stiffness matrices.
-    damping : numpy.ndarray, shape (N, 6, 6)
-        Viscous damping matrices.
+    mass, stiffness, damping : numpy.ndarray, shape (N, 6, 6)
+        M, K and the viscous C of each design.
     force : numpy.ndarray, shape (N, 6)
         Generalised force amplitude (e.g. the unit torque vector T).
     omega : numpy.ndarray, shape (F,)

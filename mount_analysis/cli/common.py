@@ -71,6 +71,15 @@ def add_json_argument(parser: argparse.ArgumentParser) -> None:
                         help='print the versioned JSON document (SI units) instead of text')
 
 
+def add_frequency_range_arguments(parser: argparse.ArgumentParser, source: str,
+                                  used_by: str = '') -> None:
+    """Add ``--f-min`` and ``--f-max`` (Hz; defaults: ``analysis.band_hz`` of ``source``)."""
+    for option, end, index in (('--f-min', 'lowest', 0), ('--f-max', 'highest', 1)):
+        parser.add_argument(option, type=positive_float, metavar='HZ',
+                            help=f'{end} frequency{used_by} (default: analysis.band_hz[{index}] '
+                                 f'of {source})')
+
+
 def print_warnings(config: Configuration) -> None:
     """Print the configuration's warnings on stderr, one line each."""
     for warning in config.warnings:

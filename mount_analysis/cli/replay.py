@@ -32,7 +32,8 @@ import os
 import sys
 from typing import Any, Optional, Sequence
 
-from mount_analysis.cli.common import missing_module_message, positive_float
+from mount_analysis.cli.common import add_frequency_range_arguments, missing_module_message
+from mount_analysis.cli.common import positive_float
 from mount_analysis.documents import json_ready
 from mount_analysis.logs.check import check
 from mount_analysis.logs.format import ReplayError
@@ -73,10 +74,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--frf', metavar='PLOT.png',
                         help='estimate the torque-to-response FRF (H1, coherence), compare it '
                              'with the model and write the six-panel plot')
-    parser.add_argument('--f-min', type=positive_float, metavar='HZ',
-                        help='lowest frequency of --frf (default: analysis.band_hz of the log)')
-    parser.add_argument('--f-max', type=positive_float, metavar='HZ',
-                        help='highest frequency of --frf (default: analysis.band_hz of the log)')
+    add_frequency_range_arguments(parser, 'the log', ' of --frf')
     parser.add_argument('--segment', type=int, metavar='N',
                         help='samples per Welch segment of --frf (default: a power of two '
                              'giving at least four segments)')

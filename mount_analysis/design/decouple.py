@@ -131,13 +131,13 @@ def default_variable_specs(config: Configuration) -> list[str]:
 @dataclass(frozen=True)
 class DecoupleOutcome:
     """
-    What the solver found.
+    What the solver found (:func:`solve`); :func:`decouple_document` writes it.
 
     Attributes
     ----------
     problem : DesignProblem
-    values : numpy.ndarray, shape (n,)
-        The free variables' new values.
+        The variables; ``values`` (n,) are the free ones' new values.
+    values : numpy.ndarray
     residual_before, residual_after : numpy.ndarray, shape (1,) or (2,)
         Stiffness (and damping) residual sines.
     success : bool

@@ -277,25 +277,14 @@ class DesignProblem:
         """Return the number of free variables."""
         return len(self.free)
 
-    @property
-    def lower(self) -> np.ndarray:
-        """Return the lower bounds of the free variables."""
-        return np.array([f.low for f in self.free])
+    def _of_free(self, attribute: str) -> np.ndarray:
+        """Return one attribute of every free variable, shape (n,)."""
+        return np.array([getattr(free, attribute) for free in self.free])
 
-    @property
-    def upper(self) -> np.ndarray:
-        """Return the upper bounds of the free variables."""
-        return np.array([f.high for f in self.free])
-
-    @property
-    def old(self) -> np.ndarray:
-        """Return the current values of the free variables."""
-        return np.array([f.old for f in self.free])
-
-    @property
-    def scale(self) -> np.ndarray:
-        """Return the half-widths of the free variables' bounds."""
-        return np.array([f.scale for f in self.free])
+    lower = property(lambda self: self._of_free('low'), doc='Lower bounds (n,).')
+    upper = property(lambda self: self._of_free('high'), doc='Upper bounds (n,).')
+    old = property(lambda self: self._of_free('old'), doc='Current values (n,).')
+    scale = property(lambda self: self._of_free('scale'), doc="The bounds' half-widths (n,).")
 
     def final_values(self, u: np.ndarray) -> np.ndarray:
         """

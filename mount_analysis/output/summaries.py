@@ -189,19 +189,7 @@ def _seconds(document: dict[str, Any], time_ns: int) -> str:
 
 
 def replay_summary_text(document: dict[str, Any]) -> str:
-    """
-    Return the summary document as readable text.
-
-    Parameters
-    ----------
-    document : dict
-        From :func:`mount_analysis.logs.summary.summary`.
-
-    Returns
-    -------
-    str
-
-    """
+    """Return a log's summary document (:func:`mount_analysis.logs.summary.summary`) as text."""
     state = ('TRUNCATED (no footer; read up to byte '
              f'{document["bytes_read"]} of {document["file_size"]})'
              if document['truncated'] else 'complete')
