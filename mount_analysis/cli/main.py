@@ -6,9 +6,10 @@ commands. Bad input exits with status 2 and one line on stderr naming the parame
 
 Adding a command: write ``_NAME_arguments(parser)`` (its options, with the shared
 ``add_*_argument`` helpers) and ``run_NAME(args) -> int`` (with ``params.load_configuration``,
-``print_json`` of :mod:`cli_common` and ``write_plot``), and add one :class:`Command` line to
-:data:`COMMANDS`. A command in a module of its own imports the shared pieces from
-:mod:`cli_common`.
+``print_json`` of :mod:`mount_analysis.cli.common` and ``write_plot``), and add one
+:class:`Command` line to :data:`COMMANDS`. A command in a module of its own imports the shared
+pieces from :mod:`mount_analysis.cli.common`; its text goes through :mod:`mount_analysis.output`
+and a plotting library is imported inside ``run_NAME`` only.
 Raise :class:`CliError` (or let a ``ParameterError`` through) for bad input.
 """
 
