@@ -2,40 +2,57 @@
 Start-up of the ``mount-analysis`` command: wall time and import time, and what it loads.
 
 Each round runs, in fresh interpreters one after the other, the baseline ``python -c "import
-numpy"`` (what any command of the package pays at least) and ``mount-analysis --help`` and
-``mount-analysis tra CONFIG``; the figures are the medians over the rounds. ``-X importtime``
-gives the cumulative import time of ``mount_analysis.cli.main`` and tells whether matplotlib,
-tqdm or dask were imported at all.
+numpy"`` (what any command of the package pays at least), ``mount-analysis --help`` and
+``mount-analysis tra CONFIG``; with ``--against DIR`` also the same two commands from the
+package sources in DIR (e.g. an older checkout), so that both are timed in the same run. The
+figures are the medians over the rounds. ``-X importtime`` gives the cumulative import time of
+``mount_analysis.cli.main`` and tells whether matplotlib, tqdm or dask were imported at all.
 
-Usage: ``python bench/bench_startup.py [--repeat N] [--config FILE]`` with the package installed
-(the project venv).
+Usage: ``python bench/bench_startup.py [--repeat N] [--config FILE] [--against DIR]`` with the
+package installed (the project venv).
 """
 
 import argparse
+import os
 from pathlib import Path
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'focalized.yaml'
 # The console script's code, so that the module is imported under its own name.
-COMMAND = [sys.executable, '-c',
-           'import sys; from mount_analysis.cli.main import main; sys.exit(main())']
+CLI = 'import sys; from mount_analysis.cli.main import main; sys.exit(main())'
 OPTIONAL = ('matplotlib', 'tqdm', 'dask')
 
 
-def wall_time(command: list[str]) -> float:
+# ``python -c`` puts the working directory first on sys.path: run from an empty one, so that
+# the package comes from the installation or from --against, never from the current directory.
+WORKDIR = tempfile.mkdtemp(prefix='bench_startup_')
+
+
+def environment(source: str | None) -> dict[str, str]:
+    """Return the environment that imports the package from ``source`` (None: installed)."""
+    env = dict(os.environ)
+    if source:
+        env['PYTHONPATH'] = source
+    return env
+
+
+def wall_time(command: list[str], source: str | None) -> float:
     """Return the wall time (s) of one run of ``command``; fail when it fails."""
     start = time.perf_counter()
-    subprocess.run(command, check=True, capture_output=True)
+    subprocess.run(command, check=True, capture_output=True, env=environment(source),
+                   cwd=WORKDIR)
     return time.perf_counter() - start
 
 
-def import_profile(arguments: list[str]) -> tuple[float, list[str]]:
+def import_profile(arguments: list[str], source: str | None) -> tuple[float, list[str]]:
     """Return the cumulative import time (s) of the CLI and the optional modules it loaded."""
-    proc = subprocess.run([sys.executable, '-X', 'importtime'] + COMMAND[1:] + arguments,
-                          check=True, capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, '-X', 'importtime', '-c', CLI] + arguments,
+                          check=True, capture_output=True, text=True, env=environment(source),
+                          cwd=WORKDIR)
     total_us, loaded = 0, []
     for line in proc.stderr.splitlines():
         fields = [field.strip() for field in line.split('|')]
@@ -53,27 +70,31 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--repeat', type=int, default=7, help='rounds (default 7)')
     parser.add_argument('--config', default=str(CONFIG), help='CONFIG of the tra run')
+    parser.add_argument('--against', metavar='DIR',
+                        help='also time the package sources in DIR (a checkout) in each round')
     args = parser.parse_args()
-    commands = {
-        'python -c "import numpy"': [sys.executable, '-c', 'import numpy'],
-        'mount-analysis --help': COMMAND + ['--help'],
-        'mount-analysis tra CONFIG': COMMAND + ['tra', args.config],
-    }
-    times: dict[str, list[float]] = {name: [] for name in commands}
-    for command in commands.values():  # warm the file cache
-        wall_time(command)
+    sources = {'installed': None} | ({f'from {args.against}': args.against}
+                                     if args.against else {})
+    runs = {('baseline', None): ([sys.executable, '-c', 'import numpy'], None)}
+    for label, source in sources.items():
+        runs[('--help', label)] = ([sys.executable, '-c', CLI, '--help'], source)
+        runs[('tra', label)] = ([sys.executable, '-c', CLI, 'tra', args.config], source)
+    times: dict[tuple[str, str | None], list[float]] = {key: [] for key in runs}
+    for command, source in runs.values():  # warm the file cache
+        wall_time(command, source)
     for _ in range(args.repeat):
-        for name, command in commands.items():
-            times[name].append(wall_time(command))
-    baseline = statistics.median(times['python -c "import numpy"'])
-    for name, values in times.items():
+        for key, (command, source) in runs.items():
+            times[key].append(wall_time(command, source))
+    baseline = statistics.median(times[('baseline', None)])
+    print(f'python -c "import numpy": {baseline * 1e3:.0f} ms wall (median of {args.repeat})')
+    for (what, label), values in times.items():
+        if what == 'baseline':
+            continue
         median = statistics.median(values)
-        print(f'{name}: {median * 1e3:.0f} ms wall (median of {args.repeat}), '
-              f'{median / baseline:.2f}x the numpy baseline')
-    for label, arguments in (('--help', ['--help']), ('tra', ['tra', args.config])):
-        seconds, loaded = import_profile(arguments)
-        print(f'-X importtime, mount-analysis {label}: mount_analysis.cli.main '
-              f'{seconds * 1e3:.0f} ms cumulative; optional modules loaded: '
+        seconds, loaded = import_profile(runs[(what, label)][0][3:], runs[(what, label)][1])
+        print(f'mount-analysis {what} ({label}): {median * 1e3:.0f} ms wall, '
+              f'{median / baseline:.2f}x the numpy baseline; -X importtime of '
+              f'mount_analysis.cli.main {seconds * 1e3:.0f} ms; optional modules loaded: '
               f'{", ".join(loaded) or "none"}')
     return 0
 
