@@ -1,6 +1,9 @@
 """
 What the ``mount-analysis`` command loads: no plotting or progress library unless it draws.
 
+(scipy.optimize is counted too: the design solvers are imported by ``decouple`` and
+``identify`` only.)
+
 Each check runs the command in a fresh interpreter and lists the optional modules in
 ``sys.modules`` afterwards; a missing optional module is simulated by a ``None`` entry in
 ``sys.modules`` (which makes its import fail as if it were not installed).
@@ -17,7 +20,8 @@ import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 CONFIG = REPO_ROOT / 'config' / 'focalized.yaml'
-OPTIONAL = ('matplotlib', 'tqdm', 'dask', 'distributed', 'rclpy')
+# Optional libraries, and scipy.optimize: only the design commands' solvers need it.
+OPTIONAL = ('matplotlib', 'tqdm', 'dask', 'distributed', 'rclpy', 'scipy.optimize')
 TIMEOUT_S = 120
 PROBE = '''
 import json, sys
@@ -28,8 +32,7 @@ try:
     status = main(sys.argv[3:])
 except SystemExit as exit_request:
     status = exit_request.code
-loaded = sorted({m.split('.')[0] for m, v in sys.modules.items() if v is not None}
-                & set(json.loads(sys.argv[2])))
+loaded = [name for name in json.loads(sys.argv[2]) if sys.modules.get(name) is not None]
 print('LOADED ' + json.dumps(loaded))
 sys.exit(status)
 '''
@@ -47,7 +50,7 @@ def run_cli(*args: str, block: tuple[str, ...] = ()) -> tuple[int, list[str], st
 
 @pytest.mark.parametrize('args', [('--help',), ('tra', str(CONFIG)), ('modes', str(CONFIG))])
 def test_commands_that_do_not_draw_load_no_optional_module(args: tuple[str, ...]) -> None:
-    """``--help``, ``tra`` and ``modes`` import neither matplotlib nor tqdm, dask or rclpy."""
+    """``--help``, ``tra`` and ``modes`` import no plotting, progress, dask, ROS or solver."""
     status, loaded, stderr = run_cli(*args)
     assert status == 0, stderr
     assert loaded == []
