@@ -5,8 +5,9 @@ Each round runs, in fresh interpreters one after the other, the baseline ``pytho
 numpy"`` (what any command of the package pays at least), ``mount-analysis --help`` and
 ``mount-analysis tra CONFIG``; with ``--against DIR`` also the same two commands from the
 package sources in DIR (e.g. an older checkout), so that both are timed in the same run. The
-figures are the medians over the rounds. ``-X importtime`` gives the cumulative import time of
-``mount_analysis.cli.main`` and tells whether matplotlib, tqdm or dask were imported at all.
+figures are the medians over the rounds. ``-X importtime`` (median of three runs) gives the
+cumulative import time of ``mount_analysis.cli.main`` and tells whether matplotlib, tqdm or
+dask were imported at all.
 
 Usage: ``python bench/bench_startup.py [--repeat N] [--config FILE] [--against DIR]`` with the
 package installed (the project venv).
@@ -25,6 +26,7 @@ CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'focalized.yaml'
 # The console script's code, so that the module is imported under its own name.
 CLI = 'import sys; from mount_analysis.cli.main import main; sys.exit(main())'
 OPTIONAL = ('matplotlib', 'tqdm', 'dask')
+PROFILE_REPEAT = 3  # -X importtime runs per command; the median is reported
 
 
 # ``python -c`` puts the working directory first on sys.path: run from an empty one, so that
@@ -91,7 +93,9 @@ def main() -> int:
         if what == 'baseline':
             continue
         median = statistics.median(values)
-        seconds, loaded = import_profile(runs[(what, label)][0][3:], runs[(what, label)][1])
+        profiles = [import_profile(runs[(what, label)][0][3:], runs[(what, label)][1])
+                    for _ in range(PROFILE_REPEAT)]
+        seconds, loaded = statistics.median(p[0] for p in profiles), profiles[0][1]
         print(f'mount-analysis {what} ({label}): {median * 1e3:.0f} ms wall, '
               f'{median / baseline:.2f}x the numpy baseline; -X importtime of '
               f'mount_analysis.cli.main {seconds * 1e3:.0f} ms; optional modules loaded: '
