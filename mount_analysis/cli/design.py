@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
-from mount_analysis.design.decouple import decouple_document, result_yaml
-from mount_analysis.design.identify import FREQUENCY_KINDS, identify_document, load_shapes
+from mount_analysis.design.measurements import FREQUENCY_KINDS, load_shapes
+from mount_analysis.design.specs import DesignError
 from mount_analysis.cli.common import add_config_argument, add_json_argument, EXIT_COUPLED
 from mount_analysis.cli.common import EXIT_OK, print_json, print_warnings
-from mount_analysis.params import load_configuration, ParameterError
+from mount_analysis.output.summaries import decouple_text, identify_text
+from mount_analysis.params import Configuration, load_configuration, ParameterError
 
 DECOUPLE_HELP = 'find the smallest design change that decouples the TRA'
 IDENTIFY_HELP = 'fit parameters to measured natural frequencies (model updating)'
@@ -28,6 +29,9 @@ VARY_HELP = ('design variable and bounds: NAME=LOW:HIGH (SI units; a signed %% i
              'NAME alone (default range); NAME like mounts.m1.position[2], '
              'mounts.m1.damper_position[1], mounts.m1.orientation_deg[0], '
              'mounts.m1.stiffness_ratio, mounts.m1.stiffness_scale, body.inertia[0], body.mass')
+# The arguments of identify_document that its errors name, and the options that give them.
+IDENTIFY_OPTIONS = {'measured_hz': '--measured-hz', 'measured_zeta': '--measured-zeta',
+                    'frequencies': '--frequencies', 'variable_specs': '--vary'}
 TIE_HELP = ('tie NAME to another variable, equal or negated, e.g. '
             'mounts.m2.position[1]=-mounts.m1.position[1]')
 
@@ -54,6 +58,8 @@ def _specs(args: argparse.Namespace) -> list[str]:
 
 
 def _write_out(document: dict[str, Any], path: str | None, command: str) -> None:
+    from mount_analysis.design.decouple import result_yaml
+
     if not path:
         return
     try:
@@ -63,16 +69,20 @@ def _write_out(document: dict[str, Any], path: str | None, command: str) -> None
             from None
 
 
+def _print_result(args: argparse.Namespace, config: Configuration, document: dict[str, Any],
+                  text: Callable[[dict[str, Any]], str], out_note: str) -> None:
+    """Print the document (--json), or the warnings, its text and, with --out, ``out_note``."""
+    if args.json:
+        print_json(document)
+        return
+    print_warnings(config)
+    print(text(document))
+    if args.out:
+        print(out_note)
+
+
 def add_decouple_arguments(parser: argparse.ArgumentParser) -> None:
-    """
-    Add the options of ``decouple`` to its sub-parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The command's sub-parser.
-
-    """
+    """Add the options of ``decouple`` to its sub-parser ``parser``."""
     add_config_argument(parser)
     _variable_arguments(parser, required=False)
     add_json_argument(parser)
@@ -87,96 +97,22 @@ def run_decouple(args: argparse.Namespace) -> int:
     status 0 when decoupled, 1 when not (the best design found is still reported; --out is
     written only when decoupled), 2 for bad input.
     """
+    # The solvers (scipy.optimize) are imported by the commands that run them, not at start-up.
+    from mount_analysis.design.decouple import decouple_document
+
     config = load_configuration(args.config)
     specs = _specs(args) or list(config.decouple_variables)
     document = decouple_document(config, specs, source=args.config)
     if document['success']:
         _write_out(document, args.out, 'decouple')
-    if args.json:
-        print_json(document)
-    else:
-        print_warnings(config)
-        print(decouple_summary(document))
-        if args.out:
-            print(f'wrote {args.out}' if document['success']
+    _print_result(args, config, document, decouple_text,
+                  f'wrote {args.out}' if document['success']
                   else f'{args.out} not written: not decoupled')
     return EXIT_OK if document['success'] else EXIT_COUPLED
 
 
-def _variables_table(document: dict[str, Any], extra: bool = False):
-    from mount_analysis.output.tables import number, Table
-
-    headers = ['variable', 'unit', 'low', 'high', 'old', 'new']
-    rows = []
-    for v in document['variables']:
-        row = [v['name'], v['unit'], number(v['low'], 5), number(v['high'], 5),
-               number(v['old'], 6), number(v['new'], 6)]
-        if extra:
-            notes = (['at bound'] if v['at_bound'] else []) + (
-                ['poorly determined'] if v['poorly_determined'] else [])
-            change = v['change_percent']
-            row += ['-' if change is None else f'{change:+.2f}', ', '.join(notes)]
-        rows.append(row)
-    if extra:
-        headers += ['change %', 'note']
-    return Table.build(headers, rows, [False, False, True, True, True, True]
-                       + ([True, False] if extra else []))
-
-
-def _ties_text(document: dict[str, Any]) -> list[str]:
-    from mount_analysis.output.tables import number
-
-    return [f'tied: {t["name"]} = {"-" if t["sign"] < 0 else ""}{t["source"]} '
-            f'({number(t["old"], 6)} -> {number(t["new"], 6)})' for t in document['ties']]
-
-
-def decouple_summary(document: dict[str, Any]) -> str:
-    """Return the readable summary of a ``mount_analysis/decouple/1`` document."""
-    from mount_analysis.output.tables import number, Table
-
-    before, after = document['before'], document['after'] or {}
-    after_tra = after.get('tra', {})
-    rows = [
-        ['stiffness residual', number(before['tra']['stiffness_residual'], 3),
-         number(after_tra.get('stiffness_residual'), 3)],
-    ]
-    if 'damping' in document['conditions']:
-        rows.append(['damping residual', number(before['tra']['damping_residual'], 3),
-                     number(after_tra.get('damping_residual'), 3)])
-    rows += [
-        ['FRF coupling ratio', number(before['frf_coupling_ratio'], 3),
-         number(after.get('frf_coupling_ratio'), 3)],
-        ['natural frequencies (Hz)',
-         ' '.join(number(f, 4) for f in before['natural_frequencies_hz']),
-         ' '.join(number(f, 4) for f in after.get('natural_frequencies_hz', []))],
-        ['decoupled', 'yes' if before['tra']['decoupled'] else 'no',
-         'yes' if after_tra.get('decoupled') else 'no'],
-    ]
-    comparison = Table.build(['', 'before', 'after'], rows, [False, True, True])
-    lines = [
-        f'decouple {document["source"] or ""}: {document["message"]}',
-        '',
-        _variables_table(document).text(),
-        *_ties_text(document),
-        '',
-        comparison.text(),
-        '',
-        f'{document["evaluations"]} designs evaluated in {document["batched_calls"]} batched '
-        f'calls, {document["time_s"]:.3f} s ({document["method"]})',
-    ]
-    return '\n'.join(lines)
-
-
 def add_identify_arguments(parser: argparse.ArgumentParser) -> None:
-    """
-    Add the options of ``identify`` to its sub-parser.
-
-    Parameters
-    ----------
-    parser : argparse.ArgumentParser
-        The command's sub-parser.
-
-    """
+    """Add the options of ``identify`` to its sub-parser ``parser``."""
     add_config_argument(parser)
     parser.add_argument('--measured-hz', nargs='+', required=True, metavar='F',
                         help='measured natural frequencies (Hz), ascending, one per mode; '
@@ -204,61 +140,19 @@ def run_identify(args: argparse.Namespace) -> int:
     Measured modes are paired with model modes by shape (--shapes) or by order; a blank (-)
     skips a mode. Exit status 0, or 2 for bad input.
     """
+    from mount_analysis.design.identify import identify_document
+
     config = load_configuration(args.config)
     shapes = load_shapes(args.shapes, len(args.measured_hz)) if args.shapes else None
-    document = identify_document(config, _specs(args), args.measured_hz, args.measured_zeta,
-                                 args.frequencies, shapes, source=args.config)
+    try:
+        document = identify_document(config, _specs(args), args.measured_hz,
+                                     args.measured_zeta, args.frequencies, shapes,
+                                     source=args.config)
+    except DesignError as error:  # name the option that gave the argument
+        option = IDENTIFY_OPTIONS.get(error.parameter)
+        if option is None:
+            raise
+        raise ParameterError(option, error.rule) from None
     _write_out(document, args.out, 'identify')
-    if args.json:
-        print_json(document)
-    else:
-        print_warnings(config)
-        print(identify_summary(document))
-        if args.out:
-            print(f'wrote {args.out}')
+    _print_result(args, config, document, identify_text, f'wrote {args.out}')
     return EXIT_OK
-
-
-def identify_summary(document: dict[str, Any]) -> str:
-    """Return the readable summary of a ``mount_analysis/identify/1`` document."""
-    from mount_analysis.output.tables import number, Table
-
-    before, after = document['before'], document['after']
-    measured = document['measured']
-    with_zeta = any(z is not None for z in measured['damping_ratio'])
-    headers = ['measured', 'Hz', 'mode', 'before Hz', 'error %', 'after Hz', 'error %']
-    if with_zeta:
-        headers += ['zeta', 'before', 'after']
-    rows = []
-    for k, pair in enumerate(document['pairing']['pairs']):
-        row = [str(k + 1), number(measured['frequency_hz'][k], 4), str(pair['mode'] + 1),
-               number(before['paired_frequency_hz'][k], 4),
-               _signed(before['frequency_error_percent'][k]),
-               number(after['paired_frequency_hz'][k], 4),
-               _signed(after['frequency_error_percent'][k])]
-        if with_zeta:
-            row += [number(measured['damping_ratio'][k], 3),
-                    number(before['paired_damping_ratio'][k], 3),
-                    number(after['paired_damping_ratio'][k], 3)]
-        rows.append(row)
-    modes = Table.build(headers, rows)
-    pairing = document['pairing']
-    lines = [
-        f'identify {document["source"] or ""} ({document["frequencies"]} frequencies): '
-        f'{document["message"]}',
-        '',
-        modes.text(),
-        f'pairing by {pairing["method"]}' + (', refitted once after the pairing changed'
-                                             if pairing['refits'] else ''),
-        '',
-        _variables_table(document, extra=True).text(),
-        *_ties_text(document),
-        '',
-        f'{document["evaluations"]} designs evaluated in {document["batched_calls"]} batched '
-        f'calls, {document["time_s"]:.3f} s',
-    ]
-    return '\n'.join(lines)
-
-
-def _signed(value: float | None) -> str:
-    return '-' if value is None else f'{value:+.2f}'

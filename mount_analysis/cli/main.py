@@ -6,9 +6,10 @@ commands. Bad input exits with status 2 and one line on stderr naming the parame
 
 Adding a command: write ``_NAME_arguments(parser)`` (its options, with the shared
 ``add_*_argument`` helpers) and ``run_NAME(args) -> int`` (with ``params.load_configuration``,
-``print_json`` of :mod:`cli_common` and ``write_plot``), and add one :class:`Command` line to
-:data:`COMMANDS`. A command in a module of its own imports the shared pieces from
-:mod:`cli_common`.
+``print_json`` of :mod:`mount_analysis.cli.common` and ``write_plot``), and add one
+:class:`Command` line to :data:`COMMANDS`. A command in a module of its own imports the shared
+pieces from :mod:`mount_analysis.cli.common`; its text goes through :mod:`mount_analysis.output`
+and a plotting library is imported inside ``run_NAME`` only.
 Raise :class:`CliError` (or let a ``ParameterError`` through) for bad input.
 """
 
@@ -30,9 +31,10 @@ from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
 from mount_analysis.cli import tra_band
 from mount_analysis.cli.common import point_count, positive_float
-from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
+from mount_analysis.cli.common import add_config_argument, add_frequency_range_arguments
+from mount_analysis.cli.common import add_json_argument, CliError
 from mount_analysis.cli.common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
-from mount_analysis.cli.common import print_json, print_warnings
+from mount_analysis.cli.common import missing_module_message, print_json, print_warnings
 from mount_analysis.output import tables
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import frf_document, impulse_document
@@ -84,10 +86,7 @@ def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_band_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--f-min``, ``--f-max`` and ``--points`` (defaults from the config)."""
-    parser.add_argument('--f-min', type=positive_float, metavar='HZ',
-                        help='lowest frequency (default: analysis.band_hz[0] of CONFIG)')
-    parser.add_argument('--f-max', type=positive_float, metavar='HZ',
-                        help='highest frequency (default: analysis.band_hz[1] of CONFIG)')
+    add_frequency_range_arguments(parser, 'CONFIG')
     parser.add_argument('--points', type=point_count, metavar='N',
                         help='number of log-spaced frequencies (default: analysis.points)')
 
@@ -232,11 +231,47 @@ def run_tra(args: argparse.Namespace) -> int:
     return EXIT_COUPLED if args.check and not document['decoupled'] else EXIT_OK
 
 
-def _frf_arguments(parser: argparse.ArgumentParser) -> None:
-    add_config_argument(parser)
-    add_json_argument(parser)
-    add_plot_arguments(parser)
-    add_band_arguments(parser)
+AddArguments = Callable[[argparse.ArgumentParser], None]
+
+
+def _response_arguments(add_range: AddArguments) -> AddArguments:
+    """Return the options of a response command: CONFIG, --json, the plot's, ``add_range``'s."""
+    def add(parser: argparse.ArgumentParser) -> None:
+        add_config_argument(parser)
+        add_json_argument(parser)
+        add_plot_arguments(parser)
+        add_range(parser)
+    return add
+
+
+def _designs_to_plot(args: argparse.Namespace, config: Configuration, document: dict[str, Any],
+                     make_document: Callable[[Configuration], dict[str, Any]]
+                     ) -> list[tuple[str, Configuration, dict[str, Any]]]:
+    """Return (legend label, configuration, document) of CONFIG and of --compare OTHER."""
+    designs = [(config, document)]
+    if args.compare:
+        other = load_configuration(args.compare)
+        designs.append((other, make_document(other)))
+    labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+    return [(label, c, d) for label, (c, d) in zip(labels, designs)]
+
+
+def _print_response(args: argparse.Namespace, config: Configuration, document: dict[str, Any],
+                    text: Callable[[], list[str]]) -> int:
+    """Print the document (--json) or the warnings, the text's lines and where the plot went."""
+    if args.json:
+        print_json(document)
+        return EXIT_OK
+    print_warnings(config)
+    print('\n'.join(text()))
+    if args.plot:
+        print(f'plot written to {args.plot}')
+    return EXIT_OK
+
+
+def _plot_title(args: argparse.Namespace, what: str, series: Sequence[Any]) -> str:
+    """Return --title, or what is drawn and the designs' labels."""
+    return args.title or f'{what}: ' + ' vs '.join(s.label for s in series)
 
 
 def run_frf(args: argparse.Namespace) -> int:
@@ -247,35 +282,17 @@ def run_frf(args: argparse.Namespace) -> int:
     if args.plot:
         from mount_analysis.output.plots import frf_figure, FrfSeries
 
-        designs = [(config, document)]
-        if args.compare:
-            other = load_configuration(args.compare)
-            designs.append((other, frf_document(other, frequency)))
-        labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+        designs = _designs_to_plot(args, config, document,
+                                   lambda other: frf_document(other, frequency))
         series = [FrfSeries.from_documents(label, frf, modes_document(analyse(c)))
-                  for label, (c, frf) in zip(labels, designs)]
-        title = args.title or 'Response to a unit crank torque: ' + ' vs '.join(
-            s.label for s in series)
-        write_plot(frf_figure(series, title), args.plot)
-    if args.json:
-        print_json(document)
-        return EXIT_OK
-    print_warnings(config)
-    print(f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, '
-          f'{frequency.size} points:')
-    print(tables.frf_peaks_table(document).text('  '))
-    print('Peak force into the chassis per mount:')
-    print(tables.mount_force_table(document).text('  '))
-    if args.plot:
-        print(f'plot written to {args.plot}')
-    return EXIT_OK
-
-
-def _impulse_arguments(parser: argparse.ArgumentParser) -> None:
-    add_config_argument(parser)
-    add_json_argument(parser)
-    add_plot_arguments(parser)
-    add_time_arguments(parser)
+                  for label, c, frf in designs]
+        write_plot(frf_figure(series, _plot_title(args, 'Response to a unit crank torque',
+                                                  series)), args.plot)
+    return _print_response(args, config, document, lambda: [
+        f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, {frequency.size} points:',
+        tables.frf_peaks_table(document).text('  '),
+        'Peak force into the chassis per mount:',
+        tables.mount_force_table(document).text('  ')])
 
 
 def run_impulse(args: argparse.Namespace) -> int:
@@ -286,25 +303,14 @@ def run_impulse(args: argparse.Namespace) -> int:
     if args.plot:
         from mount_analysis.output.plots import time_figure, TimeSeries
 
-        documents = [document]
-        if args.compare:
-            documents.append(impulse_document(load_configuration(args.compare), args.duration,
-                                              args.dt))
-        labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
-        series = [TimeSeries.from_document(label, impulse)
-                  for label, impulse in zip(labels, documents)]
-        title = args.title or 'Response to a 1 N m s torque impulse: ' + ' vs '.join(
-            s.label for s in series)
-        write_plot(time_figure(series, title), args.plot)
-    if args.json:
-        print_json(document)
-        return EXIT_OK
-    print_warnings(config)
-    print(f'Impulse response (1 N m s), {args.duration:g} s in steps of {args.dt:g} s:')
-    print(tables.impulse_peaks_table(document).text('  '))
-    if args.plot:
-        print(f'plot written to {args.plot}')
-    return EXIT_OK
+        designs = _designs_to_plot(args, config, document,
+                                   lambda other: impulse_document(other, args.duration, args.dt))
+        series = [TimeSeries.from_document(label, impulse) for label, _, impulse in designs]
+        write_plot(time_figure(series, _plot_title(args, 'Response to a 1 N m s torque impulse',
+                                                   series)), args.plot)
+    return _print_response(args, config, document, lambda: [
+        f'Impulse response (1 N m s), {args.duration:g} s in steps of {args.dt:g} s:',
+        tables.impulse_peaks_table(document).text('  ')])
 
 
 def _report_arguments(parser: argparse.ArgumentParser) -> None:
@@ -339,9 +345,9 @@ COMMANDS: tuple[Command, ...] = (
             run_modes),
     Command('tra', 'torque-roll-axis decoupling status', _tra_arguments, run_tra),
     Command('frf', 'frequency response to a unit crank torque (and mount forces)',
-            _frf_arguments, run_frf),
-    Command('impulse', 'response to a 1 N m s torque impulse', _impulse_arguments,
-            run_impulse),
+            _response_arguments(add_band_arguments), run_frf),
+    Command('impulse', 'response to a 1 N m s torque impulse',
+            _response_arguments(add_time_arguments), run_impulse),
     Command('report', 'design-review report (Markdown + HTML + PNG)', _report_arguments,
             run_report),
     Command('robustness', cli_robustness.HELP, cli_robustness.add_arguments,
@@ -397,6 +403,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         0 on success, 1 for ``tra --check`` of a coupled design, 2 for bad input.
 
     """
+    args = None
     try:
         args = build_parser().parse_args(argv)
         return args.command.run(args)
@@ -404,6 +411,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exit_request.code if isinstance(exit_request.code, int) else EXIT_OK
     except (CliError, ParameterError) as error:
         return _fail(str(error))
+    except ModuleNotFoundError as error:  # an optional module a command imports lazily
+        message = missing_module_message(error)
+        if message is None:
+            raise
+        return _fail(f'{args.command.name if args else PROG} {message}')
     except BrokenPipeError:  # e.g. piped into head: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK

@@ -21,28 +21,26 @@ Progress goes to stderr (tqdm) for long files.  Exit status: 0 ok (also for a tr
 one without model metadata, with a warning), 1 when ``--check`` finds a deviation above
 ``--tolerance``, 2 when the file is unusable (missing, not an MCAP file) or a requested
 analysis cannot be made (``--check``/``--frf`` without model metadata).  Only ``--publish``
-imports rclpy.
+imports rclpy (:mod:`mount_analysis.ros.republish`).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import os
 import sys
-import time
 from typing import Any, Optional, Sequence
 
-import yaml
-
+from mount_analysis.cli.common import add_frequency_range_arguments, missing_module_message
 from mount_analysis.cli.common import positive_float
 from mount_analysis.documents import json_ready
 from mount_analysis.logs.check import check
 from mount_analysis.logs.format import ReplayError
 from mount_analysis.logs.frf_estimate import estimate_frf
 from mount_analysis.logs.summary import summary
-from mount_analysis.output.plots import frf_comparison_figure
+from mount_analysis.output.summaries import replay_check_text, replay_frf_text
+from mount_analysis.output.summaries import replay_summary_text
 from mount_analysis.logs.reader import Log, LogError, read_log
 
 PROG = 'replay'
@@ -51,7 +49,6 @@ EXIT_OK = 0
 EXIT_MISMATCH = 1
 EXIT_UNUSABLE = 2
 PROGRESS_MIN_BYTES = 16 * 1024 * 1024
-DEFAULT_DEPTH = 1000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -77,10 +74,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--frf', metavar='PLOT.png',
                         help='estimate the torque-to-response FRF (H1, coherence), compare it '
                              'with the model and write the six-panel plot')
-    parser.add_argument('--f-min', type=positive_float, metavar='HZ',
-                        help='lowest frequency of --frf (default: analysis.band_hz of the log)')
-    parser.add_argument('--f-max', type=positive_float, metavar='HZ',
-                        help='highest frequency of --frf (default: analysis.band_hz of the log)')
+    add_frequency_range_arguments(parser, 'the log', ' of --frf')
     parser.add_argument('--segment', type=int, metavar='N',
                         help='samples per Welch segment of --frf (default: a power of two '
                              'giving at least four segments)')
@@ -123,244 +117,12 @@ def _read(path: str, keep_messages: bool, progress: bool) -> Log:
 # -- output --------------------------------------------------------------------------------
 
 
-def _seconds(document: dict[str, Any], time_ns: int) -> str:
-    start = document['start_ns']
-    return f'{(time_ns - start) * 1e-9:+.3f} s' if start is not None else f'{time_ns} ns'
-
-
-def summary_text(document: dict[str, Any]) -> str:
-    """
-    Return the summary document as readable text.
-
-    Parameters
-    ----------
-    document : dict
-        From :func:`mount_analysis.logs.summary.summary`.
-
-    Returns
-    -------
-    str
-
-    """
-    state = ('TRUNCATED (no footer; read up to byte '
-             f'{document["bytes_read"]} of {document["file_size"]})'
-             if document['truncated'] else 'complete')
-    lines = [f'{document["file"]}: {document["profile"] or "no"} profile, {state}',
-             f'{document["message_count"]} messages over {document["duration_s"]:.3f} s']
-    width = max([len(t['topic']) for t in document['topics']] + [5])
-    lines.append('topics:')
-    for topic in document['topics']:
-        lines.append(f'  {topic["topic"]:<{width}}  {topic["type"]:<34} {topic["count"]:>9}'
-                     f'  ({topic["schema_encoding"]}/{topic["message_encoding"]})')
-    model = document['model']
-    if model is None:
-        lines.append('model: none recorded')
-    else:
-        lines.append(f'model: mount_analysis {model["version"]}, '
-                     f'{len(model["mount_names"])} mounts ({", ".join(model["mount_names"])}), '
-                     f'damping {model["damping_model"]}, '
-                     f'{len(model["changes"])} parameter change(s)')
-        for change in model['changes']:
-            values = ', '.join(f'{key}={value}' for key, value in change['changed'].items())
-            lines.append(f'  {_seconds(document, change["time_ns"])}: {values or "no change"}')
-    for problem in document['problems']:
-        lines.append(f'warning: {problem}')
-    return '\n'.join(lines)
-
-
-def check_text(result: dict[str, Any]) -> str:
-    """Return the ``--check`` result as text."""
-    deviation = result['max_abs_deviation']
-    dropped = sum(result['dropped'].values())
-    lines = [
-        f'check: {result["messages"]} torque messages, {result["accepted"]} accepted, '
-        f'{dropped} dropped, {result["compared"]} responses compared',
-        f'  largest deviation: position {deviation["position"]:.3g}, velocity '
-        f'{deviation["velocity"]:.3g}, effort {deviation["effort"]:.3g}, mount wrench '
-        f'{deviation["mount_wrench"]:.3g} (SI)',
-        f'  largest relative deviation {result["max_relative_deviation"]:.3g} '
-        f'(tolerance {result["tolerance"]:g}): '
-        + ('OK, the log re-simulates to round-off' if result['ok'] else 'MISMATCH')]
-    lines += [f'  problem: {problem}' for problem in result['problems']]
-    lines += [f'  note: {note}' for note in result.get('notes', [])]
-    return '\n'.join(lines)
-
-
-def frf_text(document: dict[str, Any], plot: str) -> str:
-    """Return the ``--frf`` figures as text."""
-    low, high = document['band_hz']
-    lines = [f'frf: H1 over {low:g}-{high:g} Hz ({document["frequencies"]} frequencies), '
-             f'{document["samples"]} samples at {document["sample_rate_hz"]:.6g} Hz, '
-             f'segment {document["segment"]}; counted where coherence > '
-             f'{document["coherence_threshold"]:g}']
-    for name, figures in document['dofs'].items():
-        if figures['zero']:
-            lines.append(f'  {name:<8} model FRF ~0')
-        else:
-            lines.append(f'  {name:<8} max relative error {figures["max_relative_error"]:.2%}, '
-                         f'error/peak {figures["max_error_of_peak"]:.2%}, min coherence '
-                         f'{figures["min_coherence"]:.4f}')
-    lines += [f'  warning: {problem}' for problem in document['problems']]
-    lines.append(f'  plot written to {plot}')
-    return '\n'.join(lines)
-
-
 def _error(message: str) -> None:
     print(f'{PROG}: error: {message}', file=sys.stderr)
 
 
 def _warn(message: str) -> None:
     print(f'{PROG}: warning: {message}', file=sys.stderr)
-
-
-# -- publishing ----------------------------------------------------------------------------
-
-
-def message_class(type_name: str) -> Any:
-    """
-    Return the rclpy message class of ``pkg/msg/Type``.
-
-    Parameters
-    ----------
-    type_name : str
-        A schema name such as ``sensor_msgs/msg/JointState``.
-
-    Returns
-    -------
-    type
-
-    Raises
-    ------
-    LookupError
-        If the package or the type is not installed.
-
-    """
-    parts = type_name.split('/')
-    if len(parts) != 3 or parts[1] != 'msg':
-        raise LookupError(f'{type_name!r} is not a message type name pkg/msg/Type')
-    try:
-        from rosidl_runtime_py.utilities import get_message
-    except ImportError:  # not in the PyPI wheels: import pkg.msg directly
-        get_message = None
-    try:
-        if get_message is not None:
-            return get_message(type_name)
-        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
-    except (ImportError, AttributeError, ValueError) as error:
-        raise LookupError(f'message type {type_name} is not installed: {error}') from None
-
-
-def qos_from_yaml(text: str) -> Any:
-    """
-    Return the rclpy QoS profile of a recorded ``offered_qos_profiles`` text.
-
-    Parameters
-    ----------
-    text : str
-        The channel metadata (YAML list of profiles); the first profile is used.
-
-    Returns
-    -------
-    rclpy.qos.QoSProfile
-        Keep-last; reliable and volatile unless the profile says otherwise.
-
-    """
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    try:
-        profiles = yaml.safe_load(text) if text else None
-    except yaml.YAMLError:
-        profiles = None
-    profile = profiles[0] if isinstance(profiles, list) and profiles else {}
-    profile = profile if isinstance(profile, dict) else {}
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=max(int(profile.get('depth') or DEFAULT_DEPTH), 1),
-        reliability=ReliabilityPolicy.BEST_EFFORT
-        if profile.get('reliability') == 'best_effort' else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL
-        if profile.get('durability') == 'transient_local' else DurabilityPolicy.VOLATILE)
-
-
-def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float,
-            ros_args: Sequence[str]) -> int:
-    """
-    Republish the recorded messages with their recorded timing scaled by ``rate``.
-
-    Parameters
-    ----------
-    log : Log
-        A log read with the messages kept.
-    rate : float
-        Speed factor: a message recorded t seconds after the first goes out t / rate after.
-    topics : sequence of str, optional
-        The topics to republish; default all whose type is installed.
-    delay : float
-        Longest wait, after creating the publishers, for every topic to have a subscriber.
-    ros_args : sequence of str
-        ``--ros-args ...`` for rclpy.
-
-    Returns
-    -------
-    int
-        Exit status: 0, 2 when a requested topic is not in the log or not publishable.
-
-    """
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
-    wanted = list(log.channels) if topics is None else list(topics)
-    missing = [topic for topic in wanted if topic not in log.channels]
-    if missing:
-        _error(f'--topics: not in the log: {", ".join(missing)}')
-        return EXIT_UNUSABLE
-    rclpy.init(args=[PROG, *ros_args], signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node('mount_analysis_replay')
-    publishers = {}
-    try:
-        for topic in wanted:
-            channel = log.channels[topic]
-            try:
-                publishers[topic] = node.create_publisher(
-                    message_class(channel.type_name), topic, qos_from_yaml(channel.qos))
-            except LookupError as error:
-                if topics is not None:
-                    _error(f'--topics: {topic}: {error}')
-                    return EXIT_UNUSABLE
-                _warn(f'{topic} is not republished: {error}')
-        end = time.monotonic() + max(delay, 0.0)
-        while time.monotonic() < end and not all(
-                publisher.get_subscription_count() > 0 for publisher in publishers.values()):
-            rclpy.spin_once(node, timeout_sec=0.05)
-        sent = _send(log, publishers, rate)
-        for publisher in publishers.values():
-            publisher.wait_for_all_acked(rclpy.duration.Duration(seconds=2.0))
-        print(f'republished {sent} messages on {len(publishers)} topics at rate {rate:g}',
-              file=sys.stderr)
-    except KeyboardInterrupt:
-        _warn('interrupted')
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return EXIT_OK
-
-
-def _send(log: Log, publishers: dict[str, Any], rate: float) -> int:
-    """Publish the kept messages of the given topics in log-time order, in real time."""
-    start_wall, first, sent = time.monotonic(), None, 0
-    for message in log.iter_messages():
-        publisher = publishers.get(message.channel.topic)
-        if publisher is None:
-            continue
-        if first is None:
-            first = message.log_time_ns
-        due = start_wall + (message.log_time_ns - first) * 1e-9 / rate
-        wait = due - time.monotonic()
-        if wait > 0:
-            time.sleep(wait)
-        publisher.publish(message.data)
-        sent += 1
-    return sent
 
 
 # -- entry points --------------------------------------------------------------------------
@@ -392,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_UNUSABLE
     document = summary(log)
     if not args.json:
-        print(summary_text(document))
+        print(replay_summary_text(document))
     elif document['problems']:
         for problem in document['problems']:
             _warn(problem)
@@ -401,12 +163,12 @@ def run(args: argparse.Namespace) -> int:
         try:
             result = check(log, args.tolerance)
         except ReplayError as error:
-            _error(str(error))
+            _error(f'--check: {error}')
             status = EXIT_UNUSABLE
         else:
             document['check'] = result
             if not args.json:
-                print(check_text(result))
+                print(replay_check_text(result))
             if not result['ok']:
                 status = EXIT_MISMATCH
     if args.frf:
@@ -416,9 +178,20 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write('\n')
     if args.publish and status != EXIT_UNUSABLE:
         sys.stdout.flush()
-        status = max(status, publish(log, args.rate, args.topics, args.delay,
-                                     getattr(args, 'ros_args', [])))
+        status = max(status, _publish(args, log))
     return status
+
+
+def _publish(args: argparse.Namespace, log: Log) -> int:
+    """Run ``--publish`` (the one option that needs ROS); return the exit status."""
+    from mount_analysis.ros.republish import publish, RepublishError
+
+    try:
+        publish(log, args.rate, args.topics, args.delay, getattr(args, 'ros_args', []), _warn)
+    except RepublishError as error:
+        _error(f'--topics: {error}')
+        return EXIT_UNUSABLE
+    return EXIT_OK
 
 
 def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
@@ -431,18 +204,20 @@ def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
     try:
         estimate = estimate_frf(log, band, args.segment)
     except ReplayError as error:
-        _error(str(error))
+        _error(f'--frf: {error}')
         return EXIT_UNUSABLE
+    from mount_analysis.output.plots import frf_comparison_figure, save_figure
+
     figure = frf_comparison_figure(
         estimate, f'{os.path.basename(args.file)}: FRF estimated from the log (H1) vs the model')
     try:
-        figure.savefig(args.frf, format='png', dpi=110)
+        save_figure(figure, args.frf)
     except OSError as error:
         _error(f'--frf {args.frf}: cannot write: {error.strerror or error}')
         return EXIT_UNUSABLE
     document['frf'] = estimate.document()
     if not args.json:
-        print(frf_text(document['frf'], args.frf))
+        print(replay_frf_text(document['frf'], args.frf))
     return EXIT_OK
 
 
@@ -481,6 +256,12 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     parsed.ros_args = ros_args
     try:
         return run(parsed)
+    except ModuleNotFoundError as error:  # an optional module an option imports lazily
+        message = missing_module_message(error)
+        if message is None:
+            raise
+        _error(message)
+        return EXIT_UNUSABLE
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK

@@ -60,12 +60,8 @@ def local_fit(function: BatchedResiduals, start: np.ndarray, lower: np.ndarray,
     ----------
     function : callable
         Batched residuals, u (S, n) -> (S, m).
-    start : numpy.ndarray, shape (n,)
-        Starting point (clipped into the bounds).
-    lower : numpy.ndarray, shape (n,)
-        Lower bounds.
-    upper : numpy.ndarray, shape (n,)
-        Upper bounds.
+    start, lower, upper : numpy.ndarray, shape (n,)
+        Starting point (clipped into the bounds) and bounds.
     batched : bool
         Use :func:`batched_jacobian` (one call per Jacobian); False: scipy's default
         2-point differences, one call per point (the baseline of the benchmark).
@@ -139,12 +135,8 @@ def constrained_fit(change: BatchedResiduals, constraints: BatchedResiduals,
     ----------
     change, constraints : callable
         Batched, u (S, n) -> (S, m) and (S, c); derivatives by :func:`batched_jacobian`.
-    start : numpy.ndarray, shape (n,)
-        Starting point (clipped into the bounds).
-    lower : numpy.ndarray, shape (n,)
-        Lower bounds.
-    upper : numpy.ndarray, shape (n,)
-        Upper bounds.
+    start, lower, upper : numpy.ndarray, shape (n,)
+        Starting point (clipped into the bounds) and bounds.
 
     Returns
     -------

@@ -3,7 +3,7 @@ The ``mount_analysis`` ROS 2 node: torque in, simulated response and mount force
 
 Run it as ``ros2 run mount_analysis node [--ros-args --params-file FILE]`` or
 ``python -m mount_analysis.ros.node [--ros-args ...]``. Without a parameters file it runs the
-built-in default engine. Interface (SPEC.md section 4):
+built-in default engine. Interface (the README's "The ROS 2 node" section):
 
 - subscribes ``torque`` (geometry_msgs/WrenchStamped, [force; torque] about the CG in the body
   frame; reliable or best-effort per ``torque_qos``, keep-last 1000);
@@ -50,7 +50,8 @@ from mount_analysis.ros.recorder import NodeRecorder
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
 from mount_analysis.params import ParameterError
 from mount_analysis.logs.writer import RecordingError
-from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
+from mount_analysis.simulation import DROP_REASONS, DropReason, header_stamp_ns, Simulation
+from mount_analysis.simulation import StepResult
 
 STREAM_DEPTH = 1000
 DRAIN_LIMIT = 100
@@ -246,9 +247,9 @@ class MountAnalysisNode(Node):
         force, torque = message.wrench.force, message.wrench.torque
         stamp = message.header.stamp
         result = self._simulation.accept(
-            stamp.sec * 1_000_000_000 + stamp.nanosec, message.header.frame_id,
+            header_stamp_ns(message), message.header.frame_id,
             (force.x, force.y, force.z, torque.x, torque.y, torque.z))
-        if isinstance(result, str):
+        if isinstance(result, DropReason):
             self.get_logger().warning(f'dropped a torque message ({result})',
                                       throttle_duration_sec=5.0)
             return
