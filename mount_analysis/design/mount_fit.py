@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from mount_analysis.mount_dynamics import axial_dynamic_stiffness
 
@@ -197,6 +196,8 @@ def fit_mount(data: MountData, maxwell: int, track: bool = False) -> MountFit:
         The best fit over the starting points; all parameters >= 0.
 
     """
+    from scipy.optimize import least_squares  # loaded when a fit runs, not at start-up
+
     if maxwell < 0:
         raise ValueError(f'the number of Maxwell branches must be >= 0, got {maxwell}')
     best = None
