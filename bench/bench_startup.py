@@ -14,8 +14,10 @@ package installed (the project venv).
 """
 
 import argparse
+import atexit
 import os
 from pathlib import Path
+import shutil
 import statistics
 import subprocess
 import sys
@@ -32,6 +34,7 @@ PROFILE_REPEAT = 3  # -X importtime runs per command; the median is reported
 # ``python -c`` puts the working directory first on sys.path: run from an empty one, so that
 # the package comes from the installation or from --against, never from the current directory.
 WORKDIR = tempfile.mkdtemp(prefix='bench_startup_')
+atexit.register(shutil.rmtree, WORKDIR, ignore_errors=True)
 
 
 def environment(source: str | None) -> dict[str, str]:
