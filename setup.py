@@ -60,7 +60,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE_NAME]),
         ('share/' + PACKAGE_NAME, ['package.xml']),
-        ('share/' + PACKAGE_NAME + '/config', sorted(glob('config/*.yaml'))),
+        ('share/' + PACKAGE_NAME + '/config',
+         sorted(glob('config/*.yaml') + glob('config/*.json') + glob('config/*.rviz'))),
     ],
     python_requires='>=3.10',
     install_requires=[

@@ -98,6 +98,22 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).'),
     ParameterSpec('decouple.apply', 'bool', False,
                   'Apply a successful ~/decouple result to the running node.'),
+    ParameterSpec('visualization.fixed_frame', 'string', 'chassis',
+                  'Frame of ~/markers: fixed to the chassis, equal to the body frame at rest.'),
+    ParameterSpec('visualization.rate_hz', 'double', 30.0,
+                  'Rate of ~/markers while torque streams or a mode is animated (Hz); 0: off.'),
+    ParameterSpec('visualization.scale', 'double', 20.0,
+                  'Magnification of the simulated q in ~/markers: 20 shows a 1 mm, 10 mrad '
+                  'response (about 100 N m on the example engines) as 2 cm, 0.2 rad.'),
+    ParameterSpec('visualization.body_size', 'double_array', [],
+                  'Box drawn for the powertrain [x, y, z] along its principal axes (m); '
+                  'empty: the uniform box with the same mass and principal moments.'),
+    ParameterSpec('visualization.mode', 'integer', 0,
+                  'Shown in ~/markers: 0 the live response, 1..6 an undamped mode, -1..-6 a '
+                  'complex (damped) mode, animated.'),
+    ParameterSpec('visualization.time_scale', 'double', 10.0,
+                  'Slow-motion factor of a mode animation (a mode of f Hz plays at f / '
+                  'time_scale Hz).'),
 )
 
 MOUNT_FIELDS: tuple[ParameterSpec, ...] = (
@@ -146,6 +162,18 @@ class AnalysisSettings:
 
 
 @dataclass(frozen=True)
+class VisualizationSettings:
+    """Settings of the 3-D scene (``visualization.*``): see their parameter descriptions."""
+
+    fixed_frame: str = 'chassis'
+    rate_hz: float = 30.0
+    scale: float = 20.0
+    body_size: tuple[float, ...] = ()
+    mode: int = 0
+    time_scale: float = 10.0
+
+
+@dataclass(frozen=True)
 class Configuration:
     """A validated parameter set: the model, the analysis settings and the node settings."""
 
@@ -157,6 +185,7 @@ class Configuration:
     decouple_variables: tuple[str, ...] = ()
     decouple_apply: bool = False
     warnings: tuple[str, ...] = field(default=())
+    visualization: VisualizationSettings = field(default_factory=VisualizationSettings)
 
 
 # -- reading values ----------------------------------------------------------------------
@@ -321,6 +350,30 @@ def _check_stiffness(system: MountingSystem, allow_rigid: bool) -> None:
             'analysis.allow_rigid_body_modes to analyse it anyway')
 
 
+def _visualization(params: Mapping[str, Any]) -> VisualizationSettings:
+    frame = _get(params, _GLOBAL['visualization.fixed_frame'])
+    if not frame:
+        raise ParameterError('visualization.fixed_frame', 'must not be empty')
+    rate = _get(params, _GLOBAL['visualization.rate_hz'])
+    if not 0.0 <= rate <= 1000.0:
+        raise ParameterError('visualization.rate_hz', f'must be 0 to 1000 Hz, got {rate:g}')
+    scale = _get(params, _GLOBAL['visualization.scale'])
+    if scale < 0.0:
+        raise ParameterError('visualization.scale', f'must not be negative, got {scale:g}')
+    size = _get(params, _GLOBAL['visualization.body_size'])
+    if len(size) not in (0, 3) or min(size, default=1.0) <= 0.0:
+        raise ParameterError('visualization.body_size',
+                             f'must be 3 positive lengths or empty, got {_fmt(size)}')
+    mode = _get(params, _GLOBAL['visualization.mode'])
+    if not -6 <= mode <= 6:
+        raise ParameterError('visualization.mode', f'must be -6 to 6, got {mode}')
+    time_scale = _get(params, _GLOBAL['visualization.time_scale'])
+    if time_scale <= 0.0:
+        raise ParameterError('visualization.time_scale',
+                             f'must be positive, got {time_scale:g}')
+    return VisualizationSettings(frame, rate, scale, tuple(size), mode, time_scale)
+
+
 def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
     """
     Validate a flat parameter mapping and build the model from it.
@@ -384,6 +437,7 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
         decouple_variables=tuple(_get(params, _GLOBAL['decouple.variables'])),
         decouple_apply=_get(params, _GLOBAL['decouple.apply']),
         warnings=tuple(warnings),
+        visualization=_visualization(params),
     )
 
 
@@ -405,6 +459,12 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         'torque_qos': config.torque_qos,
         'decouple.variables': list(config.decouple_variables),
         'decouple.apply': bool(config.decouple_apply),
+        'visualization.fixed_frame': config.visualization.fixed_frame,
+        'visualization.rate_hz': float(config.visualization.rate_hz),
+        'visualization.scale': float(config.visualization.scale),
+        'visualization.body_size': [float(v) for v in config.visualization.body_size],
+        'visualization.mode': int(config.visualization.mode),
+        'visualization.time_scale': float(config.visualization.time_scale),
         'mount_names': system.mount_names,
     }
     for mount in system.mounts:

@@ -57,6 +57,7 @@ TYPES = {
     '/torque': 'geometry_msgs/msg/WrenchStamped',
     f'{NODE}/response': 'sensor_msgs/msg/JointState',
     f'{NODE}/modes': 'std_msgs/msg/String',
+    f'{NODE}/markers': 'visualization_msgs/msg/MarkerArray',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     **{f'{NODE}/mounts/{name}/force': 'geometry_msgs/msg/WrenchStamped' for name in MOUNTS},
 }
@@ -205,8 +206,8 @@ def test_schemas_encodings_times_and_qos(session):
         assert channel.definition == message_definition(TYPES[topic])
         profile = yaml.safe_load(channel.qos)[0]
         assert profile['reliability'] == 'reliable'
-        assert profile['durability'] == ('transient_local' if topic.endswith('/modes')
-                                         else 'volatile')
+        assert profile['durability'] == (
+            'transient_local' if topic.endswith(('/modes', '/markers')) else 'volatile')
         for message in log.messages[topic]:
             assert start <= message.log_time_ns <= end
     for topic in ('/torque', f'{NODE}/response'):

@@ -19,6 +19,7 @@ BIN_DIR = Path(sys.executable).parent
 
 EXEC_DEPENDS = {
     'rclpy', 'geometry_msgs', 'sensor_msgs', 'std_msgs', 'std_srvs', 'diagnostic_msgs',
+    'visualization_msgs',
     'python3-numpy', 'python3-scipy', 'python3-yaml', 'python3-matplotlib',
 }
 TEST_DEPENDS = {'ament_flake8', 'ament_pep257', 'python3-pytest'}
@@ -156,6 +157,8 @@ def test_colcon_install_has_the_layout_ros2_run_uses(colcon_prefix: Path) -> Non
     configs = sorted(p.name for p in (REPO_ROOT / 'config').glob('*.yaml'))
     assert configs, 'the repository has no config/*.yaml'
     assert sorted(p.name for p in (share / 'config').glob('*.yaml')) == configs
+    for name in ('foxglove_layout.json', 'mount_analysis.rviz'):
+        assert (share / 'config' / name).read_text() == (REPO_ROOT / 'config' / name).read_text()
     lib = colcon_prefix / 'lib' / PACKAGE
     for name in ROS_EXECUTABLES:
         assert (lib / name).is_file(), name

@@ -24,6 +24,7 @@ from typing import Any, Callable, NoReturn, Sequence
 import numpy as np
 
 from mount_analysis import __version__
+from mount_analysis.cli import animate as cli_animate
 from mount_analysis.cli import design as cli_design
 from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
@@ -333,6 +334,7 @@ COMMANDS: tuple[Command, ...] = (
     Command('identify', cli_design.IDENTIFY_HELP, cli_design.add_identify_arguments,
             cli_design.run_identify),
     Command('replay', replay.HELP, replay.add_arguments, replay.run),
+    Command('animate', cli_animate.HELP, cli_animate.add_arguments, cli_animate.run),
 )
 
 

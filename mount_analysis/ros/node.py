@@ -10,7 +10,8 @@ built-in default engine. Interface (SPEC.md section 4):
 - publishes ``~/response`` (sensor_msgs/JointState: q, dq/dt and the applied generalised force
   as effort), ``~/mounts/<name>/force`` (WrenchStamped: what mount <name> puts into the chassis,
   body frame), ``~/modes`` (std_msgs/String, the modes JSON, transient-local) and
-  ``/diagnostics`` at 1 Hz;
+  ``/diagnostics`` at 1 Hz, and ``~/markers`` (visualization_msgs/MarkerArray, the 3-D scene
+  of :mod:`mount_analysis.ros.markers`, transient-local);
 - services ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset`` (std_srvs/Trigger)
   and ``~/record`` (std_srvs/SetBool).
 
@@ -45,6 +46,7 @@ from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.analysis import analyse, Analysis
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
+from mount_analysis.ros.markers import MarkerPublisher
 from mount_analysis.ros.parameters import NodeParameters, spec_of, widen_numbers
 from mount_analysis.ros.recorder import NodeRecorder
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
@@ -119,6 +121,7 @@ class MountAnalysisNode(Node):
         self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
+        self._markers = MarkerPublisher(self, self._recording.record)
         self.create_service(Trigger, '~/get_modes', self._on_get_modes)
         self.create_service(Trigger, '~/get_tra_status', self._on_get_tra_status)
         self.create_service(Trigger, '~/decouple', self._on_decouple)
@@ -131,6 +134,7 @@ class MountAnalysisNode(Node):
         for warning in self._config.warnings:
             self.get_logger().warning(warning)
         self._publish_modes()
+        self._markers.model_changed(self.analysis)
         self.get_logger().info(
             f'simulating {len(self._config.system.mounts)} mounts '
             f'({", ".join(self._config.system.mount_names)}), frame {self._config.frame_id!r}, '
@@ -205,6 +209,7 @@ class MountAnalysisNode(Node):
         for warning in config.warnings:
             self.get_logger().warning(warning)
         self._publish_modes()
+        self._markers.model_changed(self.analysis)
 
     def _refresh_mount_publishers(self) -> None:
         """Create ``~/mounts/<name>/force`` for new mounts and drop those of removed ones."""
@@ -270,6 +275,7 @@ class MountAnalysisNode(Node):
             wrench.torque.x, wrench.torque.y, wrench.torque.z = row[3], row[4], row[5]
             publisher.publish(output)
             self._recording.record(publisher, output)
+        self._markers.step(stamp, result.position)
 
     # -- outputs --------------------------------------------------------------------------
 
@@ -372,6 +378,7 @@ class MountAnalysisNode(Node):
         def reset() -> str:
             self._simulation.reset()
             self._recording.reset()
+            self._markers.reset()
             return 'simulation reset to rest'
 
         return self._answer(response, reset)
