@@ -120,7 +120,8 @@ def draw_frame(axes: Any, scene: Scene, data: FrameData, title: str = '') -> Non
 
 def _figure(count: int) -> tuple[Figure, list[Any]]:
     rows, columns = (1, 1) if count == 1 else (2, (count + 1) // 2)
-    figure = Figure(figsize=(3.6 * columns, 3.4 * rows), dpi=DPI)
+    size = (6.4, 5.6) if count == 1 else (3.6 * columns, 3.4 * rows)
+    figure = Figure(figsize=size, dpi=DPI)
     FigureCanvasAgg(figure)
     axes = [figure.add_subplot(rows, columns, i + 1, projection='3d') for i in range(count)]
     figure.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.93, wspace=0.0)
@@ -169,3 +170,15 @@ def write_animation(scene: Scene, mode_motions: Sequence[ModeMotion], path: str 
 
     animation = FuncAnimation(figure, update, frames=frames, blit=False)
     animation.save(os.fspath(path), writer=PillowWriter(fps=fps), dpi=DPI)
+
+
+def mode_file(number: int) -> str:
+    """Return the file name of the still of undamped mode ``number`` (1..6) in a report."""
+    return f'mode_{number}.png'
+
+
+def mode_stills(analysis: Analysis, name: str) -> dict[str, Figure]:
+    """Return a still of each undamped mode at its largest displacement, by file name."""
+    scene, mode_motions = motions(analysis, range(1, 7))
+    return {mode_file(number): still_figure(scene, motion, f'{name}: {motion.label}')
+            for number, motion in enumerate(mode_motions, start=1)}

@@ -23,6 +23,7 @@ from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.params import Configuration
 from mount_analysis.output.plots import ked_figure, save_figure, time_figure, TimeSeries
 from mount_analysis.output.plots import frf_figure, FrfSeries
+from mount_analysis.output.animation import mode_file, mode_stills
 from mount_analysis.output import tables
 from mount_analysis.output.tables import Table
 
@@ -123,6 +124,13 @@ def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[
         *_model_blocks(config),
         Heading(2, 'Undamped modes'),
         tables.undamped_modes_table(modes, ked=False),
+        Heading(2, 'Mode shapes'),
+        Paragraph('Each undamped mode at its largest displacement (magnified): the box is the '
+                  'uniform box with the powertrain\'s mass and principal moments, blue bars the '
+                  'mounts along their compression axes, the dashed line the TRA (green when '
+                  'decoupled, orange when not).'),
+        *[Image(mode_file(r + 1), f'Mode {r + 1}, {mode["frequency_hz"]:.3g} Hz')
+          for r, mode in enumerate(modes['undamped'])],
         Heading(2, 'Kinetic-energy distribution'),
         Paragraph('Share of each mode\'s kinetic energy in each dof (%), with the full mass '
                   'matrix (products of inertia included).'),
@@ -239,6 +247,7 @@ def write_report(config: Configuration, source: str, directory: str | Path,
                              analysis.undamped.frequency_hz[0],
                              f'{name}: kinetic-energy distribution (%)'),
     }
+    figures.update(mode_stills(analysis, name))
     for file_name, figure in figures.items():
         save_figure(figure, out / file_name)
     blocks = _blocks(name, source, config, docs)

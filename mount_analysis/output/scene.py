@@ -16,7 +16,7 @@ The live view shows ``visualization.scale`` times the simulated q. A mode animat
 q(t) = A Im(u exp(2 pi i f t / time_scale)), which is A u sin(2 pi f t / time_scale) for an
 undamped (real) mode shape u of natural frequency f; for a complex mode the dofs keep their
 phases. A is the mode's display amplitude (:func:`mode_amplitude`): the largest motion of a
-mount point is :data:`MODE_MOTION_FRACTION` of the box's largest side.
+mount point or the CG is :data:`MODE_MOTION_FRACTION` of the box's largest side.
 
 Nothing here imports ROS or matplotlib.
 """
@@ -262,8 +262,9 @@ def mode_amplitude(scene: Scene, shape: np.ndarray) -> float:
     """
     Return the display amplitude A of a mode shape.
 
-    A makes the largest motion |[I L_i] u| of a mount point :data:`MODE_MOTION_FRACTION` of
-    the box's largest side.
+    A makes the largest |[I L_i] u| over the mount points and the CG :data:`MODE_MOTION_FRACTION`
+    of the box's largest side: for a real (undamped) shape that is the largest motion of those
+    points; a complex shape's points, out of phase, never all peak at once, and move less.
     """
     points = np.array([mount.position for mount in scene.mounts] + [np.zeros(3)])
     motion = np.linalg.norm(point_transfer_matrix(points) @ np.asarray(shape), axis=-1)
