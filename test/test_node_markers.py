@@ -24,7 +24,7 @@ from rostest_utils import CONFIG_DIR, domain_id, start_node, TestClient
 from rostest_utils import wait_for_service_process
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
-from std_srvs.srv import SetBool
+from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 pytestmark = pytest.mark.ros
@@ -213,6 +213,26 @@ def test_body_pose_follows_the_simulated_response_times_the_scale(viewer):
     assert len(live) < 100
 
 
+def test_rate_zero_stops_the_live_frames_and_reset_shows_the_rest_pose(viewer):
+    view, _ = viewer
+    view.set(visualization__rate_hz=0.0)
+    count = len(view.arrays)
+    view.responses.clear()
+    for k in range(100):
+        view.send(70 * 10**9 + k * 2_000_000, 50.0)
+    assert view.client.spin_until(lambda: len(view.responses) == 100, 15.0)
+    view.client.spin_for(0.5)
+    assert len(view.arrays) == count
+    view.set(visualization__rate_hz=30.0)
+    assert view.client.spin_until(lambda: len(view.arrays) > count, 5.0)
+    assert view.client.call(Trigger, f'{NODE}/reset', Trigger.Request()).success
+    count = len(view.arrays)
+    assert view.client.spin_until(lambda: len(view.arrays) > count, 5.0)
+    flat = load_parameters_file(PARAMS_FILE)
+    assert_body_pose(by_namespace(view.arrays[-1])['body'][0], np.zeros(6),
+                     inertia_tensor(flat))
+
+
 def test_model_change_republishes_the_scene(viewer):
     view, _ = viewer
     count = len(view.arrays)
@@ -263,8 +283,8 @@ def test_mode_animation_is_the_mode_shape_times_a_sine(viewer, mode):
     assert view.client.spin_until(lambda: len(view.arrays) >= count + 30, 10.0)
     view.set(visualization__mode=0)
     frames = view.arrays[count:count + 30]
-    times = np.array([stamp_ns(a.markers[0].header) for a in frames]) * 1e-9
-    times -= times[0]
+    stamps = np.array([stamp_ns(a.markers[0].header) for a in frames])
+    times = (stamps - stamps[0]) * 1e-9  # in ns first: float seconds since 1970 lose 0.2 us
     assert np.ptp(times) > 0.5
     q = np.array([frame_q(array, rest_axes) for array in frames])
     # q(t) = A Im(u exp(i (w t + phi))) = Im(v exp(i w t)) with v = A exp(i phi) u:
@@ -272,11 +292,11 @@ def test_mode_animation_is_the_mode_shape_times_a_sine(viewer, mode):
     omega = 2.0 * np.pi * frequency / time_scale
     basis = np.stack([np.sin(omega * times), np.cos(omega * times)], axis=1)
     coefficients, *_ = np.linalg.lstsq(basis, q, rcond=None)
-    assert np.abs(basis @ coefficients - q).max() < 1e-6 * np.abs(q).max()
+    assert np.abs(basis @ coefficients - q).max() < 1e-9 * np.abs(q).max()
     v = coefficients[0] + 1j * coefficients[1]
     factor = np.vdot(shape, v) / np.vdot(shape, shape)
-    assert np.linalg.norm(v - factor * shape) < 1e-6 * np.linalg.norm(v)
-    np.testing.assert_allclose(abs(factor), expected_amplitude(flat, shape), rtol=1e-6)
+    assert np.linalg.norm(v - factor * shape) < 1e-9 * np.linalg.norm(v)
+    np.testing.assert_allclose(abs(factor), expected_amplitude(flat, shape), rtol=1e-9)
     assert len(by_namespace(frames[0])['mounts']) == len(flat['mount_names'])
 
 

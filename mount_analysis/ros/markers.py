@@ -25,6 +25,7 @@ from typing import Any, Callable, Optional, Sequence
 from geometry_msgs.msg import Point, Pose
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.time import Time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
@@ -144,15 +145,24 @@ def static_markers(scene: Scene, stamp: Any) -> list[Marker]:
     return markers
 
 
-def scene_markers(scene: Scene, displacement: np.ndarray, stamp: Any,
-                  clear: bool = False) -> MarkerArray:
-    """Return the whole scene; ``clear`` puts a DELETEALL first (a new model)."""
+def scene_markers(scene: Scene, displacement: np.ndarray, stamp: Any, clear: bool = False,
+                  static: Optional[list[Marker]] = None) -> MarkerArray:
+    """
+    Return the whole scene; ``clear`` puts a DELETEALL first (a new model).
+
+    ``static`` are the scene's :func:`static_markers`, built once per model: they are stamped
+    ``stamp`` and reused.
+    """
     markers = []
     if clear:
         markers.append(Marker(action=Marker.DELETEALL))
         markers[0].header.frame_id = scene.fixed_frame
         markers[0].header.stamp = stamp
-    markers += moving_markers(scene, displacement, stamp) + static_markers(scene, stamp)
+    if static is None:
+        static = static_markers(scene, stamp)
+    for marker in static:
+        marker.header.stamp = stamp
+    markers += moving_markers(scene, displacement, stamp) + static
     return MarkerArray(markers=markers)
 
 
@@ -178,6 +188,7 @@ class MarkerPublisher:
         self._timer: Any = None
         self._rate_hz = 0.0
         self._scene: Optional[Scene] = None
+        self._static: list[Marker] = []
         self._scale = 0.0
         self._motion: Optional[ModeMotion] = None
         self._start_ns = 0
@@ -199,6 +210,7 @@ class MarkerPublisher:
             result = analysis()
             settings = result.config.visualization
             self._scene = build_scene(result)
+            self._static = static_markers(self._scene, Time().to_msg())
             self._motion = None if settings.mode == 0 else mode_motion(
                 result, self._scene, settings.mode)
         except Exception as error:  # noqa: B902 - a numerical failure must not stop the node
@@ -217,7 +229,8 @@ class MarkerPublisher:
         self._start_ns = now.nanoseconds
         displacement = self._scale * self._q if self._motion is None else \
             self._motion.displacement(0.0)
-        self._publish(scene_markers(self._scene, displacement, now.to_msg(), clear=True))
+        self._publish(scene_markers(self._scene, displacement, now.to_msg(), clear=True,
+                                    static=self._static))
 
     def step(self, stamp: Any, position: np.ndarray) -> None:
         """Keep the state of a simulated step: it is published at the next timer tick."""
@@ -236,11 +249,11 @@ class MarkerPublisher:
             now = self._node.get_clock().now()
             elapsed = (now.nanoseconds - self._start_ns) * 1e-9
             self._publish(scene_markers(self._scene, self._motion.displacement(elapsed),
-                                        now.to_msg()))
+                                        now.to_msg(), static=self._static))
         elif self._pending:
             self._pending = False
-            self._publish(scene_markers(self._scene, self._scale * np.asarray(self._q),
-                                        self._stamp))
+            self._publish(scene_markers(self._scene, self._scale * self._q, self._stamp,
+                                        static=self._static))
 
     def _publish(self, message: MarkerArray) -> None:
         self.publisher.publish(message)
