@@ -102,9 +102,10 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'Frame of ~/markers: fixed to the chassis, equal to the body frame at rest.'),
     ParameterSpec('visualization.rate_hz', 'double', 30.0,
                   'Rate of ~/markers while torque streams or a mode is animated (Hz); 0: off.'),
-    ParameterSpec('visualization.scale', 'double', 20.0,
-                  'Magnification of the simulated q in ~/markers: 20 shows a 1 mm, 10 mrad '
-                  'response (about 100 N m on the example engines) as 2 cm, 0.2 rad.'),
+    ParameterSpec('visualization.scale', 'double', 50.0,
+                  'Magnification of the simulated q in ~/markers: 50 shows the static response '
+                  'of the example engines to 100 N m of crank torque (about 0.4 mm, 1.5 mrad) '
+                  'as 2 cm, 75 mrad.'),
     ParameterSpec('visualization.body_size', 'double_array', [],
                   'Box drawn for the powertrain [x, y, z] along its principal axes (m); '
                   'empty: the uniform box with the same mass and principal moments.'),
@@ -167,7 +168,7 @@ class VisualizationSettings:
 
     fixed_frame: str = 'chassis'
     rate_hz: float = 30.0
-    scale: float = 20.0
+    scale: float = 50.0
     body_size: tuple[float, ...] = ()
     mode: int = 0
     time_scale: float = 10.0

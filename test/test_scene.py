@@ -52,12 +52,13 @@ def symmetric_system(centre, tilt_deg=0.0):
     return MountingSystem(Body(60.0, np.diag([2.0, 3.0, 3.5])), mounts)
 
 
-def test_elastic_centre_is_where_a_force_gives_pure_translation():
-    system = symmetric_system([0.1, -0.05, 0.2])
+@pytest.mark.parametrize('where', [[0.1, -0.05, 0.2], [0.0, 0.0, 0.0]])
+def test_elastic_centre_is_where_a_force_gives_pure_translation(where):
+    system = symmetric_system(where)
     stiffness = system.matrices().K
-    centre = elastic_centre(stiffness)
+    centre = elastic_centre(stiffness, 0.5)
     assert centre is not None
-    np.testing.assert_allclose(centre, [0.1, -0.05, 0.2], atol=1e-12)
+    np.testing.assert_allclose(centre, where, atol=1e-12)
     for force in np.eye(3):
         q = np.linalg.solve(stiffness, np.concatenate([force, np.cross(centre, force)]))
         assert np.abs(q[3:]).max() < 1e-12 * np.abs(q[:3]).max()
@@ -67,7 +68,7 @@ def test_no_elastic_centre_when_no_point_decouples():
     system = symmetric_system([0.1, -0.05, 0.2], tilt_deg=35.0)
     system = system.with_mount(0, stiffness=np.array([6e5, 1e5, 2e4]))
     stiffness = system.matrices().K
-    assert elastic_centre(stiffness) is None
+    assert elastic_centre(stiffness, 0.5) is None
     # Independent check: for the best point e, some force through e still turns the body.
     lever = np.linalg.solve(stiffness[:3, :3], stiffness[:3, 3:])
     e = 0.5 * np.array([lever[1, 2] - lever[2, 1], lever[2, 0] - lever[0, 2],

@@ -159,14 +159,15 @@ def box_size(mass: float, moments: np.ndarray) -> np.ndarray:
     return np.maximum(sides, MIN_SIDE_FRACTION * np.max(sides))
 
 
-def elastic_centre(stiffness: np.ndarray) -> Optional[np.ndarray]:
+def elastic_centre(stiffness: np.ndarray, length: float) -> Optional[np.ndarray]:
     """
     Return the elastic centre of a 6x6 stiffness matrix about the CG, or None.
 
     Moving the reference point to e changes the coupling block to K_tr - K_tt L(e) (L the
     lever matrix of Eq. 7); the elastic centre is the e that makes it zero. It exists when
-    K_tt^-1 K_tr is a lever matrix, to :data:`ELASTIC_CENTRE_TOLERANCE` relative to its own
-    size; otherwise, and for a singular K_tt, None.
+    K_tt^-1 K_tr is a lever matrix, to :data:`ELASTIC_CENTRE_TOLERANCE` relative to the
+    larger of its own size and ``length`` (m, the system's size: a centre at the CG has a
+    lever matrix of round-off only); otherwise, and for a singular K_tt, None.
     """
     stiffness = np.asarray(stiffness, dtype=float)
     try:
@@ -177,7 +178,7 @@ def elastic_centre(stiffness: np.ndarray) -> Optional[np.ndarray]:
     centre = 0.5 * np.array([lever[1, 2] - lever[2, 1], lever[2, 0] - lever[0, 2],
                              lever[0, 1] - lever[1, 0]])
     rest = lever - point_transfer_matrix(centre)[:, 3:]
-    size = max(float(np.linalg.norm(lever)), 1e-12)
+    size = max(float(np.linalg.norm(lever)), length)
     if np.linalg.norm(rest) > ELASTIC_CENTRE_TOLERANCE * size:
         return None
     return centre
@@ -210,7 +211,7 @@ def build_scene(analysis: Analysis) -> Scene:
         dampers=tuple(dampers),
         tra_axis=rotation / np.linalg.norm(rotation),
         decoupled=bool(analysis.tra.decoupled[0]),
-        elastic_centre=elastic_centre(analysis.matrices.K[0]),
+        elastic_centre=elastic_centre(analysis.matrices.K[0], float(np.max(size))),
     )
 
 
