@@ -209,3 +209,33 @@ def test_animate_bad_input_is_one_line(capsys, tmp_path):
     status, _, err = run(capsys, 'animate', DECOUPLED, '--mode', '1', '--out',
                          tmp_path / 'missing' / 'x.gif', '--frames', '2')
     assert status == 2 and '--out' in err
+
+
+def test_rviz_and_foxglove_configurations_show_the_node_topics():
+    import json
+
+    import yaml
+
+    from mount_analysis.params import GLOBAL_PARAMETERS
+
+    default_frame = next(spec.default for spec in GLOBAL_PARAMETERS
+                         if spec.name == 'visualization.fixed_frame')
+    rviz = yaml.safe_load((CONFIG_DIR / 'mount_analysis.rviz').read_text())
+    manager = rviz['Visualization Manager']
+    assert manager['Global Options']['Fixed Frame'] == default_frame
+    displays = {d['Class']: d for d in manager['Displays']}
+    topic = displays['rviz_default_plugins/MarkerArray']['Topic']
+    assert topic['Value'] == '/mount_analysis/markers'
+    assert topic['Durability Policy'] == 'Transient Local'
+    layout = json.loads((CONFIG_DIR / 'foxglove_layout.json').read_text())
+    panels = layout['configById']
+    three_d = next(config for key, config in panels.items() if key.startswith('3D!'))
+    assert three_d['followTf'] == default_frame
+    assert three_d['topics']['/mount_analysis/markers']['visible']
+    paths = [p['value'] for key, config in panels.items() if key.startswith('Plot!')
+             for p in config['paths']]
+    assert any(p.startswith('/mount_analysis/response.position') for p in paths)
+    assert any(p.startswith('/mount_analysis/mounts/') for p in paths)
+    assert any(config.get('topicToRender') == '/diagnostics' for config in panels.values())
+    shown = json.dumps(layout['layout'])
+    assert all(key in shown for key in panels)
