@@ -5,6 +5,7 @@ Expected values come from first principles: the inertia of a uniform box, the re
 force through a point (K^-1 [f; e x f]), cross products for point motion.
 """
 
+import json
 from pathlib import Path
 
 from mount_analysis.analysis import analyse
@@ -13,12 +14,14 @@ from mount_analysis.model import Body, Mount, MountingSystem
 from mount_analysis.output.animation import animation_displacements, frame_data, motions
 from mount_analysis.output.scene import body_pose, box_size, build_scene, elastic_centre
 from mount_analysis.output.scene import mode_motion, principal_axes
-from mount_analysis.params import configuration_from_parameters, load_configuration
+from mount_analysis.params import configuration_from_parameters, GLOBAL_PARAMETERS
+from mount_analysis.params import load_configuration
 from mount_analysis.params import load_parameters_file, ParameterError
 import numpy as np
 from PIL import Image
 import pytest
 from scipy.spatial.transform import Rotation
+import yaml
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 DECOUPLED = CONFIG_DIR / 'focalized_decoupled.yaml'
@@ -212,12 +215,6 @@ def test_animate_bad_input_is_one_line(capsys, tmp_path):
 
 
 def test_rviz_and_foxglove_configurations_show_the_node_topics():
-    import json
-
-    import yaml
-
-    from mount_analysis.params import GLOBAL_PARAMETERS
-
     default_frame = next(spec.default for spec in GLOBAL_PARAMETERS
                          if spec.name == 'visualization.fixed_frame')
     rviz = yaml.safe_load((CONFIG_DIR / 'mount_analysis.rviz').read_text())
