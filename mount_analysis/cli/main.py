@@ -25,6 +25,7 @@ from typing import Any, Callable, NoReturn, Sequence
 import numpy as np
 
 from mount_analysis import __version__
+from mount_analysis.cli import animate as cli_animate
 from mount_analysis.cli import design as cli_design
 from mount_analysis.cli import fit_mount as cli_fit_mount
 from mount_analysis.cli import robustness as cli_robustness
@@ -358,6 +359,7 @@ COMMANDS: tuple[Command, ...] = (
             cli_design.run_identify),
     Command('replay', replay.HELP, replay.add_arguments, replay.run),
     Command('fit-mount', cli_fit_mount.HELP, cli_fit_mount.add_arguments, cli_fit_mount.run),
+    Command('animate', cli_animate.HELP, cli_animate.add_arguments, cli_animate.run),
 )
 
 
