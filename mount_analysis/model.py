@@ -11,7 +11,7 @@ in the body frame (SI units: m, rad). Matrices come out with shape (N, 6, 6).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Sequence
 
 import numpy as np
@@ -435,17 +435,10 @@ class DesignArrays:
 
     def repeat(self, count: int) -> 'DesignArrays':
         """Return a batch of ``count`` copies of design 0 (the start of a study)."""
-        def tile(array: np.ndarray | None) -> np.ndarray | None:
-            return None if array is None else np.repeat(array[:1], count, axis=0)
-
-        return replace(
-            self, mass=tile(self.mass), inertia=tile(self.inertia),
-            torque_axis=tile(self.torque_axis), position=tile(self.position),
-            orientation_deg=tile(self.orientation_deg), stiffness=tile(self.stiffness),
-            damping=tile(self.damping), damper_position=tile(self.damper_position),
-            damper_orientation_deg=tile(self.damper_orientation_deg),
-            rayleigh=tile(self.rayleigh), maxwell_stiffness=tile(self.maxwell_stiffness),
-            maxwell_damping=tile(self.maxwell_damping), track=tile(self.track))
+        arrays = {item.name: getattr(self, item.name) for item in fields(self)}
+        return replace(self, **{name: np.repeat(array[:1], count, axis=0)
+                                for name, array in arrays.items()
+                                if isinstance(array, np.ndarray)})
 
     def mass_matrix(self) -> np.ndarray:
         """Return M = blockdiag(m I3, J), shape (N, 6, 6)."""
