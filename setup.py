@@ -21,6 +21,7 @@ ROS_SCRIPTS = [
     'node = mount_analysis.ros.node:main',
     'torque_source = mount_analysis.ros.torque_source:main',
     'replay = mount_analysis.cli.replay:main',
+    'demo = mount_analysis.ros.demo:main',
 ]
 
 
@@ -61,6 +62,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE_NAME]),
         ('share/' + PACKAGE_NAME, ['package.xml']),
         ('share/' + PACKAGE_NAME + '/config', sorted(glob('config/*.yaml'))),
+        ('share/' + PACKAGE_NAME + '/launch', sorted(glob('launch/*.launch.py'))),
     ],
     python_requires='>=3.10',
     install_requires=[

@@ -7,7 +7,7 @@
 # Stiffness and damping are both proportional to the same mount pattern, so the TRA decoupling
 # of K alone is enough. The focalization height for these numbers is 0.0935 m; Table 4 rounds it
 # to 94 mm (stiffness residual 1.6e-3). See docs/paper_data.md.
-mount_analysis:
+/**:
   ros__parameters:
     body:
       mass: 50.5                                 # kg

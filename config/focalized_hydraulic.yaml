@@ -3,7 +3,7 @@
 # mounts 3 and 4 stay low-damped (c_a = 300, L_c = 2.5). Body, stiffness, orientation and positions
 # as config/focalized.yaml (Table 4, row C_p). The stiffness is still TRA-decoupled, but the
 # damping matrix is non-proportional and couples the roll mode: not decoupled.
-mount_analysis:
+/**:
   ros__parameters:
     body:
       mass: 50.5                                 # kg

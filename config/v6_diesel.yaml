@@ -12,7 +12,7 @@
 # - Mount damping is NOT in the paper either: c = beta_i * k per mount (beta_i in s, one per
 #   mount, fitted to Table 2's complex-mode damping ratios 16, 23, 30, 41, 47, 65 % and damped
 #   frequencies 4.43 ... 12.49 Hz). The betas differ between mounts: non-proportional damping.
-mount_analysis:
+/**:
   ros__parameters:
     body:
       mass: 167.2                                        # kg (fitted, see above)

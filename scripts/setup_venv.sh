@@ -5,6 +5,11 @@
 # (pip install -e ".[ros,dev]").  Idempotent: a stamp file holds a hash of setup.py, setup.cfg,
 # this script and the repo's path, and nothing is reinstalled while it matches.  pip's output
 # goes to .venv/setup.log.
+#
+# The ROS 2 command line (`ros2 run/launch/param/service/topic/node`) is not on PyPI.  When an
+# installer for its wheels is available it is run too: the path in
+# MOUNT_ANALYSIS_ROS2CLI_INSTALLER, or else the first */ros2cli/install.sh in a directory beside
+# the repository.  Without one the tests that need `ros2` skip (unless a system `ros2` exists).
 set -euo pipefail
 
 repo_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -28,10 +33,27 @@ find_python() {
     return 1
 }
 
+find_ros2cli_installer() {
+    local candidate
+    if [[ -n "${MOUNT_ANALYSIS_ROS2CLI_INSTALLER:-}" ]]; then
+        echo "${MOUNT_ANALYSIS_ROS2CLI_INSTALLER}"
+        return 0
+    fi
+    for candidate in "${repo_root}"/../*/ros2cli/install.sh; do
+        if [[ -f "${candidate}" ]]; then
+            (cd "$(dirname "${candidate}")" && echo "$(pwd)/install.sh")
+            return 0
+        fi
+    done
+    return 1
+}
+
+ros2cli_installer="$(find_ros2cli_installer || true)"
+
 wanted_hash() {
     # The repo's path too: the editable install and the index links point into it.
-    (cd "${repo_root}" && pwd && sha256sum setup.py setup.cfg scripts/setup_venv.sh) \
-        | sha256sum | cut -d' ' -f1
+    (cd "${repo_root}" && pwd && sha256sum setup.py setup.cfg scripts/setup_venv.sh \
+        && echo "ros2cli installer: ${ros2cli_installer}") | sha256sum | cut -d' ' -f1
 }
 
 if [[ -x "${venv}/bin/python" ]] && "${venv}/bin/python" -c 'import sys' 2>/dev/null \
@@ -73,6 +95,17 @@ mkdir -p "${venv}/share/ament_index/resource_index/packages" "${venv}/share/moun
 : >"${venv}/share/ament_index/resource_index/packages/mount_analysis"
 ln -sfn "${repo_root}/package.xml" "${venv}/share/mount_analysis/package.xml"
 ln -sfn "${repo_root}/config" "${venv}/share/mount_analysis/config"
+
+if [[ -n "${ros2cli_installer}" ]]; then
+    if [[ ! -f "${ros2cli_installer}" ]]; then
+        echo "setup_venv: MOUNT_ANALYSIS_ROS2CLI_INSTALLER=${ros2cli_installer}: no such file" >&2
+        exit 1
+    fi
+    say "installing the ros2 command line with ${ros2cli_installer}"
+    run_logged bash "${ros2cli_installer}" "${venv}"
+else
+    say "no ros2cli installer found (set MOUNT_ANALYSIS_ROS2CLI_INSTALLER): no ros2 command"
+fi
 
 wanted_hash >"${stamp}"
 say "done"

@@ -34,7 +34,7 @@ from std_srvs.srv import SetBool, Trigger
 
 NODE = '/mount_analysis'
 NANOSECONDS = 1_000_000_000
-STATUS_NAME = 'mount_analysis: TRA decoupling'
+STATUS_NAME = '/mount_analysis: TRA decoupling'
 STREAM_SCRIPT = Path(__file__).resolve().parent / 'torque_stream.py'
 # The documented sustainable rate: 100,000 messages through DDS on loopback with none lost
 # (reliable, keep-last 1000) while the node uses about 40 % of one core (test_faults.py).

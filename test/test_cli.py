@@ -74,7 +74,7 @@ def assert_good_png(path: Path) -> None:
 def write_config(tmp_path: Path, change: Any, name: str = 'bad.yaml') -> str:
     """Write a copy of focalized.yaml with ``change(parameters)`` applied to its tree."""
     tree = yaml.safe_load(Path(FOCALIZED).read_text())
-    change(tree['mount_analysis']['ros__parameters'])
+    change(tree['/**']['ros__parameters'])
     path = tmp_path / name
     path.write_text(yaml.safe_dump(tree))
     return str(path)
@@ -257,7 +257,8 @@ def test_help_for_every_command(capsys: pytest.CaptureFixture) -> None:
     for command in cli.COMMANDS:
         assert command.name in out
         status, sub_out, _ = run(capsys, command.name, '--help')
-        assert status == 0 and 'CONFIG' in sub_out
+        assert status == 0 and ('CONFIG' in sub_out or 'SERVICE' in sub_out), command.name
+        assert '----------' not in sub_out, f'{command.name}: a raw numpydoc docstring'
 
 
 # -- plots and report ----------------------------------------------------------------------

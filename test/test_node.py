@@ -358,7 +358,8 @@ def test_bad_messages_are_dropped_and_counted(harness, model):
         key = f'messages_dropped_{reason}'
         assert int(after[key]) - int(before[key]) == count, key
     status = harness.diagnostics[-1].status[0]
-    assert status.name == 'mount_analysis: TRA decoupling'
+    assert status.name == '/mount_analysis: TRA decoupling'
+    assert status.hardware_id == 'mount_analysis'
     tra = harness.document('get_tra_status')
     assert status.level == (DiagnosticStatus.OK if tra['decoupled'] else DiagnosticStatus.WARN)
     assert float(after['stiffness_residual']) == pytest.approx(tra['stiffness_residual'],

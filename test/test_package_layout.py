@@ -26,6 +26,7 @@ ROS_EXECUTABLES = {
     'node': 'mount_analysis.ros.node:main',
     'torque_source': 'mount_analysis.ros.torque_source:main',
     'replay': 'mount_analysis.cli.replay:main',
+    'demo': 'mount_analysis.ros.demo:main',
 }
 PIP_SCRIPTS = {
     'mount-analysis': 'mount_analysis.cli.main:main',
@@ -156,8 +157,9 @@ def test_colcon_install_has_the_layout_ros2_run_uses(colcon_prefix: Path) -> Non
     configs = sorted(p.name for p in (REPO_ROOT / 'config').glob('*.yaml'))
     assert configs, 'the repository has no config/*.yaml'
     assert sorted(p.name for p in (share / 'config').glob('*.yaml')) == configs
+    assert (share / 'launch' / 'mount_analysis.launch.py').is_file()
     lib = colcon_prefix / 'lib' / PACKAGE
-    for name in ROS_EXECUTABLES:
+    for name in [*ROS_EXECUTABLES, 'mount-analysis']:
         assert (lib / name).is_file(), name
         assert os.access(lib / name, os.X_OK), name
     assert not (colcon_prefix / 'bin').exists()

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
+import inspect
 import os
 from pathlib import Path
 import sys
@@ -24,6 +25,7 @@ from typing import Any, Callable, NoReturn, Sequence
 import numpy as np
 
 from mount_analysis import __version__
+from mount_analysis.cli import call as cli_call
 from mount_analysis.cli import design as cli_design
 from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
@@ -175,6 +177,12 @@ def run_modes(args: argparse.Namespace) -> int:
     if args.json:
         print_json(document)
         return EXIT_OK
+    print_modes(document)
+    return EXIT_OK
+
+
+def print_modes(document: dict[str, Any]) -> None:
+    """Print a ``mount_analysis/modes/1`` document as the ``modes`` command's tables."""
     print('Undamped modes (K u = w^2 M u); KED = kinetic-energy distribution:')
     print(tables.undamped_modes_table(document).text('  '))
     print()
@@ -190,7 +198,6 @@ def run_modes(args: argparse.Namespace) -> int:
     print('Warnings: ' + ('none' if not warnings else ''))
     for warning in warnings:
         print(f'  {warning}')
-    return EXIT_OK
 
 
 def _tra_arguments(parser: argparse.ArgumentParser) -> None:
@@ -208,10 +215,15 @@ def run_tra(args: argparse.Namespace) -> int:
         print_json(document)
     else:
         print_warnings(config)
-        print(f'{Path(args.config).stem}: {tables.tra_verdict(document)} '
-              f'(tolerance {document["tolerance"]:g}, damping model {document["damping_model"]})')
-        print(tables.tra_table(document).text('  '))
+        print_tra(Path(args.config).stem, document)
     return EXIT_COUPLED if args.check and not document['decoupled'] else EXIT_OK
+
+
+def print_tra(label: str, document: dict[str, Any]) -> None:
+    """Print a ``mount_analysis/tra/1`` document as the ``tra`` command's verdict and table."""
+    print(f'{label}: {tables.tra_verdict(document)} '
+          f'(tolerance {document["tolerance"]:g}, damping model {document["damping_model"]})')
+    print(tables.tra_table(document).text('  '))
 
 
 def _frf_arguments(parser: argparse.ArgumentParser) -> None:
@@ -333,10 +345,16 @@ COMMANDS: tuple[Command, ...] = (
     Command('identify', cli_design.IDENTIFY_HELP, cli_design.add_identify_arguments,
             cli_design.run_identify),
     Command('replay', replay.HELP, replay.add_arguments, replay.run),
+    Command('call', cli_call.HELP, cli_call.add_arguments, cli_call.run),
 )
 
 
 # -- entry point --------------------------------------------------------------------------
+
+
+def summary_of(function: Callable[..., Any]) -> str:
+    """Return the first paragraph of a function's docstring (not its numpydoc sections)."""
+    return inspect.cleandoc(function.__doc__ or '').split('\n\n')[0]
 
 
 def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentParser:
@@ -352,7 +370,7 @@ def build_parser(commands: Sequence[Command] = COMMANDS) -> argparse.ArgumentPar
     subparsers = parser.add_subparsers(title='commands', metavar='COMMAND', required=True)
     for command in commands:
         sub = subparsers.add_parser(command.name, help=command.help,
-                                    description=command.run.__doc__)
+                                    description=summary_of(command.run))
         command.add_arguments(sub)
         sub.set_defaults(command=command)
     return parser

@@ -52,6 +52,13 @@ EXIT_MISMATCH = 1
 EXIT_UNUSABLE = 2
 PROGRESS_MIN_BYTES = 16 * 1024 * 1024
 DEFAULT_DEPTH = 1000
+DESCRIPTION = ('Summarise, check (re-simulate), FRF-analyse or republish an MCAP log recorded by '
+               'the mount_analysis node. The log holds the model, so no parameters file is '
+               'needed.')
+EPILOG = (f'Exit status: {EXIT_OK} ok, {EXIT_MISMATCH} when --check finds a deviation above '
+          f'--tolerance, {EXIT_UNUSABLE} for an unusable file. --publish needs ROS and takes '
+          'ROS arguments at the end, e.g.: ros2 run mount_analysis replay run.mcap --publish '
+          '--rate 2 --ros-args -r __ns:=/replayed')
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -448,7 +455,7 @@ def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``replay`` argument parser."""
-    parser = argparse.ArgumentParser(prog=PROG, description=run.__doc__)
+    parser = argparse.ArgumentParser(prog=PROG, description=DESCRIPTION, epilog=EPILOG)
     add_arguments(parser)
     return parser
 

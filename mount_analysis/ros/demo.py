@@ -209,7 +209,12 @@ def report(responses: list[JointState], forces: dict[int, list[float]], mount: s
 
 def main(args: list[str] | None = None) -> int:
     """Parse the command line and run the demo; return the exit code."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog='demo', description='The README demo: start the mount_analysis node (built-in '
+        'engine or --params-file), drive it with the engine-order torque of the idling engine, '
+        'print the peak response, the modes and the TRA status, then stop the node.',
+        epilog='Writes OUT/demo_response.csv and OUT/demo_node.log. Exit status: 0 ok, 1 when '
+        'the node does not start or answer.')
     parser.add_argument('--params-file', help='engine parameters file (default: built-in)')
     parser.add_argument('--duration', type=float, default=3.0, help='torque duration (s)')
     parser.add_argument('--rpm', type=float, default=800.0, help='engine speed (rev/min)')

@@ -46,7 +46,9 @@ from mount_analysis.analysis import analyse, Analysis
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.ros.parameters import NodeParameters, spec_of, widen_numbers
+from mount_analysis.ros.params_file_check import unused_params_file_warnings
 from mount_analysis.ros.recorder import NodeRecorder
+from mount_analysis.ros.usage import node_usage, print_usage_if_asked
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
 from mount_analysis.params import ParameterError
 from mount_analysis.logs.writer import RecordingError
@@ -56,7 +58,7 @@ STREAM_DEPTH = 1000
 DRAIN_LIMIT = 100
 DIAGNOSTICS_PERIOD_S = 1.0
 SIGNAL_POLL_S = 0.1
-STATUS_NAME = 'mount_analysis: TRA decoupling'
+STATUS_SUFFIX = ': TRA decoupling'  # after the node's fully qualified name
 # Publishers without QoS-event handlers: each handler is one more entity in every executor
 # wait, which is what limits the message rate. The torque subscription and ~/response keep
 # rclpy's default handlers (incompatible-QoS warnings).
@@ -292,7 +294,8 @@ class MountAnalysisNode(Node):
         values.update({f'messages_dropped_{reason}': simulation.dropped[reason]
                        for reason in DROP_REASONS})
         values.update(self._recording.diagnostic_values())
-        status = DiagnosticStatus(name=STATUS_NAME, hardware_id=self.get_fully_qualified_name())
+        status = DiagnosticStatus(name=self.get_fully_qualified_name() + STATUS_SUFFIX,
+                                  hardware_id=self.get_name())
         try:
             tra = self.analysis().tra
             frequencies = self.analysis().undamped.frequency_hz[0]
@@ -390,9 +393,12 @@ def main(args: list[str] | None = None) -> int:
     """
     Run the node until SIGINT or SIGTERM; return the exit code.
 
-    Returns 0 after a clean shutdown, 1 when the parameters make no valid model and 2 when
-    ROS cannot start (for example an unreadable parameters file).
+    Returns 0 after a clean shutdown (and for ``-h/--help``, without starting ROS), 1 when
+    the parameters make no valid model and 2 when ROS cannot start (for example an unreadable
+    parameters file).
     """
+    if print_usage_if_asked(args, node_usage):
+        return 0
     # SIGINT and SIGTERM only ask the spin loop below to stop. The callback running then
     # finishes: a step publishes its response and all its mount forces and the recording
     # stays consistent. (rclpy's own handlers shut the context down at once, under a running
@@ -410,6 +416,9 @@ def main(args: list[str] | None = None) -> int:
     code = 0
     try:
         node = MountAnalysisNode()
+        for warning in unused_params_file_warnings(sys.argv if args is None else args,
+                                                   node.get_fully_qualified_name()):
+            node.get_logger().warning(warning)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while not stop.is_set():

@@ -27,6 +27,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from mount_analysis import torque_signals
+from mount_analysis.ros.usage import print_usage_if_asked, torque_source_usage
 
 PARAMETERS: tuple[tuple[str, Any, str], ...] = (
     ('mode', 'harmonic', 'Signal: harmonic, sweep, impulse or engine_order.'),
@@ -127,6 +128,8 @@ class TorqueSource(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Publish the configured signal and exit (0 when done or interrupted, 1 on bad input)."""
+    if print_usage_if_asked(args, lambda: torque_source_usage(PARAMETERS)):
+        return 0
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
     code = 0

@@ -1,0 +1,63 @@
+"""
+One service call to a running mount_analysis node from a shell command (``mount-analysis call``).
+
+It makes its own rclpy context and a short-lived node, calls the service through
+:class:`~mount_analysis.ros.client.MountAnalysisClient` and shuts everything down again, so
+the command line tool needs no ROS until this module is imported.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import rclpy
+from rclpy.signals import SignalHandlerOptions
+
+from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
+
+SERVICES = ('get_modes', 'get_tra_status', 'decouple', 'reset')
+
+
+def call_service(service: str, target: str, timeout_s: float) -> Any:
+    """
+    Call ``target``'s service ``service`` and return its answer.
+
+    Parameters
+    ----------
+    service : str
+        One of :data:`SERVICES`.
+    target : str
+        Fully qualified name of the node, e.g. ``/left/mount_analysis``.
+    timeout_s : float
+        Time allowed for discovery and the answer (s).
+
+    Returns
+    -------
+    dict or str
+        The parsed JSON document (``reset``: the node's message).
+
+    Raises
+    ------
+    MountAnalysisClientError
+        When no node answers within the timeout or the answer is success=false.
+
+    """
+    if service not in SERVICES:
+        raise ValueError(f'unknown service {service!r}; expected one of {", ".join(SERVICES)}')
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        node = rclpy.create_node(f'mount_analysis_call_{os.getpid()}', context=context,
+                                 start_parameter_services=False)
+        client = MountAnalysisClient(node, target, timeout_s)
+        try:
+            return getattr(client, service)()
+        finally:
+            client.destroy()
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+__all__ = ['call_service', 'MountAnalysisClientError', 'SERVICES']
