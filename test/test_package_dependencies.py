@@ -2,8 +2,11 @@
 
 import ast
 from pathlib import Path
+import re
 import sys
 import xml.etree.ElementTree as ET
+
+import yaml
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 # What `rosdep install` needs to make each imported top-level module available.  The keys are
@@ -92,3 +95,24 @@ def test_package_xml_declares_exactly_what_the_code_imports() -> None:
     assert needed - declared == set(), f'missing in package.xml: {sorted(needed - declared)}'
     stale = declared - needed - DECLARED_WITHOUT_IMPORT
     assert stale == set(), f'declared but not imported: {sorted(stale)}'
+
+
+def install_requires() -> set[str]:
+    """Return the distribution names in setup.py's ``install_requires``."""
+    tree = ast.parse((REPO_ROOT / 'setup.py').read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.keyword) and node.arg == 'install_requires':
+            return {re.split(r'[<>=!~\[ ]', element.value)[0]
+                    for element in node.value.elts}
+    raise AssertionError('setup.py has no install_requires')
+
+
+def test_every_pip_key_is_defined_in_the_shipped_rosdep_file() -> None:
+    """The pip keys of package.xml resolve, via rosdep/mount_analysis.yaml, to setup.py's."""
+    definitions = yaml.safe_load((REPO_ROOT / 'rosdep' / 'mount_analysis.yaml').read_text())
+    pip_keys = {key for key in exec_depends() if key.endswith('-pip')}
+    assert pip_keys == set(definitions)
+    for key in pip_keys:
+        for platform in ('debian', 'ubuntu'):
+            (package,) = definitions[key][platform]['pip']['packages']
+            assert package in install_requires(), f'{key}: {package} is not in setup.py'
