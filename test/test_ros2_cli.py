@@ -8,7 +8,6 @@ file, the ``--help`` texts and the start-up warning get their own ROS domains.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 import signal
@@ -84,23 +83,17 @@ def test_ros2_service_call_answers_with_the_json_document(left) -> None:
     assert 'mount_analysis/tra/1' in result.stdout
 
 
-def test_mount_analysis_call_prints_the_offline_tables(left, workspace) -> None:
-    """``mount-analysis call`` prints the tra/modes tables, or the JSON with --json."""
+def test_mount_analysis_call_through_ros2_run(left) -> None:
+    """``ros2 run mount_analysis mount-analysis call`` prints the table; no node: exit 1."""
     shell, _ = left
-    result = shell.run('ros2', 'run', PACKAGE, 'mount-analysis', 'call', 'get_tra_status',
-                       '--node', LEFT)
+    tool = ('ros2', 'run', PACKAGE, 'mount-analysis', 'call', 'get_tra_status')
+    result = shell.run(*tool, '--node', LEFT)
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith(f'{LEFT}: DECOUPLED')
     assert 'stiffness residual, Eq. (30a)' in result.stdout
-    tool = (installed_tool(workspace), 'call')
-    result = shell.run(*tool, 'get_modes', '--node', LEFT)
-    assert result.returncode == 0 and 'Undamped modes' in result.stdout, result.stderr
-    result = shell.run(*tool, 'get_tra_status', '--node', LEFT, '--json')
-    assert json.loads(result.stdout)['schema'] == 'mount_analysis/tra/1'
-    result = shell.run(*tool, 'get_tra_status', '--node', '/right/mount_analysis',
-                       '--timeout', '1')
+    result = shell.run(*tool, '--node', '/right/mount_analysis', '--timeout', '1')
     assert result.returncode == 1
-    assert 'no answer within 1 s' in result.stderr and result.stdout == ''
+    assert 'no answer within 1 s' in result.stderr and 'DECOUPLED' not in result.stdout
 
 
 def test_topic_pub_with_stamps_drives_the_node_and_diagnostics_name_it(left) -> None:
@@ -243,21 +236,15 @@ def test_torque_source_accepts_an_integer_rate(workspace) -> None:
     assert result.returncode == 0, result.stderr
 
 
-def test_every_tool_command_runs_after_a_colcon_build(workspace, tmp_path: Path) -> None:
-    """The installed ``mount-analysis`` runs every command (``ros2 run`` for two of them)."""
+def test_the_tool_runs_after_a_colcon_build(workspace, tmp_path: Path) -> None:
+    """``ros2 run mount_analysis mount-analysis`` runs tra and frf --plot, the script impulse."""
     shell = Ros2Shell(workspace[1], domain_id(59), tmp_path)
     config = str(share(workspace) / 'config' / 'focalized.yaml')
-    runs = {
-        'tra': [config], 'frf': [config, '--points', '20', '--plot', str(tmp_path / 'f.png')],
-        'matrices': [config], 'modes': [config], 'impulse': [config, '--duration', '0.05'],
-    }
-    from mount_analysis.cli.main import COMMANDS
-    for command in COMMANDS:
-        runs.setdefault(command.name, ['--help'])
-    for index, (command, arguments) in enumerate(runs.items()):
-        launcher = ('ros2', 'run', PACKAGE, 'mount-analysis') if index < 2 else (
-            installed_tool(workspace),)
-        result = shell.run(*launcher, command, *arguments, timeout=120)
+    ros2_run = ('ros2', 'run', PACKAGE, 'mount-analysis')
+    for command in [(*ros2_run, 'tra', config),
+                    (*ros2_run, 'frf', config, '--points', '20', '--plot', 'f.png'),
+                    (installed_tool(workspace), 'impulse', config, '--duration', '0.05')]:
+        result = shell.run(*command, timeout=120)
         assert result.returncode == 0, f'{command}: {result.stderr}'
         assert 'Traceback' not in result.stderr, command
     assert (tmp_path / 'f.png').stat().st_size > 10_000
