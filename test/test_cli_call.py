@@ -69,3 +69,25 @@ def test_no_node_answering_exits_1_with_a_message(capsys, monkeypatch) -> None:
     assert status == 1 and out == ''
     assert '/nowhere/mount_analysis/reset: no answer within 0.5 s' in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_decouple_prints_what_the_decouple_command_prints(capsys, monkeypatch) -> None:
+    """``call decouple`` of the hydraulic design prints the offline summary: same variables."""
+    hydraulic = str(CONFIG_DIR / 'focalized_hydraulic.yaml')
+    domain = domain_id(74)
+    process = start_node(domain, hydraulic)
+    client = TestClient(domain)
+    try:
+        wait_for_service_process(client, '/mount_analysis/decouple', process)
+        monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+        status, called, _ = run(capsys, 'call', 'decouple', '--timeout', '60')
+    finally:
+        client.close()
+        process.stop()
+        process.close()
+    assert status == 0
+    status, offline, _ = run(capsys, 'decouple', hydraulic)
+    assert status == 0
+    # Alike but for the source named in the first line and the timing in the last.
+    assert called.splitlines()[0].startswith('decouple node /mount_analysis: decoupled')
+    assert called.splitlines()[1:-1] == offline.splitlines()[1:-1]
