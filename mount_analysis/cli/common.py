@@ -31,7 +31,7 @@ class CliError(Exception):
 def add_config_argument(parser: argparse.ArgumentParser) -> None:
     """Add the positional CONFIG (a ROS 2 parameters file)."""
     parser.add_argument('config', metavar='CONFIG',
-                        help='ROS 2 parameters file (/**: or mount_analysis: ros__parameters: ...)')
+                        help='ROS 2 parameters file (/**: or mount_analysis: ros__parameters)')
 
 
 def add_json_argument(parser: argparse.ArgumentParser) -> None:
