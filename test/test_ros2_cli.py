@@ -297,3 +297,5 @@ def test_readme_quick_start_runs_as_written_and_launch_starts_both_nodes(workspa
     assert 'Double value is: 50.5' in output  # the launch file's default params_file
     assert 'mount_analysis/modes/1' in output
     assert 'Traceback' not in output
+    assert (workspace[0] / 'left.mcap').is_file()  # record_path of the launch file
+    assert 'OK, the log re-simulates to round-off' in output  # replay --check of it
