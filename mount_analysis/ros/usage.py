@@ -76,10 +76,11 @@ NODE_SERVICES = (
 )
 
 
-def node_usage(program: str = 'node') -> str:
+def node_usage() -> str:
     """Return the ``--help`` text of the mount_analysis node."""
     lines = [
-        f'usage: ros2 run mount_analysis {program} [-h] [--ros-args ...]',
+        'usage: ros2 run mount_analysis node [-h] [--ros-args ...]',
+        '       mount-analysis-node [-h] [--ros-args ...]      (installed with pip)',
         '',
         'Simulate a powertrain on 3-6 mounts for streamed torque and answer analysis requests.',
         'Without a parameters file it runs the built-in V6 engine; the defaults below fill in',
@@ -95,18 +96,18 @@ def node_usage(program: str = 'node') -> str:
     lines += ['', 'services:']
     lines += [_entry(name, kind, text) for name, kind, text in NODE_SERVICES]
     lines += ['', 'example:',
-              f'  ros2 run mount_analysis {program} --ros-args -r __ns:=/left \\',
+              '  ros2 run mount_analysis node --ros-args -r __ns:=/left \\',
               '      --params-file $(ros2 pkg prefix mount_analysis)/share/mount_analysis/'
               'config/focalized.yaml -p torque_qos:=best_effort']
     return '\n'.join(lines)
 
 
-def torque_source_usage(parameters: Sequence[tuple[str, Any, str]],
-                        program: str = 'torque_source') -> str:
+def torque_source_usage(parameters: Sequence[tuple[str, Any, str]]) -> str:
     """Return the ``--help`` text of the torque source from its (name, default, text) table."""
     kinds = {bool: 'bool', int: 'integer', float: 'double', str: 'string', list: 'double_array'}
     lines = [
-        f'usage: ros2 run mount_analysis {program} [-h] [--ros-args ...]',
+        'usage: ros2 run mount_analysis torque_source [-h] [--ros-args ...]',
+        '       mount-analysis-torque-source [-h] [--ros-args ...]      (installed with pip)',
         '',
         'Publish one crank-torque signal on "torque" in real time, then exit. It waits for a',
         'subscriber first, so that no sample is lost.',
@@ -120,7 +121,7 @@ def torque_source_usage(parameters: Sequence[tuple[str, Any, str]],
                      'out: torque about torque_axis, zero force (reliable, keep-last 1000)'),
               '', 'services: none besides the standard parameter services', '',
               'example:',
-              f'  ros2 run mount_analysis {program} --ros-args -r __ns:=/left \\',
+              '  ros2 run mount_analysis torque_source --ros-args -r __ns:=/left \\',
               '      -p mode:=engine_order -p rpm:=800.0 -p cylinders:=6 -p duration:=3.0']
     return '\n'.join(lines)
 
