@@ -21,6 +21,7 @@ ROS_SCRIPTS = [
     'node = mount_analysis.ros.node:main',
     'torque_source = mount_analysis.ros.torque_source:main',
     'replay = mount_analysis.cli.replay:main',
+    'demo = mount_analysis.ros.demo:main',
 ]
 
 
@@ -62,6 +63,7 @@ setup(
         ('share/' + PACKAGE_NAME, ['package.xml']),
         ('share/' + PACKAGE_NAME + '/config',
          sorted(glob('config/*.yaml') + glob('config/*.json') + glob('config/*.rviz'))),
+        ('share/' + PACKAGE_NAME + '/launch', sorted(glob('launch/*.launch.py'))),
     ],
     python_requires='>=3.10',
     install_requires=[
