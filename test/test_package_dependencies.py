@@ -19,6 +19,7 @@ ROSDEP_KEYS = {
     'launch': 'launch',
     'launch_ros': 'launch_ros',
     'matplotlib': 'python3-matplotlib',
+    'mpl_toolkits': 'python3-matplotlib',  # mplot3d ships with matplotlib
     'mcap': 'python3-mcap-pip',
     'mcap_ros2': 'python3-mcap-ros2-support-pip',
     'numpy': 'python3-numpy',
@@ -35,8 +36,8 @@ ROSDEP_KEYS = {
 }
 # Imported only by an opt-in feature (the dask-chunked tolerance study, `pip install .[dask]`).
 OPTIONAL = {'dask', 'distributed'}
-# Declared although nothing imports them yet: the markers' message package.
-DECLARED_WITHOUT_IMPORT = {'visualization_msgs'}
+# Declared although nothing imports them (none at present).
+DECLARED_WITHOUT_IMPORT: set[str] = set()
 
 
 def installed_sources() -> list[Path]:
