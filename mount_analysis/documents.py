@@ -7,6 +7,7 @@ Each function returns a plain ``dict`` (JSON-ready: floats, ints, strings, lists
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
@@ -30,6 +31,11 @@ def json_ready(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [json_ready(item) for item in value]
     return value
+
+
+def json_text(document: Any) -> str:
+    """Return a document as strict JSON text (non-finite numbers as null), one line."""
+    return json.dumps(json_ready(document), allow_nan=False)
 
 
 def _floats(values: Any) -> Any:

@@ -1,121 +1,120 @@
 """
-Parameters <-> model: the one set of validation rules for files, the CLI and the node.
+Parameters <-> model: the one table of parameter rules for files, the CLI and the node.
 
 Parameters are handled as a flat mapping of dotted ROS 2 parameter names to plain Python
 values (``{'body.mass': 50.5, 'mounts.m1.position': [0.3, -0.2, -0.1], ...}``), exactly what
 a parameters file holds under ``ros__parameters`` and what the node declares.
+
+Every rule of a single parameter (type, default, unit, bounds, choices, lengths) is stated
+once, in :data:`GLOBAL_PARAMETERS` and :data:`MOUNT_FIELDS`; a new parameter is one more
+:class:`ParameterSpec` there (``node_only=True`` for a setting of the node, read back through
+``Configuration.node[name]``). The rules that relate parameters to each other (a positive
+definite inertia, a band with low < high, a model with finite matrices and modes) follow in
+:func:`configuration_from_parameters`.
 """
 
 from __future__ import annotations
 
-import math
-import os
-import re
-import sys
 from dataclasses import dataclass, field
-from pathlib import Path
+import os
 from typing import Any, Iterable, Mapping
 
 import numpy as np
-import yaml
 
-from mount_analysis.modal import undamped_modes
+from mount_analysis.modal import complex_modes, undamped_modes
 from mount_analysis.model import Body, DAMPING_MODELS, Mount, MountingSystem
+from mount_analysis.parameter_files import default_config_path, load_parameters_file
+from mount_analysis.parameter_files import NODE_NAME, parameters_from_yaml, parameters_to_yaml
+from mount_analysis.parameter_specs import finite_norm, ParameterError, ParameterSpec
 
-NODE_NAME = 'mount_analysis'
-MOUNT_NAME_PATTERN = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
-TORQUE_QOS_CHOICES = ('reliable', 'best_effort')
+__all__ = [
+    'AnalysisSettings', 'Configuration', 'configuration_from_parameters',
+    'default_config_path', 'GLOBAL_PARAMETERS', 'load_configuration', 'load_parameters_file',
+    'MAX_MOUNTS', 'MOUNT_FIELDS', 'mount_of', 'mount_parameter_name', 'mount_specs',
+    'NODE_NAME', 'NodeSettings', 'ParameterError', 'parameters_from_configuration',
+    'parameters_from_yaml', 'parameters_to_yaml', 'ParameterSpec', 'spec_of',
+]
+
+MOUNT_NAME_PATTERN = r'[A-Za-z][A-Za-z0-9_]*'
+# Mount names become topic names (~/mounts/<name>/force): a letter, then letters, digits or
+# underscores, short enough that the topic stays far below rmw's name length limit.
+MOUNT_NAME_MAX_CHARS = 63
+MAX_MOUNTS = 64
 HEAVY_MASS_KG = 2000.0
 STIFF_MOUNT_N_PER_M = 1e9
-
-
-class ParameterError(ValueError):
-    """
-    A parameter set that cannot make a valid model.
-
-    Attributes
-    ----------
-    parameter : str
-        The offending parameter's name.
-    rule : str
-        The rule it breaks, in words.
-
-    """
-
-    def __init__(self, parameter: str, rule: str) -> None:
-        super().__init__(f'{parameter}: {rule}')
-        self.parameter = parameter
-        self.rule = rule
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """
-    Type, default and description of one parameter (for declaration and documentation).
-
-    ``kind`` is one of 'double', 'integer', 'bool', 'string', 'double_array',
-    'string_array'. ``length`` is the required array length (None: any).
-    """
-
-    name: str
-    kind: str
-    default: Any
-    description: str
-    length: int | None = None
-    read_only: bool = False
-
+POSITION_M = (-100.0, 100.0)
+ANGLE_DEG = (-360.0, 360.0)
 
 GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
-    ParameterSpec('body.mass', 'double', 50.5, 'Powertrain mass (kg).'),
+    ParameterSpec('body.mass', 'double', 50.5, 'Powertrain mass (kg).', unit='kg',
+                  bounds=(1e-3, 1e5), required=True),
     ParameterSpec('body.inertia', 'double_array', [1.65, 2.43, 2.54, 0.0, 0.0, 0.0],
                   'Inertia tensor entries [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the CG in the '
-                  'body frame (kg m^2); Ixy is J[0,1] itself, not its negative.', 6),
+                  'body frame (kg m^2); Ixy is J[0,1] itself, not its negative.', 6,
+                  unit='kg m^2', bounds=(-1e5, 1e5), required=True),
     ParameterSpec('excitation.torque_axis', 'double_array', [1.0, 0.0, 0.0],
                   'Crank-torque axis in the body frame (unit vector; normalised).', 3),
     ParameterSpec('mount_names', 'string_array', [],
-                  'Names of the mounts; each has parameters mounts.<name>.*.'),
+                  'Names of the mounts; each has parameters mounts.<name>.*.',
+                  max_items=MAX_MOUNTS, pattern=MOUNT_NAME_PATTERN,
+                  max_chars=MOUNT_NAME_MAX_CHARS, required=True),
     ParameterSpec('damping.model', 'string', 'mount',
                   'Damping model: mount (from the mounts\' c values), rayleigh '
-                  '(alpha M + beta K) or none.'),
+                  '(alpha M + beta K) or none.', choices=DAMPING_MODELS),
     ParameterSpec('damping.rayleigh', 'double_array', [0.0, 0.0],
-                  'Rayleigh coefficients [alpha (1/s), beta (s)].', 2),
+                  'Rayleigh coefficients [alpha (1/s), beta (s)].', 2,
+                  bounds=((0.0, 1e4), (0.0, 1.0))),
     ParameterSpec('tra.tolerance', 'double', 0.01,
-                  'Largest decoupling residual (sine of an angle) counted as decoupled.'),
+                  'Largest decoupling residual (sine of an angle) counted as decoupled.',
+                  bounds=(1e-9, 1.0)),
     ParameterSpec('analysis.band_hz', 'double_array', [1.0, 50.0],
-                  'Frequency band of the FRF-based figures [low, high] (Hz).', 2),
+                  'Frequency band of the FRF-based figures [low, high] (Hz).', 2, unit='Hz',
+                  bounds=(1e-3, 1e5)),
     ParameterSpec('analysis.points', 'integer', 400,
-                  'Number of frequencies (log-spaced) in analysis.band_hz.'),
+                  'Number of frequencies (log-spaced) in analysis.band_hz.',
+                  bounds=(2, 100000)),
     ParameterSpec('analysis.allow_rigid_body_modes', 'bool', False,
                   'Accept a stiffness matrix with zero-frequency modes (they are reported).'),
     ParameterSpec('frame_id', 'string', 'powertrain',
-                  'Body frame of the published messages; incoming torque must use it or none.'),
+                  'Body frame of the published messages; incoming torque must use it or none.',
+                  max_chars=255, node_only=True),
     ParameterSpec('record.path', 'string', '',
-                  'MCAP file or directory to record to from start-up; empty: off.'),
+                  'MCAP file or directory to record to from start-up; empty: off.',
+                  max_chars=4096, node_only=True),
     ParameterSpec('torque_qos', 'string', 'reliable',
                   'QoS reliability of the torque subscription: reliable or best_effort.',
-                  read_only=True),
+                  read_only=True, choices=('reliable', 'best_effort'), node_only=True),
     ParameterSpec('decouple.variables', 'string_array', [],
-                  'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).'),
+                  'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).',
+                  max_items=1000, max_chars=1000, node_only=True),
     ParameterSpec('decouple.apply', 'bool', False,
-                  'Apply a successful ~/decouple result to the running node.'),
+                  'Apply a successful ~/decouple result to the running node.', node_only=True),
 )
 
 MOUNT_FIELDS: tuple[ParameterSpec, ...] = (
     ParameterSpec('position', 'double_array', None,
-                  'Elastic centre of the spring in the body frame (m).', 3),
+                  'Elastic centre of the spring in the body frame (m).', 3, unit='m',
+                  bounds=POSITION_M),
     ParameterSpec('orientation_deg', 'double_array', [0.0, 0.0, 0.0],
-                  'Euler angles [theta, phi, psi] of the spring, Eq. (4) (deg).', 3),
+                  'Euler angles [theta, phi, psi] of the spring, Eq. (4) (deg).', 3,
+                  unit='deg', bounds=ANGLE_DEG),
     ParameterSpec('stiffness', 'double_array', None,
                   'Rates [k_a, k_b, k_c] (N/m): k_a along the compression axis r, k_b along '
-                  'p, k_c along q.', 3),
+                  'p, k_c along q.', 3, unit='N/m', bounds=(0.0, 1e10)),
     ParameterSpec('damping', 'double_array', [0.0, 0.0, 0.0],
-                  'Damping [c_a, c_b, c_c] (N s/m) along the damper\'s r, p, q axes.', 3),
+                  'Damping [c_a, c_b, c_c] (N s/m) along the damper\'s r, p, q axes.', 3,
+                  unit='N s/m', bounds=(0.0, 1e6)),
     ParameterSpec('damper_position', 'double_array', [],
-                  'Position of the damping element (m); empty: at the spring.', 3),
+                  'Position of the damping element (m); empty: at the spring.', 3, unit='m',
+                  bounds=POSITION_M, may_be_empty=True),
     ParameterSpec('damper_orientation_deg', 'double_array', [],
-                  'Euler angles of the damping element (deg); empty: the spring\'s.', 3),
+                  'Euler angles of the damping element (deg); empty: the spring\'s.', 3,
+                  unit='deg', bounds=ANGLE_DEG, may_be_empty=True),
 )
-OPTIONAL_MOUNT_FIELDS = ('damper_position', 'damper_orientation_deg')
+
+_GLOBAL = {spec.name: spec for spec in GLOBAL_PARAMETERS}
+_FIELDS = {spec.name: spec for spec in MOUNT_FIELDS}
+_NAMES = _GLOBAL['mount_names']
 
 
 def mount_parameter_name(mount: str, field_name: str) -> str:
@@ -123,11 +122,40 @@ def mount_parameter_name(mount: str, field_name: str) -> str:
     return f'mounts.{mount}.{field_name}'
 
 
+def mount_of(name: str) -> tuple[str, str] | None:
+    """Return (mount, field) of a ``mounts.<mount>.<field>`` name, else None."""
+    parts = name.split('.')
+    if len(parts) == 3 and parts[0] == 'mounts':
+        return parts[1], parts[2]
+    return None
+
+
 def mount_specs(mount: str) -> list[ParameterSpec]:
     """Return the parameter specs of one mount, with full names."""
-    return [ParameterSpec(mount_parameter_name(mount, spec.name), spec.kind, spec.default,
-                          spec.description, spec.length, spec.read_only)
-            for spec in MOUNT_FIELDS]
+    return [spec.named(mount_parameter_name(mount, spec.name)) for spec in MOUNT_FIELDS]
+
+
+def spec_of(name: str) -> ParameterSpec | None:
+    """
+    Return the spec of a parameter of this package, None for any other name.
+
+    Raises
+    ------
+    ParameterError
+        For ``mounts.<mount>.<field>`` of a known field whose mount name breaks the rules of
+        ``mount_names`` (it could never be listed).
+
+    """
+    if name in _GLOBAL:
+        return _GLOBAL[name]
+    found = mount_of(name)
+    if found is None or found[1] not in _FIELDS:
+        return None
+    try:
+        _NAMES.named(name).check([found[0]])
+    except ParameterError as error:
+        raise ParameterError(name, f'{error.rule} (not a valid mount name)') from None
+    return _FIELDS[found[1]].named(name)
 
 
 @dataclass(frozen=True)
@@ -145,88 +173,98 @@ class AnalysisSettings:
         return 2.0 * np.pi * np.geomspace(low, high, self.points)
 
 
+NODE_SPECS = tuple(spec for spec in GLOBAL_PARAMETERS if spec.node_only)
+
+
+def _node_defaults() -> dict[str, Any]:
+    return {spec.name: spec.default for spec in NODE_SPECS}
+
+
+@dataclass(frozen=True)
+class NodeSettings:
+    """
+    The node-only settings (``node_only`` specs): checked values by parameter name.
+
+    ``settings['record.path']`` reads any of them; the long-standing ones also have names.
+    """
+
+    values: Mapping[str, Any] = field(default_factory=_node_defaults)
+
+    def __getitem__(self, name: str) -> Any:
+        """Return the value of the node-only parameter ``name``."""
+        return self.values[name]
+
+    @property
+    def frame_id(self) -> str:
+        """Return ``frame_id``."""
+        return self.values['frame_id']
+
+    @property
+    def record_path(self) -> str:
+        """Return ``record.path``."""
+        return self.values['record.path']
+
+    @property
+    def torque_qos(self) -> str:
+        """Return ``torque_qos``."""
+        return self.values['torque_qos']
+
+    @property
+    def decouple_variables(self) -> tuple[str, ...]:
+        """Return ``decouple.variables``."""
+        return tuple(self.values['decouple.variables'])
+
+    @property
+    def decouple_apply(self) -> bool:
+        """Return ``decouple.apply``."""
+        return bool(self.values['decouple.apply'])
+
+
 @dataclass(frozen=True)
 class Configuration:
-    """A validated parameter set: the model, the analysis settings and the node settings."""
+    """
+    A validated parameter set: the model, the analysis settings and the node settings.
+
+    ``frame_id``, ``record_path``, ``torque_qos``, ``decouple_variables`` and
+    ``decouple_apply`` read the node settings of the same names.
+    """
 
     system: MountingSystem
     settings: AnalysisSettings
-    frame_id: str = 'powertrain'
-    record_path: str = ''
-    torque_qos: str = 'reliable'
-    decouple_variables: tuple[str, ...] = ()
-    decouple_apply: bool = False
+    node: NodeSettings = field(default_factory=NodeSettings)
     warnings: tuple[str, ...] = field(default=())
 
+    @property
+    def frame_id(self) -> str:
+        """Return the node setting ``frame_id``."""
+        return self.node.frame_id
 
-# -- reading values ----------------------------------------------------------------------
+    @property
+    def record_path(self) -> str:
+        """Return the node setting ``record.path``."""
+        return self.node.record_path
 
+    @property
+    def torque_qos(self) -> str:
+        """Return the node setting ``torque_qos``."""
+        return self.node.torque_qos
 
-def _number(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(name, f'must be a number, got {value!r}')
-    number = float(value)
-    if not math.isfinite(number):
-        raise ParameterError(name, f'must be finite, got {value!r}')
-    return number
+    @property
+    def decouple_variables(self) -> tuple[str, ...]:
+        """Return the node setting ``decouple.variables``."""
+        return self.node.decouple_variables
 
-
-def _vector(name: str, value: Any, length: int | None) -> list[float]:
-    if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)):
-        raise ParameterError(name, f'must be a list of numbers, got {value!r}')
-    if length is not None and len(value) != length:
-        raise ParameterError(name, f'must have {length} elements, got {len(value)}')
-    return [_number(f'{name}[{i}]', v) for i, v in enumerate(value)]
-
-
-def _string(name: str, value: Any) -> str:
-    if not isinstance(value, str):
-        raise ParameterError(name, f'must be a string, got {value!r}')
-    return value
-
-
-def _strings(name: str, value: Any) -> list[str]:
-    if isinstance(value, str) or not isinstance(value, (list, tuple)):
-        raise ParameterError(name, f'must be a list of strings, got {value!r}')
-    return [_string(f'{name}[{i}]', v) for i, v in enumerate(value)]
+    @property
+    def decouple_apply(self) -> bool:
+        """Return the node setting ``decouple.apply``."""
+        return self.node.decouple_apply
 
 
-def _bool(name: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise ParameterError(name, f'must be true or false, got {value!r}')
-    return value
+# -- rules between parameters ----------------------------------------------------------------
 
 
-def _integer(name: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ParameterError(name, f'must be an integer, got {value!r}')
-    return int(value)
-
-
-def _get(params: Mapping[str, Any], spec: ParameterSpec, required: bool = False) -> Any:
-    if spec.name in params and params[spec.name] is not None:
-        value = params[spec.name]
-    elif required or spec.default is None:
-        raise ParameterError(spec.name, 'is missing')
-    else:
-        value = spec.default
-    readers = {
-        'double': lambda: _number(spec.name, value),
-        'integer': lambda: _integer(spec.name, value),
-        'bool': lambda: _bool(spec.name, value),
-        'string': lambda: _string(spec.name, value),
-        'string_array': lambda: _strings(spec.name, value),
-        'double_array': lambda: _vector(
-            spec.name, value,
-            None if spec.name.rsplit('.', 1)[-1] in OPTIONAL_MOUNT_FIELDS else spec.length),
-    }
-    return readers[spec.kind]()
-
-
-_GLOBAL = {spec.name: spec for spec in GLOBAL_PARAMETERS}
-
-
-# -- validation rules ----------------------------------------------------------------------
+def _fmt(values: Iterable[float]) -> str:
+    return '[' + ', '.join(f'{v:.4g}' for v in values) + ']'
 
 
 def _inertia(components: list[float]) -> np.ndarray:
@@ -242,27 +280,21 @@ def _inertia(components: list[float]) -> np.ndarray:
     return tensor
 
 
-def _fmt(values: Iterable[float]) -> str:
-    return '[' + ', '.join(f'{v:.4g}' for v in values) + ']'
-
-
 def _torque_axis(values: list[float]) -> np.ndarray:
-    axis = np.array(values)
-    norm = np.linalg.norm(axis)
+    norm = finite_norm(values)
     if norm == 0.0:
         raise ParameterError('excitation.torque_axis', 'must not be the zero vector')
-    return axis / norm
+    scale = max(abs(v) for v in values)
+    axis = np.array([v / scale for v in values])
+    return axis / np.linalg.norm(axis)
 
 
 def _mount_names(params: Mapping[str, Any]) -> list[str]:
-    names = _get(params, _GLOBAL['mount_names'], required=True)
+    names = _NAMES.read(params)
     if not names:
         raise ParameterError('mount_names', 'needs at least one mount')
     seen = set()
     for name in names:
-        if not MOUNT_NAME_PATTERN.match(name):
-            raise ParameterError('mount_names', f'{name!r} is not a valid name (a letter, '
-                                 'then letters, digits or underscores)')
         if name in seen:
             raise ParameterError('mount_names', f'{name!r} appears twice')
         seen.add(name)
@@ -272,18 +304,11 @@ def _mount_names(params: Mapping[str, Any]) -> list[str]:
 def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
     values = {}
     for spec in mount_specs(name):
-        field_name = spec.name.rsplit('.', 1)[-1]
-        if spec.default is None and spec.name not in params:
+        if spec.default is None and params.get(spec.name) is None:
             raise ParameterError(spec.name, f'is missing (mount {name!r} is listed in '
                                  'mount_names)')
-        vector = _get(params, spec)
-        if field_name in OPTIONAL_MOUNT_FIELDS and len(vector) not in (0, 3):
-            raise ParameterError(spec.name, f'must have 3 elements or none, got {len(vector)}')
-        values[field_name] = np.array(vector) if vector else None
-    for field_name in ('stiffness', 'damping'):
-        if np.any(values[field_name] < 0.0):
-            raise ParameterError(mount_parameter_name(name, field_name),
-                                 f'must not be negative, got {_fmt(values[field_name])}')
+        vector = spec.read(params)
+        values[spec.name.rsplit('.', 1)[-1]] = np.array(vector) if vector else None
     if np.max(values['stiffness']) > STIFF_MOUNT_N_PER_M:
         warnings.append(f'{mount_parameter_name(name, "stiffness")}: '
                         f'{np.max(values["stiffness"]):.3g} N/m is unusually stiff for a '
@@ -294,24 +319,46 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                  damper_orientation_deg=values['damper_orientation_deg'])
 
 
-def _unknown_parameter_warnings(params: Mapping[str, Any], names: list[str]) -> list[str]:
-    known = set(_GLOBAL)
-    for name in names:
-        known.update(spec.name for spec in mount_specs(name))
+def _other_parameter_warnings(params: Mapping[str, Any], names: list[str]) -> list[str]:
+    """Check the parameters of mounts not listed (dormant); warn about them and unknowns."""
     warnings = []
-    for name in sorted(set(params) - known):
-        parts = name.split('.')
-        if len(parts) == 3 and parts[0] == 'mounts' and parts[1] not in names:
-            warnings.append(f'{name}: mount {parts[1]!r} is not in mount_names; ignored')
-        else:
+    for name in sorted(set(params)):
+        found = mount_of(name)
+        if name in _GLOBAL or (found is not None and found[0] in names):
+            continue
+        spec = spec_of(name)
+        if spec is None:
             warnings.append(f'{name}: unknown parameter; ignored')
+        else:
+            if params[name] is not None:
+                spec.check(params[name])
+            warnings.append(f'{name}: mount {found[0]!r} is not in mount_names; ignored '
+                            '(dormant)')
     return warnings
 
 
-def _check_stiffness(system: MountingSystem, allow_rigid: bool) -> None:
+def check_model(system: MountingSystem, allow_rigid: bool) -> None:
+    """
+    Refuse a model whose matrices or modes are not finite, or (unless allowed) with rigid modes.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``mounts`` (or ``body.mass`` for a mass matrix that cannot be inverted).
+
+    """
     matrices = system.matrices()
-    modes = undamped_modes(matrices.M[None], matrices.K[None])
+    for label, matrix in (('M', matrices.M), ('K', matrices.K), ('C', matrices.C)):
+        if not np.all(np.isfinite(matrix)):
+            raise ParameterError('mounts', f'the model\'s {label} matrix is not finite')
+    try:
+        modes = undamped_modes(matrices.M[None], matrices.K[None])
+        damped = complex_modes(matrices.M[None], matrices.K[None], matrices.C[None])
+    except np.linalg.LinAlgError as error:
+        raise ParameterError('mounts', f'the model has no modes ({error})') from None
     eigenvalues = modes.eigenvalues[0]
+    if not (np.all(np.isfinite(eigenvalues)) and np.all(np.isfinite(damped.poles))):
+        raise ParameterError('mounts', 'the model\'s modes are not finite')
     scale = max(float(np.max(np.abs(eigenvalues))), 1e-300)
     zero = eigenvalues <= 1e-9 * scale
     if np.any(zero) and not allow_rigid:
@@ -341,48 +388,29 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
 
     """
     warnings: list[str] = []
-    mass = _get(params, _GLOBAL['body.mass'], required=True)
-    if mass <= 0.0:
-        raise ParameterError('body.mass', f'must be positive, got {mass:g} kg')
+    value = {name: spec.read(params) for name, spec in _GLOBAL.items()
+             if name != 'mount_names'}
+    mass = value['body.mass']
     if mass > HEAVY_MASS_KG:
         warnings.append(f'body.mass: {mass:g} kg is unusually heavy for a powertrain')
-    inertia = _inertia(_get(params, _GLOBAL['body.inertia'], required=True))
-    axis = _torque_axis(_get(params, _GLOBAL['excitation.torque_axis']))
-    model = _get(params, _GLOBAL['damping.model'])
-    if model not in DAMPING_MODELS:
-        raise ParameterError('damping.model', f'must be one of {", ".join(DAMPING_MODELS)}, '
-                             f'got {model!r}')
-    rayleigh = _get(params, _GLOBAL['damping.rayleigh'])
-    if min(rayleigh) < 0.0:
-        raise ParameterError('damping.rayleigh', f'must not be negative, got {_fmt(rayleigh)}')
-    tolerance = _get(params, _GLOBAL['tra.tolerance'])
-    if not 0.0 < tolerance < 1.0:
-        raise ParameterError('tra.tolerance', f'must be in (0, 1), got {tolerance:g}')
-    band = _get(params, _GLOBAL['analysis.band_hz'])
-    if not 0.0 < band[0] < band[1]:
-        raise ParameterError('analysis.band_hz', f'must be 0 < low < high, got {_fmt(band)}')
-    points = _get(params, _GLOBAL['analysis.points'])
-    if not 2 <= points <= 100000:
-        raise ParameterError('analysis.points', f'must be 2 to 100000, got {points}')
-    allow_rigid = _get(params, _GLOBAL['analysis.allow_rigid_body_modes'])
-    torque_qos = _get(params, _GLOBAL['torque_qos'])
-    if torque_qos not in TORQUE_QOS_CHOICES:
-        raise ParameterError('torque_qos', f'must be one of {", ".join(TORQUE_QOS_CHOICES)}, '
-                             f'got {torque_qos!r}')
+    inertia = _inertia(value['body.inertia'])
+    axis = _torque_axis(value['excitation.torque_axis'])
+    band = value['analysis.band_hz']
+    if not band[0] < band[1]:
+        raise ParameterError('analysis.band_hz', f'must be low < high, got {_fmt(band)}')
     names = _mount_names(params)
     mounts = tuple(_mount(params, name, warnings) for name in names)
-    warnings.extend(_unknown_parameter_warnings(params, names))
-    system = MountingSystem(Body(mass, inertia), mounts, axis, model,
+    warnings.extend(_other_parameter_warnings(params, names))
+    rayleigh = value['damping.rayleigh']
+    system = MountingSystem(Body(mass, inertia), mounts, axis, value['damping.model'],
                             (rayleigh[0], rayleigh[1]))
-    _check_stiffness(system, allow_rigid)
+    allow_rigid = value['analysis.allow_rigid_body_modes']
+    check_model(system, allow_rigid)
     return Configuration(
         system=system,
-        settings=AnalysisSettings(tolerance, (band[0], band[1]), points, allow_rigid),
-        frame_id=_get(params, _GLOBAL['frame_id']),
-        record_path=_get(params, _GLOBAL['record.path']),
-        torque_qos=torque_qos,
-        decouple_variables=tuple(_get(params, _GLOBAL['decouple.variables'])),
-        decouple_apply=_get(params, _GLOBAL['decouple.apply']),
+        settings=AnalysisSettings(value['tra.tolerance'], (band[0], band[1]),
+                                  value['analysis.points'], allow_rigid),
+        node=NodeSettings({spec.name: value[spec.name] for spec in NODE_SPECS}),
         warnings=tuple(warnings),
     )
 
@@ -400,13 +428,10 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         'analysis.band_hz': [float(v) for v in settings.band_hz],
         'analysis.points': int(settings.points),
         'analysis.allow_rigid_body_modes': bool(settings.allow_rigid_body_modes),
-        'frame_id': config.frame_id,
-        'record.path': config.record_path,
-        'torque_qos': config.torque_qos,
-        'decouple.variables': list(config.decouple_variables),
-        'decouple.apply': bool(config.decouple_apply),
         'mount_names': system.mount_names,
     }
+    params.update({name: list(value) if isinstance(value, (list, tuple)) else value
+                   for name, value in config.node.values.items()})
     for mount in system.mounts:
         values = {
             'position': mount.position, 'orientation_deg': mount.orientation_deg,
@@ -420,116 +445,6 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
     return params
 
 
-# -- parameters files ----------------------------------------------------------------------
-
-
-def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
-    flat: dict[str, Any] = {}
-    for key, value in tree.items():
-        name = f'{prefix}{key}'
-        if isinstance(value, Mapping):
-            flat.update(_flatten(value, name + '.'))
-        else:
-            flat[name] = value
-    return flat
-
-
-def _node_matches(key: str, node_name: str) -> bool:
-    key = key.lstrip('/')
-    return key in ('**', node_name, f'**/{node_name}') or key.endswith(f'/{node_name}')
-
-
-def parameters_from_yaml(text: str, node_name: str = NODE_NAME,
-                         source: str = '<string>') -> dict[str, Any]:
-    """
-    Read a ROS 2 parameters-file text the way rcl does, into a flat mapping.
-
-    Entries under ``/**`` apply first, then the node's own; keys may be nested or dotted.
-
-    Raises
-    ------
-    ParameterError
-        When the text is not YAML or has no ``ros__parameters`` for the node.
-
-    """
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ParameterError(source, f'is not valid YAML: {error}'.replace('\n', ' ')) from None
-    if not isinstance(document, Mapping):
-        raise ParameterError(source, 'is not a ROS 2 parameters file (no mapping at the top)')
-    found: list[tuple[int, dict[str, Any]]] = []
-
-    def visit(tree: Mapping[str, Any], path: str) -> None:
-        for key, value in tree.items():
-            if not isinstance(value, Mapping):
-                continue
-            full = f'{path}/{str(key).lstrip("/")}' if path else str(key)
-            if 'ros__parameters' in value and _node_matches(full, node_name):
-                section = value['ros__parameters'] or {}
-                if not isinstance(section, Mapping):
-                    raise ParameterError(source, f'{full}.ros__parameters is not a mapping')
-                found.append((0 if full.lstrip('/').startswith('**') else 1,
-                              _flatten(section)))
-            visit(value, full)
-
-    visit(document, '')
-    if not found:
-        raise ParameterError(source, f'has no "ros__parameters" for node {node_name!r} '
-                             '(expected "mount_analysis:" or "/**:" at the top)')
-    flat: dict[str, Any] = {}
-    for _, section in sorted(found, key=lambda item: item[0]):
-        flat.update(section)
-    return flat
-
-
-def load_parameters_file(path: str | os.PathLike, node_name: str = NODE_NAME) -> dict[str, Any]:
-    """Read a ROS 2 parameters file into a flat mapping (see :func:`parameters_from_yaml`)."""
-    try:
-        text = Path(path).read_text(encoding='utf-8')
-    except OSError as error:
-        raise ParameterError(str(path), f'cannot be read: {error.strerror}') from None
-    return parameters_from_yaml(text, node_name, source=str(path))
-
-
 def load_configuration(path: str | os.PathLike) -> Configuration:
     """Read and validate a parameters file."""
     return configuration_from_parameters(load_parameters_file(path))
-
-
-def parameters_to_yaml(params: Mapping[str, Any], node_name: str = NODE_NAME,
-                       header: str = '') -> str:
-    """Return a ROS 2 parameters-file text (nested keys) for a flat mapping."""
-    tree: dict[str, Any] = {}
-    for name, value in params.items():
-        node = tree
-        *parents, leaf = name.split('.')
-        for part in parents:
-            node = node.setdefault(part, {})
-        node[leaf] = value
-    body = yaml.safe_dump({node_name: {'ros__parameters': tree}}, sort_keys=False,
-                          default_flow_style=None, width=100)
-    return (header + body) if header else body
-
-
-def default_config_path() -> Path:
-    """
-    Return the built-in default engine's parameters file (the V6 diesel example).
-
-    Looked up in the installed share directory (ament index or the Python prefix), then next
-    to the source tree.
-    """
-    candidates = []
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.append(Path(get_package_share_directory(NODE_NAME)) / 'config')
-    except Exception:  # noqa: B902 - not installed as an ament package: try the others
-        pass
-    candidates.append(Path(sys.prefix) / 'share' / NODE_NAME / 'config')
-    candidates.append(Path(__file__).resolve().parent.parent / 'config')
-    for directory in candidates:
-        path = directory / 'v6_diesel.yaml'
-        if path.is_file():
-            return path
-    raise FileNotFoundError('the default engine v6_diesel.yaml is not installed')

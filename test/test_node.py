@@ -281,8 +281,10 @@ def test_runtime_change_takes_effect_in_next_step_and_services(harness, model):
 def test_add_and_remove_a_mount_at_runtime(harness, model):
     rejected = harness.set_atomically({'mount_names': MOUNTS + ['m5']})
     assert not rejected.successful and 'mounts.m5.position' in rejected.reason
-    rejected = harness.set_atomically({'mounts.m6.position': [0.0, 0.0, 0.0]})
-    assert not rejected.successful and 'm6' in rejected.reason
+    modes_before = harness.document('get_modes')
+    dormant = harness.set_atomically({'mounts.m6.position': [0.0, 0.0, 0.0]})
+    assert dormant.successful, dormant.reason  # a mount not listed: kept, dormant
+    assert harness.document('get_modes') == modes_before
     assert harness.get(['mount_names'])[0] == MOUNTS
     added = {'mount_names': MOUNTS + ['m5'], 'mounts.m5.position': [0.0, 0.0, -0.2],
              'mounts.m5.stiffness': [200000.0, 80000.0, 80000.0]}
@@ -295,7 +297,8 @@ def test_add_and_remove_a_mount_at_runtime(harness, model):
     described = harness.client.call(
         DescribeParameters, f'{NODE}/describe_parameters',
         DescribeParameters.Request(names=['mounts.m5.position'])).descriptors[0]
-    assert '(m)' in described.description and not described.dynamic_typing
+    assert '(m)' in described.description and described.dynamic_typing
+    assert described.additional_constraints == '3 elements; each -100 to 100 m'
     harness.reset()
     assert harness.client.spin_until(
         lambda: harness.subscriptions[-1].get_publisher_count() > 0, 10.0)
@@ -306,7 +309,7 @@ def test_add_and_remove_a_mount_at_runtime(harness, model):
     assert result.successful, result.reason
     names = harness.client.call(GetParameters, f'{NODE}/get_parameters',
                                 GetParameters.Request(names=['mounts.m5.position'])).values
-    assert len(names) == 0 or parameter_value_to_python(names[0]) is None
+    assert parameter_value_to_python(names[0]) == [0.0, 0.0, -0.2]  # dormant, kept
     assert harness.document('get_modes') == json.loads(json.dumps(modes_document(analyse(model))))
 
 
@@ -576,7 +579,8 @@ def test_invalid_changes_are_rejected_naming_the_parameter(harness, model, value
     before = harness.document('get_modes')
     result = harness.set_atomically(values)
     assert not result.successful
-    assert result.reason.startswith(named), result.reason
+    # rclpy words the refusals of a descriptor range itself: "Parameter NAME out of range".
+    assert result.reason.startswith((named, f'Parameter {named} ')), result.reason
     assert harness.document('get_modes') == before
     assert harness.process.returncode is None
 

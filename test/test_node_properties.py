@@ -185,9 +185,6 @@ def test_invalid_sets_are_refused_naming_the_parameter_and_the_model_stays(model
     assert model.process.returncode is None
 
 
-@pytest.mark.xfail(strict=True, reason='rclpy checks the declared type before the node sees '
-                   'the change and reports "Wrong parameter type, expected ..." without the '
-                   'parameter name')
 @pytest.mark.parametrize('change', [{'body.mass': 'heavy'}, {'mounts.m1.stiffness': 'stiff'}])
 def test_a_wrong_type_is_refused_naming_the_parameter(model, change):
     """A value of another type is refused, and the reason names the parameter."""

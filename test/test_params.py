@@ -309,9 +309,9 @@ def test_example_configs_round_trip(path: Path) -> None:
 
 
 def test_unusual_values_warn_but_pass() -> None:
-    """A 5-tonne powertrain and a 1e12 N/m mount are accepted with a warning each."""
+    """A 5-tonne powertrain and a 5e9 N/m mount are accepted with a warning each."""
     config = configuration_from_parameters(changed(
-        body__mass=5000.0, mounts__left__stiffness=[1e12, 2e5, 2e5]))
+        body__mass=5000.0, mounts__left__stiffness=[5e9, 2e5, 2e5]))
     assert len(config.warnings) == 2
     assert any(w.startswith('body.mass') for w in config.warnings)
     assert any(w.startswith('mounts.left.stiffness') for w in config.warnings)

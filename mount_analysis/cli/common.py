@@ -10,13 +10,12 @@ callables: each parses the text and raises ``argparse.ArgumentTypeError`` with t
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from typing import Any, Callable
 
-from mount_analysis.documents import json_ready
-from mount_analysis.params import Configuration
+from mount_analysis.documents import json_text
+from mount_analysis.params import Configuration, ParameterError, spec_of
 
 PROG = 'mount-analysis'
 EXIT_OK = 0
@@ -48,8 +47,7 @@ def print_warnings(config: Configuration) -> None:
 
 def print_json(document: dict[str, Any]) -> None:
     """Print a document as strict JSON on stdout (non-finite numbers become null)."""
-    json.dump(json_ready(document), sys.stdout, allow_nan=False)
-    sys.stdout.write('\n')
+    sys.stdout.write(json_text(document) + '\n')
 
 
 def _checked(parse: Callable[[str], float], accept: Callable[[float], bool], rule: str,
@@ -78,4 +76,32 @@ non_negative_float = _checked(float, lambda v: v >= 0.0, 'a non-negative number'
 fraction = _checked(float, lambda v: 0.0 <= v < 1.0, 'in [0, 1)', 'fraction')
 positive_int = _checked(int, lambda v: v >= 1, 'a positive integer', 'positive_int')
 non_negative_int = _checked(int, lambda v: v >= 0, 'non-negative', 'non_negative_int')
-point_count = _checked(int, lambda v: 2 <= v <= 100000, '2 to 100000', 'point_count')
+
+
+def parameter_type(name: str) -> Callable[[str], Any]:
+    """
+    Return an argparse type for a number that follows the rules of parameter ``name``.
+
+    The rules (bounds, integer or not) are the parameter table's, so an option and the
+    parameter it stands for accept the same values.
+    """
+    spec = spec_of(name)
+    parse = int if spec.kind == 'integer' else float
+    kind = 'an integer' if parse is int else 'a number'
+
+    def convert(text: str) -> Any:
+        try:
+            value = parse(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'not {kind}: {text!r}') from None
+        try:
+            return spec.check(value)
+        except ParameterError as error:
+            raise argparse.ArgumentTypeError(error.rule) from None
+
+    convert.__name__ = name.replace('.', '_')
+    convert.__doc__ = f'Parse {kind} that follows the rules of parameter {name}.'
+    return convert
+
+
+point_count = parameter_type('analysis.points')

@@ -21,7 +21,6 @@ message on; the simulation state is kept.
 
 from __future__ import annotations
 
-import json
 import signal
 import sys
 import threading
@@ -43,11 +42,11 @@ from std_srvs.srv import SetBool, Trigger
 
 from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.analysis import analyse, Analysis
-from mount_analysis.documents import modes_document, tra_document
+from mount_analysis.documents import json_text, modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
-from mount_analysis.ros.parameters import NodeParameters, spec_of, widen_numbers
+from mount_analysis.ros.parameters import NodeParameters, normalise, range_refusals
 from mount_analysis.ros.recorder import NodeRecorder
-from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
+from mount_analysis.params import Configuration, NODE_NAME
 from mount_analysis.params import ParameterError
 from mount_analysis.logs.writer import RecordingError
 from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
@@ -125,7 +124,7 @@ class MountAnalysisNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/record', self._on_record)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
-        self.add_pre_set_parameters_callback(widen_numbers)
+        self.add_pre_set_parameters_callback(self._prepare_parameters)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         for warning in self._config.warnings:
@@ -167,6 +166,14 @@ class MountAnalysisNode(Node):
             self._analysis = analyse(self._config)
         return self._analysis
 
+    def _prepare_parameters(self, parameters: list[Parameter]) -> list[Parameter]:
+        """Give a change the declared types; log what rclpy's range check will refuse."""
+        parameters = normalise(parameters)
+        if not self._parameter_set.declaring:
+            for reason in range_refusals(parameters):
+                self.get_logger().warning(f'refused a parameter change: {reason}')
+        return parameters
+
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """Accept a change only when the whole would-be set makes a valid model."""
         if self._parameter_set.declaring:
@@ -174,28 +181,27 @@ class MountAnalysisNode(Node):
         try:
             self._parameter_set.validate(parameters)
         except ParameterError as error:
-            return SetParametersResult(successful=False, reason=str(error))
+            reason = str(error)
         except Exception as error:  # noqa: B902 - a request must never stop the node
-            return SetParametersResult(successful=False,
-                                       reason=f'{type(error).__name__}: {error}')
-        return SetParametersResult(successful=True)
+            reason = f'{type(error).__name__}: {error}'
+        else:
+            return SetParametersResult(successful=True)
+        self.get_logger().warning(f'refused a parameter change: {reason}')
+        return SetParametersResult(successful=False, reason=reason)
 
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
         """Rebuild the model after an accepted change; the simulation state is kept."""
         if self._parameter_set.declaring:
             return
         try:
-            self._rebuild(parameters)
+            config = self._parameter_set.apply(parameters)
+            if config is not None:
+                self._rebuild(config)
         except Exception as error:  # noqa: B902 - a request must never stop the node
             self.get_logger().error(f'applying the parameter change failed: {error}')
 
-    def _rebuild(self, parameters: list[Parameter]) -> None:
-        """Switch to the model of the current parameters (after a change)."""
-        if not any(spec_of(parameter.name) for parameter in parameters):
-            return
-        config = configuration_from_parameters(self._parameter_set.would_be(parameters))
-        if config.system.mount_names != self._config.system.mount_names:
-            self._parameter_set.sync_mounts(config.system.mount_names)
+    def _rebuild(self, config: Configuration) -> None:
+        """Switch to the model ``config`` (after a change)."""
         self._config = config
         self._analysis = None
         self._simulation.rebuild(config.system.design(), config.frame_id)
@@ -276,7 +282,7 @@ class MountAnalysisNode(Node):
     def _publish_modes(self) -> None:
         """Publish the modes JSON on the latched ``~/modes``."""
         try:
-            text = json.dumps(modes_document(self.analysis()))
+            text = json_text(modes_document(self.analysis()))
         except Exception as error:  # noqa: B902 - a numerical failure must not stop the node
             self.get_logger().error(f'modal analysis failed: {error}')
             return
@@ -327,7 +333,7 @@ class MountAnalysisNode(Node):
             response.message = str(error) or type(error).__name__
             return response
         response.success = True
-        response.message = result if isinstance(result, str) else json.dumps(result)
+        response.message = result if isinstance(result, str) else json_text(result)
         return response
 
     def _on_get_modes(self, request: Trigger.Request, response: Trigger.Response) -> Any:
@@ -362,8 +368,8 @@ class MountAnalysisNode(Node):
                                        f'rejected: {result.reason}')
                 document['applied'] = True
             if not document['success']:
-                raise ServiceError(json.dumps(document))
-            return json.dumps(document)
+                raise ServiceError(json_text(document))
+            return json_text(document)
 
         return self._answer(response, run)
 

@@ -1,10 +1,13 @@
 """
-Declare, read and validate the node's ROS 2 parameters (the specs live in params).
+Declare, read and validate the node's ROS 2 parameters (the rules live in params).
 
 Start-up
     Every parameter of :data:`params.GLOBAL_PARAMETERS`, and :func:`params.mount_specs` of each
-    mount in ``mount_names``, is declared with a descriptor (type, description with units,
-    read-only for ``torque_qos``). The defaults come from a base parameter set:
+    mount in ``mount_names``, is declared with a descriptor derived from its spec: type,
+    description with units, the constraints in words, a ``FloatingPointRange`` or
+    ``IntegerRange`` where a number has bounds, read-only where the spec says so, and
+    ``dynamic_typing`` so that a value of the wrong type reaches the node's own validation,
+    which names the parameter and the expected type. The defaults come from a base set:
 
     - when the overrides (``--params-file``, ``-p``) set ``mount_names`` they describe an engine
       of their own and the base is the specs' defaults: the node then holds exactly what the
@@ -12,21 +15,20 @@ Start-up
     - otherwise the base is the built-in default engine (:func:`params.default_config_path`)
       and the overrides tweak it.
 
-    Integer values in a file are accepted for double parameters (the CLI accepts them too).
-    The whole set is validated with :func:`params.configuration_from_parameters` before anything
-    is declared; a bad value raises :class:`params.ParameterError`.
+    Parameters of mounts that are not in ``mount_names`` (a ``ros2 param dump`` of a node with
+    a removed mount) are declared too, as dormant.
 
 Runtime changes
-    :meth:`NodeParameters.validate` checks the would-be whole set of a change without side
-    effects. The node allows undeclared parameters only so that a mount can be added: set
-    ``mount_names`` with the new name together with ``mounts.<new>.position`` and
-    ``mounts.<new>.stiffness`` (and any other field) in ONE ``set_parameters_atomically`` call.
-    Any other undeclared name is rejected. Integers given for double parameters are widened
-    to doubles before rclpy checks the types (:func:`widen_numbers`, a pre-set callback), so a
-    runtime change accepts what a file accepts. After the change is accepted,
-    :meth:`NodeParameters.sync_mounts` declares the new mount's parameters with their
-    descriptors (missing optional fields at their defaults) and undeclares the parameters of
-    mounts no longer listed.
+    :meth:`NodeParameters.validate` (the on-set callback) checks the would-be whole set of a
+    change without side effects. :meth:`NodeParameters.apply` (the post-set callback) builds
+    the model, gives parameters set before they were declared their descriptors, and logs the
+    change. A mount removed from ``mount_names`` keeps its parameters, dormant: they can still
+    be set (checked on their own) and listing the name again revives the mount. So every step
+    that ``ros2 param set`` and ``ros2 param load`` (one parameter at a time) take is accepted
+    when it makes a valid model: set a new mount's ``position`` and ``stiffness`` first, then
+    list it (or do both in one ``set_parameters_atomically`` call). Integers given for double
+    parameters, and empty arrays of any type, are given the declared type before rclpy stores
+    them (:func:`normalise`, a pre-set callback).
 """
 
 from __future__ import annotations
@@ -35,12 +37,15 @@ import array
 from typing import Any, Iterable, Mapping
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.validate_full_topic_name import validate_full_topic_name
 
 from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import default_config_path, GLOBAL_PARAMETERS, load_parameters_file
-from mount_analysis.params import MOUNT_FIELDS, mount_specs, ParameterError, ParameterSpec
+from mount_analysis.params import mount_of, mount_specs, ParameterError, ParameterSpec
+from mount_analysis.params import spec_of as _package_spec_of
 
 KIND_TYPES = {
     'double': Parameter.Type.DOUBLE,
@@ -50,52 +55,34 @@ KIND_TYPES = {
     'double_array': Parameter.Type.DOUBLE_ARRAY,
     'string_array': Parameter.Type.STRING_ARRAY,
 }
-KIND_WORDS = {
-    'double': 'a number', 'integer': 'an integer', 'bool': 'true or false',
-    'string': 'a string', 'double_array': 'a list of numbers',
-    'string_array': 'a list of strings',
-}
-RANGES = {
-    'tra.tolerance': FloatingPointRange(from_value=0.0, to_value=1.0),
-    'analysis.points': IntegerRange(from_value=2, to_value=100000, step=1),
-}
-GLOBAL_SPECS = {spec.name: spec for spec in GLOBAL_PARAMETERS}
-FIELD_SPECS = {spec.name: spec for spec in MOUNT_FIELDS}
-
-
-def mount_of(name: str) -> tuple[str, str] | None:
-    """Return (mount, field) of a ``mounts.<mount>.<field>`` name, else None."""
-    parts = name.split('.')
-    if len(parts) == 3 and parts[0] == 'mounts':
-        return parts[1], parts[2]
-    return None
+ARRAY_TYPES = (Parameter.Type.BYTE_ARRAY, Parameter.Type.BOOL_ARRAY,
+               Parameter.Type.INTEGER_ARRAY, Parameter.Type.DOUBLE_ARRAY,
+               Parameter.Type.STRING_ARRAY)
+MOUNT_FORCE_TOPIC = '~/mounts/{}/force'
 
 
 def spec_of(name: str) -> ParameterSpec | None:
-    """Return the spec of a parameter name of this node, None for any other name."""
-    if name in GLOBAL_SPECS:
-        return GLOBAL_SPECS[name]
-    found = mount_of(name)
-    if found is not None and found[1] in FIELD_SPECS:
-        return next(s for s in mount_specs(found[0]) if s.name == name)
-    return None
+    """Return the spec of a parameter name of this node, None for any other (or bad) name."""
+    try:
+        return _package_spec_of(name)
+    except ParameterError:
+        return None
 
 
 def descriptor(spec: ParameterSpec) -> ParameterDescriptor:
-    """Return the ROS parameter descriptor of a spec."""
+    """Return the ROS parameter descriptor of a spec (see the module docstring)."""
+    unit = f' Unit: {spec.unit}.' if spec.unit and spec.unit not in spec.description else ''
     result = ParameterDescriptor(
-        name=spec.name, type=KIND_TYPES[spec.kind].value, description=spec.description,
-        read_only=spec.read_only)
-    if spec.length is not None:
-        result.additional_constraints = f'{spec.length} elements'
-        if spec.name.rsplit('.', 1)[-1] in ('damper_position', 'damper_orientation_deg'):
-            result.additional_constraints += ' or none'
-    if spec.name in RANGES:
-        selected = RANGES[spec.name]
-        if isinstance(selected, FloatingPointRange):
-            result.floating_point_range = [selected]
-        else:
-            result.integer_range = [selected]
+        name=spec.name, type=KIND_TYPES[spec.kind].value, description=spec.description + unit,
+        additional_constraints=spec.rules_text(), read_only=spec.read_only,
+        dynamic_typing=True)
+    bounds = spec.scalar_bounds()
+    if bounds is not None and spec.kind == 'double':
+        result.floating_point_range = [FloatingPointRange(
+            from_value=float(bounds[0]), to_value=float(bounds[1]), step=0.0)]
+    elif bounds is not None:
+        result.integer_range = [IntegerRange(
+            from_value=int(bounds[0]), to_value=int(bounds[1]), step=1)]
     return result
 
 
@@ -106,58 +93,62 @@ def plain(value: Any) -> Any:
     return value
 
 
-def coerce(spec: ParameterSpec, value: Any) -> Any:
+def parameter_overrides(node: Node) -> dict[str, Any]:
     """
-    Return ``value`` in the spec's ROS type (ints become floats for doubles).
+    Return the node's parameter overrides (``--params-file``, ``-p``) as plain values.
 
-    Raises
-    ------
-    ParameterError
-        When the value has another type altogether.
-
+    rclpy has no public accessor for the overrides of a node that declares its parameters
+    itself; this is the one place that reads its ``_parameter_overrides`` (a test fails when
+    rclpy changes it).
     """
-    value = plain(value)
-    if value is None:
-        return None
-    kind = spec.kind
-    number = (int, float)
-    if kind == 'double' and isinstance(value, number) and not isinstance(value, bool):
-        return float(value)
-    if kind == 'double_array' and isinstance(value, list) and all(
-            isinstance(v, number) and not isinstance(v, bool) for v in value):
-        return [float(v) for v in value]
-    checks = {
-        'integer': lambda: isinstance(value, int) and not isinstance(value, bool),
-        'bool': lambda: isinstance(value, bool),
-        'string': lambda: isinstance(value, str),
-        'string_array': lambda: isinstance(value, list) and all(
-            isinstance(v, str) for v in value),
-    }
-    if kind in checks and checks[kind]():
-        return value
-    raise ParameterError(spec.name, f'must be {KIND_WORDS[kind]}, got {value!r}')
+    return {name: plain(parameter.value)
+            for name, parameter in node._parameter_overrides.items()}
 
 
-def widen_numbers(parameters: list[Parameter]) -> list[Parameter]:
+def normalise(parameters: list[Parameter]) -> list[Parameter]:
     """
-    Return the parameters with integers given for our double parameters made doubles.
+    Return the parameters with integers for our doubles made doubles, empty arrays typed.
 
-    rclpy refuses an INTEGER value for a DOUBLE parameter before the node sees the change;
-    as a pre-set callback this keeps runtime changes as lenient as parameters files.
-    Everything else passes unchanged (a wrong type is still refused by rclpy).
+    rclpy would store an INTEGER given for a DOUBLE parameter as an integer (the parameters
+    are dynamically typed), and ``[]`` from the command line arrives as a byte or bool
+    array; as a pre-set callback this keeps the stored types the declared ones. Anything
+    else passes unchanged, for the validation to report.
     """
-    widened = []
+    result = []
     for parameter in parameters:
         spec = spec_of(parameter.name)
         kind = None if spec is None else KIND_TYPES[spec.kind]
-        if kind in (Parameter.Type.DOUBLE, Parameter.Type.DOUBLE_ARRAY) and \
-                parameter.type_ in (Parameter.Type.INTEGER, Parameter.Type.INTEGER_ARRAY):
-            try:
-                parameter = Parameter(parameter.name, kind, coerce(spec, parameter.value))
-            except ParameterError:
-                pass  # not a number list after all: rclpy reports the type
-        widened.append(parameter)
-    return widened
+        value = plain(parameter.value)
+        if kind == Parameter.Type.DOUBLE and parameter.type_ == Parameter.Type.INTEGER:
+            parameter = Parameter(parameter.name, kind, float(value))
+        elif kind in ARRAY_TYPES and parameter.type_ in ARRAY_TYPES and not value:
+            parameter = Parameter(parameter.name, kind, [])
+        elif kind == Parameter.Type.DOUBLE_ARRAY and \
+                parameter.type_ == Parameter.Type.INTEGER_ARRAY:
+            parameter = Parameter(parameter.name, kind, [float(v) for v in value])
+        result.append(parameter)
+    return result
+
+
+def range_refusals(parameters: Iterable[Parameter]) -> list[str]:
+    """
+    Return the reasons of the numbers that rclpy will refuse for their descriptor range.
+
+    rclpy checks a descriptor's range before the node's own validation sees the change; the
+    node calls this from its pre-set callback to log those refusals as it logs its own.
+    """
+    reasons = []
+    for parameter in parameters:
+        spec = spec_of(parameter.name)
+        bounds = None if spec is None else spec.scalar_bounds()
+        if bounds is None or parameter.type_ not in (Parameter.Type.DOUBLE,
+                                                     Parameter.Type.INTEGER):
+            continue
+        try:
+            spec.check(parameter.value)
+        except ParameterError as error:
+            reasons.append(str(error))
+    return reasons
 
 
 def base_parameters(overrides: Mapping[str, Any]) -> dict[str, Any]:
@@ -172,15 +163,31 @@ def base_parameters(overrides: Mapping[str, Any]) -> dict[str, Any]:
     return load_parameters_file(path)
 
 
+def listed_only(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Return a set without the parameters of dormant mounts (those not in mount_names)."""
+    listed = values.get('mount_names') or []
+    return {name: value for name, value in values.items()
+            if mount_of(name) is None or mount_of(name)[0] in listed}
+
+
+def describe_change(old: Any, new: Any) -> str:
+    """Return ``old -> new`` for a log line, long values cut short."""
+    def short(value: Any) -> str:
+        text = repr(value)
+        return text if len(text) <= 80 else text[:77] + '...'
+
+    return f'{short(old)} -> {short(new)}'
+
+
 class NodeParameters:
     """
-    The node's parameters: declaration at start-up, validation and mount-set changes.
+    The node's parameters: declaration at start-up, validation and application of changes.
 
     Parameters
     ----------
     node : rclpy.node.Node
-        Created with ``allow_undeclared_parameters=True`` and
-        ``automatically_declare_parameters_from_overrides=False``.
+        Created with ``allow_undeclared_parameters=True`` (so that a new mount's parameters
+        can be set) and ``automatically_declare_parameters_from_overrides=False``.
 
     """
 
@@ -188,6 +195,8 @@ class NodeParameters:
         self._node = node
         self.names: set[str] = set()
         self.declaring = False
+        self._applied: dict[str, Any] = {}
+        self._listed: list[str] = []
 
     def declare_all(self) -> Configuration:
         """
@@ -199,62 +208,86 @@ class NodeParameters:
             For a value of the wrong type or a set that breaks a validation rule.
 
         """
-        overrides = {name: plain(p.value) for name, p in self._node._parameter_overrides.items()}
-        flat = {name: coerce(spec_of(name), value)
-                for name, value in base_parameters(overrides).items()
-                if spec_of(name) is not None}
+        overrides = parameter_overrides(self._node)
+        flat = {name: spec_of(name).check(value)
+                for name, value in base_parameters(overrides).items() if spec_of(name)}
+        ignored = []
         for name, value in overrides.items():
-            spec = spec_of(name)
-            if spec is not None and value is not None:
-                flat[name] = coerce(spec, value)
-        config = configuration_from_parameters(flat)
+            spec = _package_spec_of(name)
+            if spec is not None:
+                flat[name] = spec.check(value)
+            elif not self._node.has_parameter(name):
+                ignored.append(name)
+        config = self._checked(flat)
         self.declaring = True
         try:
-            specs = list(GLOBAL_PARAMETERS)
-            for mount in config.system.mount_names:
-                specs.extend(mount_specs(mount))
-            for spec in specs:
+            for spec in GLOBAL_PARAMETERS:
                 self._declare(spec, flat.get(spec.name, spec.default))
+            for mount in config.system.mount_names:
+                for spec in mount_specs(mount):
+                    self._declare(spec, flat.get(spec.name, spec.default))
+            for name in sorted(set(flat) - self.names):
+                self._declare(spec_of(name), flat[name])
         finally:
             self.declaring = False
-        ignored = sorted(set(overrides) - self.names - {'use_sim_time'})
         if ignored:
             self._node.get_logger().warning(
-                'ignoring parameters that are not parameters of this node (or belong to no '
-                f'mount in mount_names): {", ".join(ignored)}')
+                'ignoring parameters that are not parameters of this node: '
+                f'{", ".join(sorted(ignored))}')
+        self._applied = self.values()
+        self._listed = list(config.system.mount_names)
+        self._report_dormant()
         return config
 
     def _declare(self, spec: ParameterSpec, value: Any) -> None:
         """Declare one parameter with its descriptor and value (no override lookup)."""
-        kind = KIND_TYPES[spec.kind]
-        if value is None or value == []:
-            self._node.declare_parameter(spec.name, kind, descriptor(spec), ignore_override=True)
-            if value == []:
-                self._node.set_parameters([Parameter(spec.name, kind, [])])
-        else:
-            self._node.declare_parameter(spec.name, value, descriptor(spec),
-                                         ignore_override=True)
+        if value is None:
+            return  # a required field of a dormant mount not given yet: set it later
+        self._node.declare_parameter(spec.name, value, descriptor(spec), ignore_override=True)
+        if value == []:
+            self._node.set_parameters([Parameter(spec.name, KIND_TYPES[spec.kind], [])])
         self.names.add(spec.name)
+
+    def _checked(self, values: Mapping[str, Any]) -> Configuration:
+        """Return the model of a whole set, also refusing mounts whose topics cannot exist."""
+        config = configuration_from_parameters(listed_only(values))
+        for name in config.system.mount_names:
+            try:
+                validate_full_topic_name(
+                    self._node.resolve_topic_name(MOUNT_FORCE_TOPIC.format(name)))
+            except (InvalidTopicNameException, RuntimeError) as error:
+                raise ParameterError('mount_names', f'mount {name!r} makes no valid topic '
+                                     f'name ({error})') from None
+        return config
 
     def values(self) -> dict[str, Any]:
         """Return the current values of the node's own parameters as a flat mapping."""
         return {name: plain(self._node.get_parameter(name).value) for name in self.names}
 
+    def dormant(self) -> list[str]:
+        """Return the mounts whose parameters are declared but that are not listed."""
+        declared = {mount_of(name)[0] for name in self.names if mount_of(name) is not None}
+        return sorted(declared - set(self._listed))
+
     def would_be(self, changes: Iterable[Parameter]) -> dict[str, Any]:
         """
-        Return the whole parameter set after ``changes``, restricted to the listed mounts.
+        Return the whole parameter set after ``changes``, each changed value checked.
 
-        Parameters of this node's kind that are not declared yet (a new mount's) are taken
-        from ``changes``; names that are no parameters of this node are left out.
+        Raises
+        ------
+        ParameterError
+            For a parameter that is no parameter of this node, or a value that breaks the
+            rules of its own spec (the type included).
+
         """
         values = self.values()
         for parameter in changes:
-            spec = spec_of(parameter.name)
+            spec = _package_spec_of(parameter.name)
             if spec is not None:
-                values[parameter.name] = coerce(spec, parameter.value)
-        listed = values.get('mount_names') or []
-        return {name: value for name, value in values.items()
-                if mount_of(name) is None or mount_of(name)[0] in listed}
+                values[parameter.name] = spec.check(plain(parameter.value))
+            elif not self._node.has_parameter(parameter.name):
+                raise ParameterError(parameter.name, 'is not a parameter of this node')
+        return values
 
     def validate(self, changes: Iterable[Parameter]) -> Configuration | None:
         """
@@ -269,45 +302,61 @@ class NodeParameters:
 
         """
         changes = list(changes)
-        own = []
-        for parameter in changes:
-            if spec_of(parameter.name) is not None:
-                own.append(parameter.name)
-            elif not self._node.has_parameter(parameter.name):
-                raise ParameterError(parameter.name, 'is not a parameter of this node')
+        values = self.would_be(changes)
+        if not any(spec_of(parameter.name) is not None for parameter in changes):
+            return None
+        return self._checked(values)
+
+    def apply(self, changes: Iterable[Parameter]) -> Configuration | None:
+        """
+        After an accepted change: declare what was set undeclared, log it, return the model.
+
+        Returns None when the change touched none of our parameters.
+        """
+        changes = list(changes)
+        own = [parameter.name for parameter in changes if spec_of(parameter.name) is not None]
         if not own:
             return None
-        values = self.would_be(changes)
-        # The whole set first: a bad mount_names is reported as such, not as orphaned mounts.
-        config = configuration_from_parameters(values)
-        listed = config.system.mount_names
-        for name in own:
-            found = mount_of(name)
-            if found is not None and found[0] not in listed:
-                raise ParameterError(name, f'mount {found[0]!r} is not in mount_names (to '
-                                     'add a mount, set mount_names and its parameters in one '
-                                     'set_parameters_atomically call)')
+        self._adopt(own)
+        config = configuration_from_parameters(listed_only(self.values()))
+        self._listed = list(config.system.mount_names)
+        self._declare_missing_fields(self._listed)
+        current = self.values()
+        lines = [f'{name}: {describe_change(self._applied.get(name), current.get(name))}'
+                 for name in own if self._applied.get(name) != current.get(name)]
+        if lines:
+            self._node.get_logger().info('parameters changed: ' + '; '.join(lines))
+        if 'mount_names' in own:
+            self._report_dormant()
+        self._applied = current
         return config
 
-    def sync_mounts(self, mount_names: Iterable[str]) -> None:
-        """Declare the parameters of newly listed mounts and undeclare those of removed ones."""
-        listed = set(mount_names)
-        declared = {mount_of(name)[0] for name in self.names if mount_of(name) is not None}
+    def _adopt(self, names: Iterable[str]) -> None:
+        """Give parameters that were set before being declared their descriptors."""
         self.declaring = True
         try:
-            for name in sorted(self.names):
-                found = mount_of(name)
-                if found is not None and found[0] not in listed:
+            for name in names:
+                if name not in self.names:
+                    value = plain(self._node.get_parameter(name).value)
                     self._node.undeclare_parameter(name)
-                    self.names.discard(name)
-            for mount in sorted(listed - declared):
-                for spec in mount_specs(mount):
-                    value = spec.default
-                    if self._node.has_parameter(spec.name):
-                        given = self._node.get_parameter(spec.name).value
-                        if given is not None:
-                            value = coerce(spec, given)
-                        self._node.undeclare_parameter(spec.name)
-                    self._declare(spec, value)
+                    self._declare(spec_of(name), value)
         finally:
             self.declaring = False
+
+    def _declare_missing_fields(self, mount_names: Iterable[str]) -> None:
+        """Declare the optional fields a listed mount was given no value for (defaults)."""
+        self.declaring = True
+        try:
+            for mount in mount_names:
+                for spec in mount_specs(mount):
+                    if spec.name not in self.names:
+                        self._declare(spec, spec.default)
+        finally:
+            self.declaring = False
+
+    def _report_dormant(self) -> None:
+        dormant = self.dormant()
+        if dormant:
+            self._node.get_logger().info(
+                f'dormant mounts (not in mount_names; parameters kept, not simulated; list '
+                f'them again to revive them): {", ".join(dormant)}')

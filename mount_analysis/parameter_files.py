@@ -1,0 +1,207 @@
+"""
+ROS 2 parameters files: read them the way rcl does, safely; write them.
+
+The reader takes what rcl's parser takes for a node and refuses what it refuses (anchors and
+aliases), and it cannot be made to hang or to exhaust memory by a file: the file must be a
+regular file of at most :data:`MAX_FILE_BYTES`, nested at most :data:`MAX_DEPTH` deep, UTF-8,
+and every decoding or parsing failure is one :class:`ParameterError` naming the file. The C
+YAML loader is used when PyYAML has it.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import stat
+import sys
+from typing import Any, Mapping
+
+import yaml
+
+from mount_analysis.parameter_specs import ParameterError
+
+NODE_NAME = 'mount_analysis'
+MAX_FILE_BYTES = 10 * 1024 * 1024
+MAX_DEPTH = 64
+MAX_MESSAGE_CHARS = 200
+LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+_OPENING = (yaml.MappingStartEvent, yaml.SequenceStartEvent)
+_CLOSING = (yaml.MappingEndEvent, yaml.SequenceEndEvent)
+
+
+def _one_line(error: BaseException) -> str:
+    text = ' '.join(str(error).split()) or type(error).__name__
+    return text if len(text) <= MAX_MESSAGE_CHARS else text[:MAX_MESSAGE_CHARS - 3] + '...'
+
+
+def _check_structure(text: str, source: str) -> None:
+    """Refuse anchors, aliases and nesting deeper than MAX_DEPTH (one pass over the events)."""
+    depth = 0
+    for event in yaml.parse(text, Loader=LOADER):
+        if isinstance(event, yaml.AliasEvent) or getattr(event, 'anchor', None) is not None:
+            raise ParameterError(source, 'uses YAML anchors or aliases (& and *), which ROS 2 '
+                                 'parameters files do not allow')
+        if isinstance(event, _OPENING):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise ParameterError(source, f'is nested deeper than {MAX_DEPTH} levels')
+        elif isinstance(event, _CLOSING):
+            depth -= 1
+
+
+def load_yaml(text: str, source: str = '<string>') -> Any:
+    """
+    Return the YAML document of ``text`` after the safety checks of this module.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``source``, for text that is too large, not YAML, or uses what is refused.
+
+    """
+    if len(text) > MAX_FILE_BYTES:
+        raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
+    try:
+        _check_structure(text, source)
+        return yaml.load(text, Loader=LOADER)  # noqa: S506 - a safe loader
+    except ParameterError:
+        raise
+    except yaml.YAMLError as error:
+        raise ParameterError(source, f'is not valid YAML: {_one_line(error)}') from None
+    except (ValueError, RecursionError, MemoryError, OverflowError) as error:
+        raise ParameterError(source, f'cannot be read as YAML: {_one_line(error)}') from None
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def _node_matches(key: str, node_name: str) -> bool:
+    key = key.lstrip('/')
+    return key in ('**', node_name, f'**/{node_name}') or key.endswith(f'/{node_name}')
+
+
+def parameters_from_yaml(text: str, node_name: str = NODE_NAME,
+                         source: str = '<string>') -> dict[str, Any]:
+    """
+    Read a ROS 2 parameters-file text the way rcl does, into a flat mapping.
+
+    Entries under ``/**`` apply first, then the node's own; keys may be nested or dotted.
+
+    Raises
+    ------
+    ParameterError
+        When the text is not YAML or has no ``ros__parameters`` for the node.
+
+    """
+    document = load_yaml(text, source)
+    if not isinstance(document, Mapping):
+        raise ParameterError(source, 'is not a ROS 2 parameters file (no mapping at the top)')
+    found: list[tuple[int, dict[str, Any]]] = []
+
+    def visit(tree: Mapping[str, Any], path: str) -> None:
+        for key, value in tree.items():
+            if not isinstance(value, Mapping):
+                continue
+            full = f'{path}/{str(key).lstrip("/")}' if path else str(key)
+            if 'ros__parameters' in value and _node_matches(full, node_name):
+                section = value['ros__parameters'] or {}
+                if not isinstance(section, Mapping):
+                    raise ParameterError(source, f'{full}.ros__parameters is not a mapping')
+                found.append((0 if full.lstrip('/').startswith('**') else 1,
+                              _flatten(section)))
+            visit(value, full)
+
+    visit(document, '')
+    if not found:
+        raise ParameterError(source, f'has no "ros__parameters" for node {node_name!r} '
+                             '(expected "mount_analysis:" or "/**:" at the top)')
+    flat: dict[str, Any] = {}
+    for _, section in sorted(found, key=lambda item: item[0]):
+        flat.update(section)
+    return flat
+
+
+def read_text_file(path: str | os.PathLike) -> str:
+    """
+    Return the UTF-8 text of a regular file of at most MAX_FILE_BYTES, without blocking.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file: unreadable, not a regular file (a FIFO, a device), too large, or
+        not UTF-8.
+
+    """
+    source = str(path)
+    try:
+        descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as error:
+        raise ParameterError(source, f'cannot be read: {error.strerror}') from None
+    with os.fdopen(descriptor, 'rb') as handle:
+        status = os.fstat(handle.fileno())
+        if not stat.S_ISREG(status.st_mode):
+            raise ParameterError(source, 'cannot be read: not a regular file')
+        if status.st_size > MAX_FILE_BYTES:
+            raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
+        data = handle.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:
+        raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError as error:
+        raise ParameterError(source, f'is not UTF-8 text (byte {error.start})') from None
+
+
+def load_parameters_file(path: str | os.PathLike, node_name: str = NODE_NAME) -> dict[str, Any]:
+    """Read a ROS 2 parameters file into a flat mapping (see :func:`parameters_from_yaml`)."""
+    return parameters_from_yaml(read_text_file(path), node_name, source=str(path))
+
+
+def parameters_to_yaml(params: Mapping[str, Any], node_name: str = NODE_NAME,
+                       header: str = '') -> str:
+    """Return a ROS 2 parameters-file text (nested keys) for a flat mapping."""
+    tree: dict[str, Any] = {}
+    for name, value in params.items():
+        node = tree
+        *parents, leaf = name.split('.')
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    body = yaml.safe_dump({node_name: {'ros__parameters': tree}}, sort_keys=False,
+                          default_flow_style=None, width=100)
+    return (header + body) if header else body
+
+
+def default_config_path() -> Path:
+    """
+    Return the built-in default engine's parameters file (the V6 diesel example).
+
+    Looked up in the installed share directory (ament index or the Python prefix), then next
+    to the source tree.
+    """
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        from ament_index_python.packages import PackageNotFoundError
+    except ImportError:
+        pass  # not an ament install: the other places
+    else:
+        try:
+            candidates.append(Path(get_package_share_directory(NODE_NAME)) / 'config')
+        except PackageNotFoundError:
+            pass  # not in the ament index: the other places
+    candidates.append(Path(sys.prefix) / 'share' / NODE_NAME / 'config')
+    candidates.append(Path(__file__).resolve().parent.parent / 'config')
+    for directory in candidates:
+        path = directory / 'v6_diesel.yaml'
+        if path.is_file():
+            return path
+    raise FileNotFoundError('the default engine v6_diesel.yaml is not installed')
