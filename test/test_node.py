@@ -529,7 +529,9 @@ def test_without_a_parameters_file_the_node_runs_the_default_engine():
 
 @pytest.mark.parametrize('arguments, code, text', [
     (['-p', 'mode:=square'], 1, 'mode'),
-    (['-p', 'rate_hz:=100'], 1, 'rate_hz'),
+    (['-p', 'rate_hz:=abc'], 1, 'rate_hz'),
+    (['-p', 'rate_hz:=100', '-p', 'wait_for_subscriber_s:=0.2', '-p', 'duration:=0.05'], 0,
+     'no subscriber'),
     (['-p', 'wait_for_subscriber_s:=0.2', '-p', 'duration:=0.05'], 0, 'no subscriber'),
 ])
 def test_torque_source_exit_codes(arguments, code, text):

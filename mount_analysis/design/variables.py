@@ -36,6 +36,7 @@ import numpy as np
 
 from mount_analysis.model import DesignArrays
 from mount_analysis.params import Configuration, parameters_from_configuration, ParameterError
+from mount_analysis.params import spec_of
 
 INERTIA_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 MOUNT_VECTOR_FIELDS = ('position', 'orientation_deg', 'stiffness', 'damping',
@@ -57,6 +58,9 @@ DEFAULT_RANGES = {
     'mass': ('relative', 0.2), 'inertia': ('relative', 0.2), 'stiffness': ('relative', 0.2),
     'damping': ('relative', 0.2), 'rayleigh': ('relative', 0.2),
 }
+PARAMETER_OF_KIND = {'mass': 'body.mass', 'inertia': 'body.inertia',
+                     'rayleigh': 'damping.rayleigh',
+                     **{kind: f'mounts.m.{kind}' for kind in MOUNT_VECTOR_FIELDS}}
 BOUND_SNAP = 1e-9
 POSITIVE_KINDS = ('mass', 'stiffness_ratio', 'damping_ratio', 'stiffness_scale',
                   'damping_scale')
@@ -238,8 +242,8 @@ def _bounds(spec: str, variable: Variable, value: float, rhs: str | None,
     else:
         low_text, high_text = rhs.split(':', 1)
         low, high = _endpoint(low_text, value, spec), _endpoint(high_text, value, spec)
-    if not (math.isfinite(low) and math.isfinite(high)):
-        raise DesignError(spec, 'bounds must be finite')
+    if not (math.isfinite(low) and math.isfinite(high) and math.isfinite(high - low)):
+        raise DesignError(spec, 'bounds must be finite (and their difference too)')
     if low > high:
         raise DesignError(spec, f'LOW {low:g} is above HIGH {high:g}')
     if low == high:
@@ -247,7 +251,17 @@ def _bounds(spec: str, variable: Variable, value: float, rhs: str | None,
                           'out to keep it fixed)')
     if variable.kind in POSITIVE_KINDS and low <= 0.0:
         raise DesignError(spec, f'{variable.kind} must stay positive (LOW {low:g})')
+    _check_parameter_range(spec, variable, low, high)
     return low, high
+
+
+def _check_parameter_range(spec: str, variable: Variable, low: float, high: float) -> None:
+    """Refuse bounds outside the range of the parameter the variable is an element of."""
+    rules = spec_of(PARAMETER_OF_KIND.get(variable.kind, ''))
+    allowed = None if rules is None else rules.element_bounds(variable.index or 0)
+    if allowed is not None and not allowed[0] <= low <= high <= allowed[1]:
+        raise DesignError(spec, f'bounds {low:g}:{high:g} leave the allowed range '
+                          f'{allowed[0]:g} to {allowed[1]:g} {variable.unit} of the parameter')
 
 
 @dataclass(frozen=True)

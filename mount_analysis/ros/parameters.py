@@ -27,13 +27,15 @@ Runtime changes
     that ``ros2 param set`` and ``ros2 param load`` (one parameter at a time) take is accepted
     when it makes a valid model: set a new mount's ``position`` and ``stiffness`` first, then
     list it (or do both in one ``set_parameters_atomically`` call). Integers given for double
-    parameters, and empty arrays of any type, are given the declared type before rclpy stores
-    them (:func:`normalise`, a pre-set callback).
+    parameters, empty arrays of any type and numbers or number lists sent as text (what
+    ``ros2 param`` makes of ``1e3`` and ``[0.3, 0, -0.1]``) are given the declared type
+    before rclpy stores them (:func:`normalise`, a pre-set callback).
 """
 
 from __future__ import annotations
 
 import array
+import re
 from typing import Any, Iterable, Mapping
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -42,6 +44,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.validate_full_topic_name import validate_full_topic_name
 
+from mount_analysis.parameter_files import load_yaml
 from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import default_config_path, GLOBAL_PARAMETERS, load_parameters_file
 from mount_analysis.params import mount_of, mount_specs, ParameterError, ParameterSpec
@@ -59,6 +62,8 @@ ARRAY_TYPES = (Parameter.Type.BYTE_ARRAY, Parameter.Type.BOOL_ARRAY,
                Parameter.Type.INTEGER_ARRAY, Parameter.Type.DOUBLE_ARRAY,
                Parameter.Type.STRING_ARRAY)
 MOUNT_FORCE_TOPIC = '~/mounts/{}/force'
+MAX_LIST_TEXT_CHARS = 10000
+NUMBER_TEXT = re.compile(r'^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$')
 
 
 def spec_of(name: str) -> ParameterSpec | None:
@@ -119,15 +124,49 @@ def normalise(parameters: list[Parameter]) -> list[Parameter]:
         spec = spec_of(parameter.name)
         kind = None if spec is None else KIND_TYPES[spec.kind]
         value = plain(parameter.value)
-        if kind == Parameter.Type.DOUBLE and parameter.type_ == Parameter.Type.INTEGER:
-            parameter = Parameter(parameter.name, kind, float(value))
+        if kind == Parameter.Type.DOUBLE and parameter.type_ in (
+                Parameter.Type.INTEGER, Parameter.Type.STRING) and _number(value) is not None:
+            parameter = Parameter(parameter.name, kind, _number(value))
         elif kind in ARRAY_TYPES and parameter.type_ in ARRAY_TYPES and not value:
             parameter = Parameter(parameter.name, kind, [])
         elif kind == Parameter.Type.DOUBLE_ARRAY and \
                 parameter.type_ == Parameter.Type.INTEGER_ARRAY:
             parameter = Parameter(parameter.name, kind, [float(v) for v in value])
+        elif kind == Parameter.Type.DOUBLE_ARRAY and parameter.type_ == Parameter.Type.STRING:
+            numbers = _number_list(value)
+            if numbers is not None:
+                parameter = Parameter(parameter.name, kind, numbers)
         result.append(parameter)
     return result
+
+
+def _number(value: Any) -> float | None:
+    """Return a number, or a number written as text (``'1e3'``), as a float; else None."""
+    if isinstance(value, str) and NUMBER_TEXT.match(value):
+        return float(value)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    return None
+
+
+def _number_list(text: str) -> list[float] | None:
+    """
+    Return the numbers of a list written as text (``"[0.3, 0, -0.1]"``), else None.
+
+    ``ros2 param set`` and ``ros2 param load`` send a number as text when YAML does not read
+    it as one (``1e3``: YAML 1.1 floats need a dot), and a list that mixes integers and floats
+    as a string; a file read by rcl gives the same values as numbers.
+    """
+    if len(text) > MAX_LIST_TEXT_CHARS:
+        return None
+    try:
+        value = load_yaml(text)
+    except ParameterError:
+        return None
+    if not isinstance(value, list):
+        return None
+    numbers = [_number(item) for item in value]
+    return None if any(number is None for number in numbers) else numbers
 
 
 def range_refusals(parameters: Iterable[Parameter]) -> list[str]:
@@ -214,7 +253,9 @@ class NodeParameters:
         ignored = []
         for name, value in overrides.items():
             spec = _package_spec_of(name)
-            if spec is not None:
+            if spec is not None and value is None and spec.kind.endswith('array'):
+                flat[name] = []  # rcl reads an empty list in a file (a dump's []) as unset
+            elif spec is not None and value is not None:
                 flat[name] = spec.check(value)
             elif not self._node.has_parameter(name):
                 ignored.append(name)

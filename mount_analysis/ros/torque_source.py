@@ -13,6 +13,8 @@ one it waits for the subscribers' acknowledgements and exits with 0. Signals: se
 
 from __future__ import annotations
 
+import array
+
 import sys
 from typing import Any
 
@@ -50,6 +52,29 @@ MAX_TIMER_HZ = 500.0
 ACK_TIMEOUT_S = 5.0
 
 
+def _as_declared(name: str, default: Any, value: Any) -> Any:
+    """
+    Return ``value`` in the type of ``default``: integers are accepted for doubles.
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter and the expected type, for a value of another type.
+
+    """
+    def number(item: Any) -> bool:
+        return isinstance(item, (int, float)) and not isinstance(item, bool)
+
+    if isinstance(default, float) and number(value):
+        return float(value)
+    if isinstance(default, list) and isinstance(value, (list, tuple, array.array)) and \
+            all(number(item) for item in value):
+        return [float(item) for item in value]
+    if type(value) is type(default):
+        return value
+    raise ValueError(f'{name} must be of type {type(default).__name__}, got {value!r}')
+
+
 class TorqueSource(Node):
     """
     Publish one torque signal in real time and report when done.
@@ -63,9 +88,11 @@ class TorqueSource(Node):
 
     def __init__(self) -> None:
         super().__init__('torque_source')
-        values = {name: self.declare_parameter(
-            name, default, ParameterDescriptor(description=description)).value
-            for name, default, description in PARAMETERS}
+        values = {}
+        for name, default, description in PARAMETERS:
+            declared = self.declare_parameter(
+                name, default, ParameterDescriptor(description=description, dynamic_typing=True))
+            values[name] = _as_declared(name, default, declared.value)
         rate = float(values['rate_hz'])
         if not rate > 0.0 or not values['duration'] > 0.0:
             raise ValueError('rate_hz and duration must be positive')
