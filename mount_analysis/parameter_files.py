@@ -5,12 +5,13 @@ The reader takes what rcl's parser takes for a node and refuses what it refuses 
 aliases), and it cannot be made to hang or to exhaust memory by a file: the file must be a
 regular file of at most :data:`MAX_FILE_BYTES`, nested at most :data:`MAX_DEPTH` deep, UTF-8,
 and every decoding or parsing failure is one :class:`ParameterError` naming the file. The C
-YAML loader is used when PyYAML has it.
+YAML parser is used when PyYAML has it.
 """
 
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 import stat
 import sys
@@ -34,24 +35,125 @@ def _one_line(error: BaseException) -> str:
     return text if len(text) <= MAX_MESSAGE_CHARS else text[:MAX_MESSAGE_CHARS - 3] + '...'
 
 
+class _NeedsFullLoader(Exception):
+    """An explicit tag or a rare implicit type (a timestamp, a merge key): use the loader."""
+
+
+_RESOLVER = yaml.resolver.Resolver()
+_CONSTRUCTOR = yaml.constructor.SafeConstructor()
+_SCALAR_CONSTRUCTORS = {
+    'tag:yaml.org,2002:str': lambda node: node.value,
+    'tag:yaml.org,2002:null': lambda node: None,
+    'tag:yaml.org,2002:bool': _CONSTRUCTOR.construct_yaml_bool,
+    'tag:yaml.org,2002:int': _CONSTRUCTOR.construct_yaml_int,
+    'tag:yaml.org,2002:float': _CONSTRUCTOR.construct_yaml_float,
+}
+_NO_KEY = object()
+# Subsets of YAML 1.1's float and int forms (as PyYAML resolves them) that Python's float()
+# and int() read alike: the common case, without the resolver's regular expressions.
+_PLAIN_FLOAT = re.compile(r'[-+]?[0-9]+\.[0-9]*(?:[eE][-+][0-9]+)?')
+_PLAIN_INT = re.compile(r'[-+]?(?:0|[1-9][0-9]*)')
+
+
+def _scalar(event: yaml.ScalarEvent) -> Any:
+    """Return a scalar's value as yaml.safe_load makes it (plain scalars resolved)."""
+    if event.tag not in (None, '!'):
+        raise _NeedsFullLoader
+    if not event.implicit[0]:
+        return event.value  # quoted: a string
+    if _PLAIN_FLOAT.fullmatch(event.value):
+        return float(event.value)
+    if _PLAIN_INT.fullmatch(event.value):
+        return int(event.value)
+    tag = _RESOLVER.resolve(yaml.ScalarNode, event.value, (True, False))
+    construct = _SCALAR_CONSTRUCTORS.get(tag)
+    if construct is None:
+        raise _NeedsFullLoader
+    return construct(yaml.ScalarNode(tag, event.value))
+
+
+def _refuse(event: yaml.Event, depth: int, source: str) -> None:
+    """Refuse anchors, aliases and nesting deeper than MAX_DEPTH."""
+    if isinstance(event, yaml.AliasEvent) or getattr(event, 'anchor', None) is not None:
+        raise ParameterError(source, 'uses YAML anchors or aliases (& and *), which ROS 2 '
+                             'parameters files do not allow')
+    if depth > MAX_DEPTH:
+        raise ParameterError(source, f'is nested deeper than {MAX_DEPTH} levels')
+
+
+class _Builder:
+    """Build plain Python values from YAML events, in the one pass that also checks them."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.stack: list[list[Any]] = []
+        self.documents: list[Any] = []
+
+    def add(self, value: Any) -> None:
+        """Put a value into the innermost open collection (or make it a document)."""
+        if not self.stack:
+            self.documents.append(value)
+            return
+        frame = self.stack[-1]
+        if isinstance(frame[0], list):
+            frame[0].append(value)
+        elif frame[1] is _NO_KEY:
+            if isinstance(value, (list, dict)):
+                raise ParameterError(self.source, 'has a mapping key that is not a scalar')
+            frame[1] = value
+        else:
+            frame[0][frame[1]] = value
+            frame[1] = _NO_KEY
+
+    def feed(self, event: yaml.Event) -> None:
+        """Take one event."""
+        kind = type(event)
+        if kind is yaml.ScalarEvent:
+            if event.anchor is not None:
+                _refuse(event, 0, self.source)
+            self.add(_scalar(event))
+        elif kind is yaml.MappingStartEvent or kind is yaml.SequenceStartEvent:
+            _refuse(event, len(self.stack) + 1, self.source)
+            if event.tag not in (None, '!'):
+                raise _NeedsFullLoader
+            collection: Any = {} if kind is yaml.MappingStartEvent else []
+            self.add(collection)
+            self.stack.append([collection, _NO_KEY])
+        elif kind is yaml.MappingEndEvent or kind is yaml.SequenceEndEvent:
+            self.stack.pop()
+        elif kind is yaml.AliasEvent:
+            _refuse(event, 0, self.source)
+
+
 def _check_structure(text: str, source: str) -> None:
-    """Refuse anchors, aliases and nesting deeper than MAX_DEPTH (one pass over the events)."""
+    """Refuse anchors, aliases and deep nesting (one pass over the events)."""
     depth = 0
     for event in yaml.parse(text, Loader=LOADER):
-        if isinstance(event, yaml.AliasEvent) or getattr(event, 'anchor', None) is not None:
-            raise ParameterError(source, 'uses YAML anchors or aliases (& and *), which ROS 2 '
-                                 'parameters files do not allow')
-        if isinstance(event, _OPENING):
-            depth += 1
-            if depth > MAX_DEPTH:
-                raise ParameterError(source, f'is nested deeper than {MAX_DEPTH} levels')
-        elif isinstance(event, _CLOSING):
-            depth -= 1
+        _refuse(event, depth + isinstance(event, _OPENING), source)
+        depth += isinstance(event, _OPENING) - isinstance(event, _CLOSING)
+
+
+def _document(text: str, source: str) -> Any:
+    """Return the one document of ``text`` (None when empty), built from the events."""
+    builder = _Builder(source)
+    try:
+        for event in yaml.parse(text, Loader=LOADER):
+            builder.feed(event)
+    except _NeedsFullLoader:
+        _check_structure(text, source)
+        return yaml.load(text, Loader=LOADER)  # noqa: S506 - a safe loader
+    if len(builder.documents) > 1:
+        raise ParameterError(source, 'holds more than one YAML document')
+    return builder.documents[0] if builder.documents else None
 
 
 def load_yaml(text: str, source: str = '<string>') -> Any:
     """
-    Return the YAML document of ``text`` after the safety checks of this module.
+    Return the YAML document of ``text`` as ``yaml.safe_load`` does, after the safety checks.
+
+    The values are built from the parser's events (the C parser when PyYAML has it) in the
+    pass that checks them; a document with explicit tags or rare implicit types (a
+    timestamp, a merge key) is loaded by the safe loader after the checks.
 
     Raises
     ------
@@ -62,8 +164,7 @@ def load_yaml(text: str, source: str = '<string>') -> Any:
     if len(text) > MAX_FILE_BYTES:
         raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
     try:
-        _check_structure(text, source)
-        return yaml.load(text, Loader=LOADER)  # noqa: S506 - a safe loader
+        return _document(text, source)
     except ParameterError:
         raise
     except yaml.YAMLError as error:

@@ -22,7 +22,7 @@ from mount_analysis.cli.common import parameter_type, point_count
 from mount_analysis.design.variables import DesignError, DesignProblem
 from mount_analysis.documents import json_text
 from mount_analysis.model import Body, Mount, MountingSystem
-from mount_analysis.parameter_files import MAX_DEPTH, MAX_FILE_BYTES
+from mount_analysis.parameter_files import load_yaml, MAX_DEPTH, MAX_FILE_BYTES
 from mount_analysis.params import check_model, configuration_from_parameters
 from mount_analysis.params import GLOBAL_PARAMETERS, load_configuration, load_parameters_file
 from mount_analysis.params import MAX_MOUNTS, MOUNT_FIELDS, mount_specs, ParameterError
@@ -229,10 +229,14 @@ def test_a_parameters_dump_with_a_dormant_mount_reads_with_a_warning():
     assert caught.value.parameter == 'mounts.m5.position'
 
 
-def test_yaml_reader_keeps_reading_the_shipped_configs_with_the_c_loader():
-    """The shipped configs read identically with the safe reader (C loader when present)."""
+def test_yaml_reader_builds_what_safe_load_builds():
+    """The one-pass reader gives yaml.safe_load's values, for the shipped configs too."""
     import yaml
 
+    text = ('a: 1\nb: [1.5, -2, 0x10, 1_000, .inf, yes, ~, "q", 2001-01-01]\n'
+            'c: {x: 1e3, "y": !!float 2}\nd:\n  - [1, [2, {e: f}]]\n')
+    assert load_yaml(text) == yaml.safe_load(text)
+    assert load_yaml('') is None
     for path in sorted(CONFIG_DIR.glob('*.yaml')):
         text = path.read_text(encoding='utf-8')
         reference = yaml.safe_load(text)
