@@ -154,7 +154,8 @@ def spec_of(name: str) -> ParameterSpec | None:
     try:
         _NAMES.named(name).check([found[0]])
     except ParameterError as error:
-        raise ParameterError(name, f'{error.rule} (not a valid mount name)') from None
+        rule = error.rule.removeprefix('element 0 ')
+        raise ParameterError(name, f'is not a parameter of a valid mount name: {rule}') from None
     return _FIELDS[found[1]].named(name)
 
 

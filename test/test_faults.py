@@ -349,7 +349,7 @@ def parameter_steps(flat: dict[str, Any]) -> list[tuple[dict[str, Any], str | No
         ({'damping.model': 'rayleigh'}, None),
         ({'damping.rayleigh': [0.5, 2e-4]}, None),
         ({'mount_names': ['m1', 'm1', 'm2']}, 'mount_names'),
-        ({'mounts.m9.position': [0.0, 0.0, 0.0]}, 'mounts.m9.position'),
+        ({'mounts.9th.position': [0.0, 0.0, 0.0]}, 'mounts.9th.position'),
         ({'torque_qos': 'best_effort'}, 'torque_qos'),
         ({'tra.tolerance': 2.0}, 'tra.tolerance'),
         ({'damping.model': 'viscous'}, 'damping.model'),
