@@ -429,10 +429,10 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         'analysis.band_hz': [float(v) for v in settings.band_hz],
         'analysis.points': int(settings.points),
         'analysis.allow_rigid_body_modes': bool(settings.allow_rigid_body_modes),
-        'mount_names': system.mount_names,
     }
     params.update({name: list(value) if isinstance(value, (list, tuple)) else value
                    for name, value in config.node.values.items()})
+    params['mount_names'] = system.mount_names
     for mount in system.mounts:
         values = {
             'position': mount.position, 'orientation_deg': mount.orientation_deg,

@@ -271,6 +271,9 @@ def test_accepted_changes_are_logged_old_to_new_and_range_refusals_at_warn(node)
     refused = set_each(node.services, {'body.mass': 5e-324})[0]
     assert not refused.successful and 'body.mass' in refused.reason
     node.wait_log('WARN', 'refused a parameter change', 'body.mass', '0.001 to 100000 kg')
+    read_only = set_each(node.services, {'torque_qos': 'best_effort'})[0]
+    assert not read_only.successful and 'torque_qos' in read_only.reason
+    node.wait_log('WARN', 'refused a parameter change', 'torque_qos', 'read-only')
 
 
 @pytest.mark.parametrize('changes, blamed', [

@@ -171,14 +171,18 @@ def _number_list(text: str) -> list[float] | None:
 
 def range_refusals(parameters: Iterable[Parameter]) -> list[str]:
     """
-    Return the reasons of the numbers that rclpy will refuse for their descriptor range.
+    Return the reasons of the changes that rclpy will refuse for their descriptor.
 
-    rclpy checks a descriptor's range before the node's own validation sees the change; the
-    node calls this from its pre-set callback to log those refusals as it logs its own.
+    rclpy checks a descriptor's range and read-only flag before the node's own validation
+    sees the change; the node calls this from its pre-set callback to log those refusals as
+    it logs its own.
     """
     reasons = []
     for parameter in parameters:
         spec = spec_of(parameter.name)
+        if spec is not None and spec.read_only:
+            reasons.append(f'{spec.name}: is read-only (set it at start-up)')
+            continue
         bounds = None if spec is None else spec.scalar_bounds()
         if bounds is None or parameter.type_ not in (Parameter.Type.DOUBLE,
                                                      Parameter.Type.INTEGER):
