@@ -124,6 +124,11 @@ class ParameterSpec:
     required: bool = False
     node_only: bool = False
 
+    def __post_init__(self) -> None:
+        """Refuse a spec of an unknown kind (a table entry with a typo)."""
+        if self.kind not in KINDS:
+            raise ValueError(f'{self.name}: kind {self.kind!r} is not one of {", ".join(KINDS)}')
+
     def named(self, name: str) -> ParameterSpec:
         """Return the same rules under another name (a mount field's full name)."""
         return replace(self, name=name)

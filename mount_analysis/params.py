@@ -183,42 +183,13 @@ def _node_defaults() -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class NodeSettings:
-    """
-    The node-only settings (``node_only`` specs): checked values by parameter name.
-
-    ``settings['record.path']`` reads any of them; the long-standing ones also have names.
-    """
+    """The node-only settings (``node_only`` specs): checked values by parameter name."""
 
     values: Mapping[str, Any] = field(default_factory=_node_defaults)
 
     def __getitem__(self, name: str) -> Any:
         """Return the value of the node-only parameter ``name``."""
         return self.values[name]
-
-    @property
-    def frame_id(self) -> str:
-        """Return ``frame_id``."""
-        return self.values['frame_id']
-
-    @property
-    def record_path(self) -> str:
-        """Return ``record.path``."""
-        return self.values['record.path']
-
-    @property
-    def torque_qos(self) -> str:
-        """Return ``torque_qos``."""
-        return self.values['torque_qos']
-
-    @property
-    def decouple_variables(self) -> tuple[str, ...]:
-        """Return ``decouple.variables``."""
-        return tuple(self.values['decouple.variables'])
-
-    @property
-    def decouple_apply(self) -> bool:
-        """Return ``decouple.apply``."""
-        return bool(self.values['decouple.apply'])
 
 
 @dataclass(frozen=True)
@@ -238,27 +209,27 @@ class Configuration:
     @property
     def frame_id(self) -> str:
         """Return the node setting ``frame_id``."""
-        return self.node.frame_id
+        return self.node['frame_id']
 
     @property
     def record_path(self) -> str:
         """Return the node setting ``record.path``."""
-        return self.node.record_path
+        return self.node['record.path']
 
     @property
     def torque_qos(self) -> str:
         """Return the node setting ``torque_qos``."""
-        return self.node.torque_qos
+        return self.node['torque_qos']
 
     @property
     def decouple_variables(self) -> tuple[str, ...]:
         """Return the node setting ``decouple.variables``."""
-        return self.node.decouple_variables
+        return tuple(self.node['decouple.variables'])
 
     @property
     def decouple_apply(self) -> bool:
         """Return the node setting ``decouple.apply``."""
-        return self.node.decouple_apply
+        return bool(self.node['decouple.apply'])
 
 
 # -- rules between parameters ----------------------------------------------------------------
