@@ -327,3 +327,25 @@ def test_numbers_that_ros2_param_sends_as_text_are_numbers(node):
     results = set_each(node.services, {'body.mass': '1e2', 'mounts.m1.position': [1e-1, 0, 0]})
     assert all(result.successful for result in results), [r.reason for r in results]
     assert node.services.get(['body.mass', 'mounts.m1.position']) == [100.0, [0.1, 0.0, 0.0]]
+
+
+def test_descriptors_are_the_table_s_rules(node):
+    """Every declared descriptor states its spec: ranges, read-only, constraints, dynamic."""
+    specs = list(GLOBAL_PARAMETERS) + mount_specs('m1')
+    described = node.client.call(
+        DescribeParameters, f'{NODE}/describe_parameters',
+        DescribeParameters.Request(names=[spec.name for spec in specs])).descriptors
+    assert len(described) == len(specs)
+    for spec, descriptor in zip(specs, described):
+        assert descriptor.dynamic_typing and descriptor.read_only == spec.read_only, spec.name
+        assert descriptor.additional_constraints == spec.rules_text(), spec.name
+        assert spec.description in descriptor.description, spec.name
+        bounds = spec.scalar_bounds()
+        ranges = list(descriptor.floating_point_range) + list(descriptor.integer_range)
+        if bounds is None:
+            assert not ranges, spec.name
+        else:
+            assert [(r.from_value, r.to_value) for r in ranges] == [bounds], spec.name
+    mass = described[[spec.name for spec in specs].index('body.mass')]
+    assert (mass.floating_point_range[0].from_value, mass.floating_point_range[0].to_value) \
+        == (1e-3, 1e5)
