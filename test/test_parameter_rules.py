@@ -18,7 +18,7 @@ import time
 from typing import Any
 
 from mount_analysis.cli import main as cli
-from mount_analysis.cli.common import parameter_type, point_count
+from mount_analysis.cli.common import band_frequency, parameter_type, point_count
 from mount_analysis.design.variables import DesignError, DesignProblem
 from mount_analysis.documents import json_text
 from mount_analysis.model import Body, Mount, MountingSystem
@@ -135,7 +135,7 @@ def test_a_model_with_non_finite_matrices_is_refused_not_a_linalg_error():
 
 
 def test_the_command_line_number_types_come_from_the_table():
-    """--points follows analysis.points: the same bounds and the same words."""
+    """--points and --f-min/--f-max follow analysis.points and analysis.band_hz."""
     assert point_count('100000') == 100000
     for text in ('1', '100001', '2.5', 'many'):
         with pytest.raises(argparse.ArgumentTypeError):
@@ -143,6 +143,9 @@ def test_the_command_line_number_types_come_from_the_table():
     with pytest.raises(argparse.ArgumentTypeError) as caught:
         parameter_type('body.mass')('1e9')
     assert 'kg' in str(caught.value)
+    assert band_frequency('1e5') == 1e5
+    with pytest.raises(argparse.ArgumentTypeError, match='0.001 to 100000 Hz'):
+        band_frequency('1e9')
 
 
 @pytest.mark.parametrize('variable', ['mounts.m1.position[2]=-1e308:1e308',

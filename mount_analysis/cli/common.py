@@ -83,11 +83,13 @@ def parameter_type(name: str) -> Callable[[str], Any]:
     Return an argparse type for a number that follows the rules of parameter ``name``.
 
     The rules (bounds, integer or not) are the parameter table's, so an option and the
-    parameter it stands for accept the same values.
+    parameter it stands for accept the same values; for an array parameter whose elements
+    share their bounds (``analysis.band_hz``), those of one element.
     """
     spec = spec_of(name)
     parse = int if spec.kind == 'integer' else float
     kind = 'an integer' if parse is int else 'a number'
+    elements = spec.length if spec.kind == 'double_array' else None
 
     def convert(text: str) -> Any:
         try:
@@ -95,9 +97,12 @@ def parameter_type(name: str) -> Callable[[str], Any]:
         except ValueError:
             raise argparse.ArgumentTypeError(f'not {kind}: {text!r}') from None
         try:
+            if elements is not None:  # an element of an array whose elements share bounds
+                return spec.check([value] * elements)[0]
             return spec.check(value)
         except ParameterError as error:
-            raise argparse.ArgumentTypeError(error.rule) from None
+            raise argparse.ArgumentTypeError(
+                error.rule.removeprefix('element 0 ')) from None
 
     convert.__name__ = name.replace('.', '_')
     convert.__doc__ = f'Parse {kind} that follows the rules of parameter {name}.'
@@ -105,3 +110,4 @@ def parameter_type(name: str) -> Callable[[str], Any]:
 
 
 point_count = parameter_type('analysis.points')
+band_frequency = parameter_type('analysis.band_hz')

@@ -27,7 +27,7 @@ from mount_analysis import __version__
 from mount_analysis.cli import design as cli_design
 from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
-from mount_analysis.cli.common import point_count, positive_float
+from mount_analysis.cli.common import band_frequency, point_count, positive_float
 from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
 from mount_analysis.cli.common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
 from mount_analysis.cli.common import print_json, print_warnings
@@ -82,9 +82,9 @@ def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_band_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--f-min``, ``--f-max`` and ``--points`` (defaults from the config)."""
-    parser.add_argument('--f-min', type=positive_float, metavar='HZ',
+    parser.add_argument('--f-min', type=band_frequency, metavar='HZ',
                         help='lowest frequency (default: analysis.band_hz[0] of CONFIG)')
-    parser.add_argument('--f-max', type=positive_float, metavar='HZ',
+    parser.add_argument('--f-max', type=band_frequency, metavar='HZ',
                         help='highest frequency (default: analysis.band_hz[1] of CONFIG)')
     parser.add_argument('--points', type=point_count, metavar='N',
                         help='number of log-spaced frequencies (default: analysis.points)')
