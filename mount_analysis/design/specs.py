@@ -93,8 +93,8 @@ def bounds(spec: str, kind: str, value: float, rhs: str | None,
     else:
         low_text, high_text = rhs.split(':', 1)
         low, high = _endpoint(low_text, value, spec), _endpoint(high_text, value, spec)
-    if not (math.isfinite(low) and math.isfinite(high)):
-        raise DesignError(spec, 'bounds must be finite')
+    if not (math.isfinite(low) and math.isfinite(high) and math.isfinite(high - low)):
+        raise DesignError(spec, 'bounds must be finite (and their difference too)')
     if low > high:
         raise DesignError(spec, f'LOW {low:g} is above HIGH {high:g}')
     if low == high:

@@ -39,7 +39,7 @@ import numpy as np
 
 from mount_analysis.design.specs import bounds, BRANCH_FIELDS, DesignError, is_tie, split_spec
 from mount_analysis.model import DesignArrays
-from mount_analysis.params import Configuration, parameters_from_configuration
+from mount_analysis.params import Configuration, parameters_from_configuration, spec_of
 
 INERTIA_ENTRIES = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 MOUNT_VECTOR_FIELDS = ('position', 'orientation_deg', 'stiffness', 'damping',
@@ -52,6 +52,9 @@ UNITS = {
     'damping': 'N s/m', 'stiffness_ratio': '1', 'damping_ratio': '1', 'stiffness_scale': '1',
     'damping_scale': '1', 'maxwell_stiffness': 'N/m', 'maxwell_damping': 'N s/m',
 }
+PARAMETER_OF_KIND = {'mass': 'body.mass', 'inertia': 'body.inertia',
+                     'rayleigh': 'damping.rayleigh',
+                     **{kind: f'mounts.m.{kind}' for kind in MOUNT_VECTOR_FIELDS + BRANCH_FIELDS}}
 BOUND_SNAP = 1e-9
 
 _NAME = r'[A-Za-z][A-Za-z0-9_]*'
@@ -188,6 +191,15 @@ def current_value(variable: Variable, config: Configuration) -> float:
     return float(vector[variable.index])
 
 
+def _check_parameter_range(spec: str, variable: Variable, low: float, high: float) -> None:
+    """Refuse bounds outside the range of the parameter the variable is an element of."""
+    rules = spec_of(PARAMETER_OF_KIND.get(variable.kind, ''))
+    allowed = None if rules is None else rules.element_bounds(variable.index or 0)
+    if allowed is not None and not allowed[0] <= low <= high <= allowed[1]:
+        raise DesignError(spec, f'bounds {low:g}:{high:g} leave the allowed range '
+                          f'{allowed[0]:g} to {allowed[1]:g} {variable.unit} of the parameter')
+
+
 class DesignProblem:
     """
     Free variables, ties and their application to a configuration, for whole batches.
@@ -238,6 +250,7 @@ class DesignProblem:
                 value = current_value(variable, config)
                 low, high = bounds(item.text, variable.kind, value, item.rhs,
                                    item.plus_minus)
+                _check_parameter_range(item.text, variable, low, high)
                 free.append(FreeVariable(variable, low, high, value))
         self.free: tuple[FreeVariable, ...] = tuple(free)
         self.ties: tuple[Tie, ...] = self._resolve_ties(tie_specs)
