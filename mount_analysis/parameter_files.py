@@ -291,14 +291,10 @@ def default_config_path() -> Path:
     candidates = []
     try:
         from ament_index_python.packages import get_package_share_directory
-        from ament_index_python.packages import PackageNotFoundError
-    except ImportError:
-        pass  # not an ament install: the other places
-    else:
-        try:
-            candidates.append(Path(get_package_share_directory(NODE_NAME)) / 'config')
-        except PackageNotFoundError:
-            pass  # not in the ament index: the other places
+
+        candidates.append(Path(get_package_share_directory(NODE_NAME)) / 'config')
+    except (ImportError, LookupError, OSError):  # not an ament install: try the others
+        pass
     candidates.append(Path(sys.prefix) / 'share' / NODE_NAME / 'config')
     candidates.append(Path(__file__).resolve().parent.parent / 'config')
     for directory in candidates:

@@ -133,9 +133,9 @@ def test_parameters_are_checked():
     """Negative, mismatched or malformed branches are refused naming the parameter."""
     with pytest.raises(ParameterError, match='maxwell_damping: must have as many'):
         configuration_from_parameters(one_mount(maxwell_stiffness=[1.0], maxwell_damping=[]))
-    with pytest.raises(ParameterError, match='track: must be'):
+    with pytest.raises(ParameterError, match='track: must have 3 elements or none'):
         configuration_from_parameters(one_mount(track=[1.0, 2.0]))
-    with pytest.raises(ParameterError, match=r'mounts.m.track: must not be negative'):
+    with pytest.raises(ParameterError, match=r'mounts.m.track: element 1 must not be negative'):
         configuration_from_parameters(one_mount(track=[1.0, -2.0, 3.0]))
     with pytest.raises(ParameterError, match='evaluation_hz'):
         configuration_from_parameters(dict(one_mount(), **{'analysis.evaluation_hz': -1.0}))

@@ -20,7 +20,7 @@ MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
 # Modules being split elsewhere at the time of writing; each must not grow, and leaves this list
 # once it is under the limit.
-OVER_THE_LIMIT_FOR_NOW = {'mount_analysis/params.py': 535}
+OVER_THE_LIMIT_FOR_NOW: dict[str, int] = {}
 TEXT_FILES = ('mount_analysis/**/*.py', 'test/*.py', 'bench/*.py', '*.md', 'docs/*.md',
               'bench/*.md', 'scripts/*', 'config/*.yaml')
 
