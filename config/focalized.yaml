@@ -1,5 +1,5 @@
 # Focalized engine of Park & Singh, section 3.4
-# (shared/reference/park_singh_tra_nonproportional_damping.txt):
+# (J. Sound Vib. 313(3-5):841-857, 2008):
 # m = 50.5 kg, Ixx 1.65, Iyy 2.43, Izz 2.54 kg m^2, no products of inertia; k_a = 8.4e5 N/m,
 # L_k = k_a/k_b = 2.5 (k_c = k_b assumed), mounts inclined 30 deg towards the crank (x) axis;
 # positions from Table 4, row C_p (proportional-damping TRA design, mm -> m).

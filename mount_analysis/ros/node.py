@@ -3,7 +3,7 @@ The ``mount_analysis`` ROS 2 node: torque in, simulated response and mount force
 
 Run it as ``ros2 run mount_analysis node [--ros-args --params-file FILE]`` or
 ``python -m mount_analysis.ros.node [--ros-args ...]``. Without a parameters file it runs the
-built-in default engine. Interface (SPEC.md section 4):
+built-in default engine. Interface:
 
 - subscribes ``torque`` (geometry_msgs/WrenchStamped, [force; torque] about the CG in the body
   frame; reliable or best-effort per ``torque_qos``, keep-last 1000);
