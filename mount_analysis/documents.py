@@ -81,7 +81,13 @@ def modes_document(analysis: Analysis) -> dict[str, Any]:
 
 
 def tra_document(analysis: Analysis) -> dict[str, Any]:
-    """Return ``mount_analysis/tra/1``: the TRA direction and the decoupling status."""
+    """
+    Return ``mount_analysis/tra/1``: the TRA direction and the decoupling status.
+
+    Beside the TRA, ``etra_axis`` is the elastic torque roll axis (the unit rotation part of
+    ``static_deflection`` = K^-1 T, m and rad per N m), ``tra_axis`` the unit rotation part of
+    q_TRA and ``tra_etra_angle_deg`` the angle between the two axes.
+    """
     status = analysis.tra
     settings = analysis.config.settings
     return {
@@ -100,6 +106,10 @@ def tra_document(analysis: Analysis) -> dict[str, Any]:
         'tolerance': float(settings.tolerance),
         'damping_model': analysis.config.system.damping_model,
         'band_hz': _floats(settings.band_hz),
+        'tra_axis': _floats(status.elastic.tra_axis[0]),
+        'etra_axis': _floats(status.elastic.axis[0]),
+        'static_deflection': _floats(status.elastic.deflection[0]),
+        'tra_etra_angle_deg': float(status.elastic.angle_deg[0]),
     }
 
 

@@ -82,6 +82,74 @@ def eigen_residual(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) 
 
 
 @dataclass(frozen=True)
+class ElasticAxis:
+    """
+    The elastic torque roll axis (eTRA) beside the TRA.
+
+    Attributes
+    ----------
+    deflection : numpy.ndarray, shape (N, 6)
+        K^-1 T: the static deflection under the torque T (m, rad per N m); NaN when K is
+        singular.
+    axis : numpy.ndarray, shape (N, 3)
+        Its rotation part as a unit vector: the axis the body turns about under a static
+        crank torque (the eTRA direction).
+    tra_axis : numpy.ndarray, shape (N, 3)
+        The rotation part of q_TRA = M^-1 T as a unit vector (the TRA direction).
+    angle_deg : numpy.ndarray, shape (N,)
+        Angle between the TRA and the eTRA (deg, 0-180): 0 when the static twist is about
+        the TRA, which it is when Eq. (30a) holds.
+
+    """
+
+    deflection: np.ndarray
+    axis: np.ndarray
+    tra_axis: np.ndarray
+    angle_deg: np.ndarray
+
+
+def _unit_rows(vectors: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    return vectors / np.where(norm > 0.0, norm, np.nan)
+
+
+def _static_deflection(stiffness: np.ndarray, torque: np.ndarray) -> np.ndarray:
+    """Return K^-1 T per design, NaN for a singular K (rigid-body modes allowed)."""
+    try:
+        return np.linalg.solve(stiffness, torque[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        rows = []
+        for k, t in zip(stiffness, torque):
+            try:
+                rows.append(np.linalg.solve(k, t))
+            except np.linalg.LinAlgError:
+                rows.append(np.full(6, np.nan))
+        return np.array(rows)
+
+
+def elastic_axis(matrices: SystemMatrices) -> ElasticAxis:
+    """
+    Return the eTRA (rotation part of K^-1 T) and its angle with the TRA (batched).
+
+    Parameters
+    ----------
+    matrices : SystemMatrices
+        Batched M, K (N, 6, 6) and T (N, 6).
+
+    Returns
+    -------
+    ElasticAxis
+
+    """
+    deflection = _static_deflection(matrices.K, matrices.T)
+    axis = _unit_rows(deflection[:, 3:])
+    tra_axis = _unit_rows(tra_direction(matrices.M, matrices.T)[:, 3:])
+    cosine = np.clip(np.einsum('ni,ni->n', axis, tra_axis), -1.0, 1.0)
+    sine = np.linalg.norm(np.cross(axis, tra_axis), axis=-1)
+    return ElasticAxis(deflection, axis, tra_axis, np.degrees(np.arctan2(sine, cosine)))
+
+
+@dataclass(frozen=True)
 class NonProportionality:
     """
     Non-proportionality of the damping.
@@ -168,6 +236,8 @@ class TraStatus:
     coupling_ratio : numpy.ndarray, shape (N,)
         Largest |Q_perp|_M / |Q_par|_M of the torque FRF over the analysis band.
     decoupled : numpy.ndarray of bool, shape (N,)
+    elastic : ElasticAxis or None
+        The eTRA and its angle with the TRA (None only when built without it).
 
     """
 
@@ -180,6 +250,7 @@ class TraStatus:
     mode_alignment: np.ndarray
     coupling_ratio: np.ndarray
     decoupled: np.ndarray
+    elastic: ElasticAxis | None = None
 
 
 def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
@@ -227,4 +298,5 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
         mode_alignment=np.take_along_axis(alignment, best[:, None], axis=-1)[:, 0],
         coupling_ratio=coupling_ratio(mass, direction, response),
         decoupled=(stiffness_residual < tolerance) & (damping_residual < tolerance),
+        elastic=elastic_axis(matrices),
     )

@@ -165,8 +165,9 @@ def summary_text(document: dict[str, Any]) -> str:
     for key, label in (('stiffness_residual', 'stiffness residual (30a)'),
                        ('damping_residual', 'damping residual (30b)'),
                        ('static_coupling_ratio', 'static coupling ratio'),
-                       ('tra_mode_alignment', 'TRA mode alignment')):
-        stats = tra[key]
+                       ('tra_mode_alignment', 'TRA mode alignment'),
+                       ('tra_etra_angle_deg', 'TRA-eTRA angle (deg)')):
+        stats = tra.get(key)
         rows.append([label] + ['-' if stats is None else f'{stats[k]:.4g}'
                                for k in ('min', 'p5', 'mean', 'p95', 'max')])
     lines += ['', f'TRA decoupling (tolerance {document["tra_tolerance"]:g}; nominal '

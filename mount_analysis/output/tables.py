@@ -159,6 +159,13 @@ def tra_table(tra: dict[str, Any]) -> Table:
          'max |Q_perp|_M / |Q_TRA|_M over {:g}-{:g} Hz'.format(*tra['band_hz'])],
         ['TRA direction', vector(tra['tra_direction'], 4), 'x, y, z, theta_x, theta_y, theta_z'],
     ]
+    if 'etra_axis' in tra:
+        rows += [
+            ['TRA axis', vector(tra['tra_axis'], 4), 'unit rotation part of M^-1 T'],
+            ['eTRA axis', vector(tra['etra_axis'], 4), 'unit rotation part of K^-1 T (static)'],
+            ['TRA-eTRA angle (deg)', number(tra['tra_etra_angle_deg'], 3),
+             '0 when the static twist is about the TRA'],
+        ]
     return Table.build(['quantity', 'value', 'note'], rows, [False, True, False])
 
 

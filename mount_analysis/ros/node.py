@@ -299,6 +299,7 @@ class MountAnalysisNode(Node):
             values.update({
                 'stiffness_residual': f'{tra.stiffness_residual[0]:.6g}',
                 'damping_residual': f'{tra.damping_residual[0]:.6g}',
+                'tra_etra_angle_deg': f'{tra.elastic.angle_deg[0]:.6g}',
                 'tolerance': f'{self._config.settings.tolerance:.6g}',
                 'first_natural_frequency_hz': f'{frequencies[0]:.6g}',
                 'last_natural_frequency_hz': f'{frequencies[-1]:.6g}',

@@ -332,6 +332,8 @@ class DesignResults:
         The mode best aligned with the TRA.
     tra_mode_alignment : numpy.ndarray, shape (S,)
     decoupled : numpy.ndarray of bool, shape (S,)
+    tra_etra_angle_deg : numpy.ndarray, shape (S,)
+        Angle between the TRA and the elastic TRA (rotation part of K^-1 T), deg.
 
     """
 
@@ -345,6 +347,7 @@ class DesignResults:
     tra_mode_index: np.ndarray
     tra_mode_alignment: np.ndarray
     decoupled: np.ndarray
+    tra_etra_angle_deg: np.ndarray
 
     @classmethod
     def failed(cls, count: int) -> 'DesignResults':
@@ -356,7 +359,7 @@ class DesignResults:
             return np.full((count,) + shape, -1, dtype=np.int64)
 
         return cls(np.zeros(count, dtype=bool), nan(6), nan(6), missing(6), nan(), nan(),
-                   nan(), missing(), nan(), np.zeros(count, dtype=bool))
+                   nan(), missing(), nan(), np.zeros(count, dtype=bool), nan())
 
     @property
     def size(self) -> int:
@@ -400,6 +403,7 @@ def _analyse_matrices(matrices: SystemMatrices, damping_model: str,
         tra_mode_index=status.mode_index,
         tra_mode_alignment=status.mode_alignment,
         decoupled=status.decoupled,
+        tra_etra_angle_deg=status.elastic.angle_deg,
     )
     finite = np.all(np.isfinite(part.frequency_hz), axis=-1) & np.isfinite(
         part.stiffness_residual) & np.isfinite(part.damping_residual)
@@ -584,6 +588,7 @@ def robustness_document(plan: StudyPlan, results: DesignResults,
             'damping_residual': statistics(results.damping_residual[valid]),
             'static_coupling_ratio': statistics(results.static_coupling_ratio[valid]),
             'tra_mode_alignment': statistics(results.tra_mode_alignment[valid]),
+            'tra_etra_angle_deg': statistics(results.tra_etra_angle_deg[valid]),
             'decoupled_count': decoupled,
             'decoupled_fraction': decoupled / count,
         },
