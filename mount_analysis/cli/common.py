@@ -79,3 +79,11 @@ fraction = _checked(float, lambda v: 0.0 <= v < 1.0, 'in [0, 1)', 'fraction')
 positive_int = _checked(int, lambda v: v >= 1, 'a positive integer', 'positive_int')
 non_negative_int = _checked(int, lambda v: v >= 0, 'non-negative', 'non_negative_int')
 point_count = _checked(int, lambda v: 2 <= v <= 100000, '2 to 100000', 'point_count')
+
+
+def add_floor_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--floor FRACTION``: the plots' magnitude floor relative to their largest response."""
+    parser.add_argument('--floor', type=fraction, default=1e-4, metavar='FRACTION',
+                        help='magnitude floor of the plots as a fraction of the largest '
+                             'response in the figure; curves below it are drawn as nothing '
+                             '(default 1e-4; 0 draws everything)')

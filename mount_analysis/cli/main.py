@@ -29,6 +29,7 @@ from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
 from mount_analysis.cli.common import point_count, positive_float
 from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
+from mount_analysis.cli.common import add_floor_argument
 from mount_analysis.cli.common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
 from mount_analysis.cli.common import print_json, print_warnings
 from mount_analysis.output import tables
@@ -78,6 +79,7 @@ def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--compare', metavar='OTHER.yaml',
                         help='overlay a second design in the plot: CONFIG dashed, OTHER solid')
     parser.add_argument('--title', help='title of the figure (default: what and which designs)')
+    add_floor_argument(parser)
 
 
 def add_band_arguments(parser: argparse.ArgumentParser) -> None:
@@ -238,7 +240,7 @@ def run_frf(args: argparse.Namespace) -> int:
                   for label, (c, frf) in zip(labels, designs)]
         title = args.title or 'Response to a unit crank torque: ' + ' vs '.join(
             s.label for s in series)
-        write_plot(frf_figure(series, title), args.plot)
+        write_plot(frf_figure(series, title, args.floor), args.plot)
     if args.json:
         print_json(document)
         return EXIT_OK
@@ -277,7 +279,7 @@ def run_impulse(args: argparse.Namespace) -> int:
                   for label, impulse in zip(labels, documents)]
         title = args.title or 'Response to a 1 N m s torque impulse: ' + ' vs '.join(
             s.label for s in series)
-        write_plot(time_figure(series, title), args.plot)
+        write_plot(time_figure(series, title, args.floor), args.plot)
     if args.json:
         print_json(document)
         return EXIT_OK
@@ -293,6 +295,7 @@ def _report_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_argument(parser)
     parser.add_argument('--out', required=True, metavar='DIR',
                         help='directory for report.md, report.html and the figures')
+    add_floor_argument(parser)
     add_band_arguments(parser)
     add_time_arguments(parser)
 
@@ -305,7 +308,8 @@ def run_report(args: argparse.Namespace) -> int:
     config = load_configuration(args.config)
     frequency = frequency_grid(args, config)
     try:
-        files = write_report(config, args.config, args.out, frequency, args.duration, args.dt)
+        files = write_report(config, args.config, args.out, frequency, args.duration, args.dt,
+                             args.floor)
     except OSError as error:
         raise CliError(f'--out {args.out}: cannot write the report: '
                        f'{error.strerror or error}') from None

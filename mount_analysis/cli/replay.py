@@ -36,7 +36,7 @@ from typing import Any, Optional, Sequence
 
 import yaml
 
-from mount_analysis.cli.common import positive_float
+from mount_analysis.cli.common import add_floor_argument, positive_float
 from mount_analysis.documents import json_ready
 from mount_analysis.logs.check import check
 from mount_analysis.logs.format import ReplayError
@@ -81,6 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='lowest frequency of --frf (default: analysis.band_hz of the log)')
     parser.add_argument('--f-max', type=positive_float, metavar='HZ',
                         help='highest frequency of --frf (default: analysis.band_hz of the log)')
+    add_floor_argument(parser)
     parser.add_argument('--segment', type=int, metavar='N',
                         help='samples per Welch segment of --frf (default: a power of two '
                              'giving at least four segments)')
@@ -434,7 +435,8 @@ def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
         _error(str(error))
         return EXIT_UNUSABLE
     figure = frf_comparison_figure(
-        estimate, f'{os.path.basename(args.file)}: FRF estimated from the log (H1) vs the model')
+        estimate, f'{os.path.basename(args.file)}: FRF estimated from the log (H1) vs the model',
+        args.floor)
     try:
         figure.savefig(args.frf, format='png', dpi=110)
     except OSError as error:

@@ -13,6 +13,7 @@ from typing import Any, Sequence, TYPE_CHECKING
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 import numpy as np
 
 from mount_analysis.model import DOF_NAMES
@@ -25,13 +26,18 @@ if TYPE_CHECKING:
 DOF_LABELS = ('x', 'y', 'z', r'$\theta_x$', r'$\theta_y$', r'$\theta_z$')
 FRF_UNITS = (1e3, 'mm/(N m)'), (1.0, 'rad/(N m)')
 TIME_UNITS = (1e3, 'mm'), (1e3, 'mrad')
-# Two series: the first (e.g. the original design) dashed, the second solid, as in the paper.
+# Two series: the first (e.g. the original design) dashed, the second solid, as in the paper;
+# more series (a sweep) take the next colours of the cycle, all solid.
 STYLES = (('tab:red', '--'), ('black', '-'))
+MORE_COLOURS = ('tab:blue', 'tab:green', 'tab:orange', 'tab:purple', 'tab:brown', 'tab:pink',
+                'tab:olive', 'tab:cyan')
 SINGLE_STYLE = ('black', '-')
-# Below these fractions of the largest response of the same unit (translations or rotations),
-# a curve is numerically zero: the axes do not zoom into round-off noise.
-FRF_FLOOR = 1e-6
-TIME_FLOOR = 1e-4
+# One magnitude floor per figure, as a fraction of the largest response drawn in it (all six
+# panels, all designs, in SI units: m and rad, which are commensurate for a powertrain whose
+# lengths are 0.1-1 m). A curve that stays below it is numerical dust (round-off coupling, the
+# residue of a rounded focal height): it is drawn as nothing and noted as ~0; log axes start at
+# the floor.
+DEFAULT_FLOOR = 1e-4
 DPI = 110
 
 
@@ -95,9 +101,57 @@ class TimeSeries:
 def _styles(count: int) -> Sequence[tuple[str, str]]:
     if count == 1:
         return (SINGLE_STYLE,)
-    if count > len(STYLES):
-        raise ValueError(f'at most {len(STYLES)} series per figure, got {count}')
-    return STYLES
+    if count > len(STYLES) + len(MORE_COLOURS):
+        raise ValueError(f'at most {len(STYLES) + len(MORE_COLOURS)} series per figure, '
+                         f'got {count}')
+    return STYLES + tuple((colour, '-') for colour in MORE_COLOURS)
+
+
+def figure_floor(arrays: Sequence[np.ndarray], floor: float) -> float:
+    """
+    Return the magnitude below which a curve of a figure is numerical dust.
+
+    Parameters
+    ----------
+    arrays : sequence of numpy.ndarray, shape (samples, 6)
+        Every design's response in SI units (m, rad), real or complex.
+    floor : float
+        Fraction of the largest magnitude in the figure, 0 <= floor < 1.
+
+    Returns
+    -------
+    float
+        ``floor`` times the largest magnitude of all six dofs of all designs.
+
+    Raises
+    ------
+    ValueError
+        When ``floor`` is outside [0, 1).
+
+    """
+    if not 0.0 <= floor < 1.0:
+        raise ValueError(f'the plot floor must be in [0, 1), got {floor:g}')
+    return floor * max(float(np.abs(array).max()) for array in arrays)
+
+
+def visible(arrays: Sequence[np.ndarray], floor: float) -> np.ndarray:
+    """
+    Return which (design, dof) curves a figure draws: those that rise above its floor.
+
+    Parameters
+    ----------
+    arrays : sequence of numpy.ndarray, shape (samples, 6)
+        Every design's response in SI units.
+    floor : float
+        Fraction of the largest magnitude in the figure (see :func:`figure_floor`).
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (designs, 6)
+
+    """
+    threshold = figure_floor(arrays, floor)
+    return np.array([np.abs(array).max(axis=0) > threshold for array in arrays])
 
 
 def _group(dof: int) -> int:
@@ -122,32 +176,41 @@ def _note_zero(axis, labels: Sequence[str], count: int) -> None:
                   color='0.35')
 
 
-def _legend(figure: Figure, axes: np.ndarray, count: int) -> None:
-    if count > 1:
-        handles, labels = axes[0].get_legend_handles_labels()
-        figure.legend(handles, labels, loc='outside lower center', ncols=count)
+def _legend(figure: Figure, axes: np.ndarray, series: Sequence[Any]) -> None:
+    if len(series) > 1:
+        styles = _styles(len(series))
+        handles = [Line2D([], [], color=color, linestyle=style, linewidth=1.4)
+                   for (color, style), _ in zip(styles, series)]
+        figure.legend(handles, [s.label for s in series], loc='outside lower center',
+                      ncols=min(len(series), 5))
 
 
-def _in_plot_units(arrays: Sequence[np.ndarray],
-                   units: Any) -> tuple[list[np.ndarray], list[float]]:
-    """Scale (samples, 6) arrays to plot units; return them and max |value| per dof group."""
-    scale = np.array([units[_group(j)][0] for j in range(6)])
-    scaled = [array * scale for array in arrays]
-    group_max = [max(float(np.abs(v[:, j]).max()) for v in scaled for j in range(6)
-                     if _group(j) == g) for g in (0, 1)]
-    return scaled, group_max
+def _plot_scale() -> np.ndarray:
+    return np.array([FRF_UNITS[_group(j)][0] for j in range(6)])
 
 
-def frf_figure(series: Sequence[FrfSeries], title: str = 'Response to a unit torque') -> Figure:
+def _log_bottom(threshold: float, curves: Sequence[np.ndarray]) -> float:
+    """Return the bottom of a log axis: the floor, or without one the smallest positive value."""
+    if threshold > 0.0:
+        return threshold
+    positive = [float(c[c > 0.0].min()) for c in curves if np.any(c > 0.0)]
+    return min(positive, default=1.0)
+
+
+def frf_figure(series: Sequence[FrfSeries], title: str = 'Response to a unit torque',
+               floor: float = DEFAULT_FLOOR) -> Figure:
     """
-    Draw the six FRF panels (log magnitude vs frequency) of one or two designs.
+    Draw the six FRF panels (log magnitude vs frequency) of one or more designs.
 
     Parameters
     ----------
     series : sequence of FrfSeries
-        One design, or two (the first drawn dashed, the second solid).
+        One design, two (the first drawn dashed, the second solid) or up to ten.
     title : str
         Figure title.
+    floor : float
+        Magnitude floor as a fraction of the largest response of the figure: curves below it
+        are not drawn, and the log axes start there (see :func:`figure_floor`).
 
     Returns
     -------
@@ -155,44 +218,51 @@ def frf_figure(series: Sequence[FrfSeries], title: str = 'Response to a unit tor
 
     """
     styles = _styles(len(series))
-    magnitude, group_max = _in_plot_units([np.abs(s.response) for s in series], FRF_UNITS)
+    magnitudes = [np.abs(s.response) for s in series]
+    shown = visible(magnitudes, floor)
+    threshold = figure_floor(magnitudes, floor)
+    scale = _plot_scale()
     figure, axes = _panels(title)
     for j, axis in enumerate(axes):
-        floor = FRF_FLOOR * group_max[_group(j)]
         zero = []
-        for s, m, (color, style) in zip(series, magnitude, styles):
+        for s, m, drawn, (color, style) in zip(series, magnitudes, shown[:, j], styles):
             for f_n in s.natural_frequency_hz:
                 axis.axvline(f_n, color=color, linestyle=':', linewidth=0.7, alpha=0.6)
-            if m[:, j].max() <= floor:
+            if not drawn:
                 zero.append(s.label)
-            axis.plot(s.frequency_hz, np.maximum(m[:, j], floor * 1e-3), color=color,
-                      linestyle=style, linewidth=1.4, label=s.label)
-        top = max(max(float(m[:, j].max()) for m in magnitude), 10.0 * floor) * 2.0
-        positive = [float(m[:, j].min()) for m in magnitude if m[:, j].max() > floor]
-        bottom = max(min(positive, default=floor), top * 1e-6, floor) / 2.0
+                continue
+            axis.plot(s.frequency_hz, m[:, j] * scale[j], color=color, linestyle=style,
+                      linewidth=1.4, label=s.label)
+        top = max(float(m[:, j].max()) for m in magnitudes) * scale[j]
+        bottom = _log_bottom(threshold * scale[j], [m[:, j] * scale[j] for m in magnitudes])
+        top = max(top, 10.0 * bottom)
         axis.set_yscale('log')
-        axis.set_ylim(bottom, top)
+        axis.set_ylim(bottom, 2.0 * top)
         axis.set_xlim(series[0].frequency_hz[0], series[0].frequency_hz[-1])
         axis.set_title(f'({"abcdef"[j]}) {DOF_LABELS[j]}')
         axis.set_xlabel('frequency (Hz)')
         axis.set_ylabel(f'|{DOF_LABELS[j]}| ({FRF_UNITS[_group(j)][1]})')
         axis.grid(True, which='major', alpha=0.3)
         _note_zero(axis, zero, len(series))
-    _legend(figure, axes, len(series))
+    _legend(figure, axes, series)
     return figure
 
 
 def time_figure(series: Sequence[TimeSeries],
-                title: str = 'Response to a 1 N m s torque impulse') -> Figure:
+                title: str = 'Response to a 1 N m s torque impulse',
+                floor: float = DEFAULT_FLOOR) -> Figure:
     """
-    Draw the six time-response panels of one or two designs.
+    Draw the six time-response panels of one or more designs.
 
     Parameters
     ----------
     series : sequence of TimeSeries
-        One design, or two (the first drawn dashed, the second solid).
+        One design, two (the first drawn dashed, the second solid) or up to ten.
     title : str
         Figure title.
+    floor : float
+        Magnitude floor as a fraction of the largest response of the figure: curves below it
+        are not drawn (see :func:`figure_floor`).
 
     Returns
     -------
@@ -200,17 +270,22 @@ def time_figure(series: Sequence[TimeSeries],
 
     """
     styles = _styles(len(series))
-    values, group_max = _in_plot_units([s.q for s in series], TIME_UNITS)
+    values = [s.q for s in series]
+    shown = visible(values, floor)
+    threshold = figure_floor(values, floor)
+    scale = np.array([TIME_UNITS[_group(j)][0] for j in range(6)])
     figure, axes = _panels(title)
     for j, axis in enumerate(axes):
-        floor = TIME_FLOOR * group_max[_group(j)]
         zero = []
-        for s, v, (color, style) in zip(series, values, styles):
-            if np.abs(v[:, j]).max() <= floor:
+        for s, v, drawn, (color, style) in zip(series, values, shown[:, j], styles):
+            if not drawn:
                 zero.append(s.label)
-            axis.plot(1e3 * s.t, v[:, j], color=color, linestyle=style, linewidth=1.2,
-                      label=s.label)
-        half = max(max(float(np.abs(v[:, j]).max()) for v in values), 10.0 * floor) * 1.1
+                continue
+            axis.plot(1e3 * s.t, v[:, j] * scale[j], color=color, linestyle=style,
+                      linewidth=1.2, label=s.label)
+        half = max([float(np.abs(v[:, j]).max()) for v, d in zip(values, shown[:, j]) if d]
+                   + [10.0 * threshold]) * scale[j] * 1.1
+        half = half if half > 0.0 else 1.0
         axis.set_ylim(-half, half)
         axis.set_xlim(1e3 * series[0].t[0], 1e3 * series[0].t[-1])
         axis.set_title(f'({"abcdef"[j]}) {DOF_LABELS[j]}')
@@ -218,7 +293,7 @@ def time_figure(series: Sequence[TimeSeries],
         axis.set_ylabel(f'{DOF_LABELS[j]} ({TIME_UNITS[_group(j)][1]})')
         axis.grid(True, alpha=0.3)
         _note_zero(axis, zero, len(series))
-    _legend(figure, axes, len(series))
+    _legend(figure, axes, series)
     return figure
 
 
@@ -272,7 +347,8 @@ def save_figure(figure: Figure, path: str | os.PathLike) -> None:
     figure.savefig(path, format='png', dpi=DPI)
 
 
-def frf_comparison_figure(estimate: FrfEstimate, title: str) -> Any:
+def frf_comparison_figure(estimate: FrfEstimate, title: str,
+                          floor: float = DEFAULT_FLOOR) -> Any:
     """
     Draw six panels: |H| estimated and modelled per dof, with the coherence on a right axis.
 
@@ -282,6 +358,9 @@ def frf_comparison_figure(estimate: FrfEstimate, title: str) -> Any:
         From :func:`mount_analysis.logs.frf_estimate.estimate_frf`.
     title : str
         Figure title.
+    floor : float
+        Magnitude floor as a fraction of the largest model or estimated magnitude of the
+        figure: curves below it are not drawn (see :func:`figure_floor`).
 
     Returns
     -------
@@ -294,20 +373,27 @@ def frf_comparison_figure(estimate: FrfEstimate, title: str) -> Any:
     figure.suptitle(title)
     errors = estimate.errors()['dofs']
     frequency = estimate.frequency_hz
+    curves = [np.abs(estimate.model), np.abs(estimate.estimate)]
+    shown = visible(curves, floor)
+    threshold = figure_floor(curves, floor)
     handles = []
     for j, axis in enumerate(axes):
         scale, unit = FRF_UNITS[j // 3]
-        model = np.abs(estimate.model[:, j]) * scale
-        measured = np.abs(estimate.estimate[:, j]) * scale
-        axis.plot(frequency, model, color='black', linewidth=1.4, label='model')
-        axis.plot(frequency, measured, color='tab:red', linestyle='--', linewidth=1.2,
-                  label='H1 from the log')
+        model, measured = curves[0][:, j] * scale, curves[1][:, j] * scale
+        if shown[0, j]:
+            axis.plot(frequency, model, color='black', linewidth=1.4, label='model')
+        if shown[1, j]:
+            axis.plot(frequency, measured, color='tab:red', linestyle='--', linewidth=1.2,
+                      label='H1 from the log')
         name = DOF_NAMES[j]
-        if errors[name]['zero']:
+        if errors[name]['zero'] or not shown[0, j]:
             axis.text(0.5, 0.8, 'model: ~0', transform=axis.transAxes, ha='center',
                       color='0.35')
-        else:
+        if shown[:, j].any():
             axis.set_yscale('log')
+            bottom = _log_bottom(threshold * scale, [model, measured])
+            axis.set_ylim(bottom, 2.0 * max(model.max(), measured.max(), 10.0 * bottom))
+        if not errors[name]['zero']:
             axis.text(0.02, 0.04, f'max rel. error {errors[name]["max_relative_error"]:.2%}',
                       transform=axis.transAxes, fontsize=8)
         right = axis.twinx()
@@ -321,7 +407,8 @@ def frf_comparison_figure(estimate: FrfEstimate, title: str) -> Any:
         axis.set_ylabel(f'|{DOF_LABELS[j]}| ({unit})')
         axis.grid(True, alpha=0.3)
         if j == 0:
-            handles = axis.get_legend_handles_labels()[0] + line
+            handles = [Line2D([], [], color='black', linewidth=1.4),
+                       Line2D([], [], color='tab:red', linestyle='--', linewidth=1.2)] + line
     figure.legend(handles, ['model', 'H1 from the log', 'coherence'],
                   loc='outside lower center', ncols=3)
     return figure

@@ -22,7 +22,7 @@ from mount_analysis.documents import frf_document, impulse_document
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.params import Configuration
 from mount_analysis.output.plots import ked_figure, save_figure, time_figure, TimeSeries
-from mount_analysis.output.plots import frf_figure, FrfSeries
+from mount_analysis.output.plots import DEFAULT_FLOOR, frf_figure, FrfSeries
 from mount_analysis.output import tables
 from mount_analysis.output.tables import Table
 
@@ -196,7 +196,7 @@ def render_html(blocks: Sequence[Block], directory: Path) -> str:
 
 def write_report(config: Configuration, source: str, directory: str | Path,
                  frequency_hz: np.ndarray, duration: float = 1.0,
-                 dt: float = 1e-3) -> ReportFiles:
+                 dt: float = 1e-3, floor: float = DEFAULT_FLOOR) -> ReportFiles:
     """
     Analyse a configuration and write the report and its figures into ``directory``.
 
@@ -212,6 +212,8 @@ def write_report(config: Configuration, source: str, directory: str | Path,
         Frequencies of the FRF (Hz).
     duration, dt : float
         Length and step of the impulse response (s).
+    floor : float
+        Magnitude floor of the figures, relative to their largest response.
 
     Returns
     -------
@@ -232,9 +234,9 @@ def write_report(config: Configuration, source: str, directory: str | Path,
             'impulse': impulse_document(config, duration, dt)}
     figures = {
         FRF_FILE: frf_figure([FrfSeries.from_documents(name, docs['frf'], docs['modes'])],
-                             f'{name}: response to a unit crank torque'),
+                             f'{name}: response to a unit crank torque', floor),
         IMPULSE_FILE: time_figure([TimeSeries.from_document(name, docs['impulse'])],
-                                  f'{name}: response to a 1 N m s torque impulse'),
+                                  f'{name}: response to a 1 N m s torque impulse', floor),
         KED_FILE: ked_figure(analysis.undamped.ked_percent[0],
                              analysis.undamped.frequency_hz[0],
                              f'{name}: kinetic-energy distribution (%)'),
