@@ -45,13 +45,23 @@ def matrices_document(config: Configuration) -> dict[str, Any]:
 
 
 def modes_document(analysis: Analysis) -> dict[str, Any]:
-    """Return ``mount_analysis/modes/1``: undamped and damped modes, ascending."""
+    """
+    Return ``mount_analysis/modes/1``: undamped and damped modes, ascending.
+
+    An undamped mode's ``modal_damping_ratio`` is u^T C u / (2 w) (u^T M u = 1): the damping
+    ratio the mode would have if C were proportional (then it equals the complex mode's).
+    """
     undamped, damped = analysis.undamped, analysis.damped
     direction = analysis.tra.direction
     undamped_alignment = mode_alignment(analysis.matrices.M, undamped.shapes, direction)[0]
     damped_alignment = mode_alignment(analysis.matrices.M, damped.shapes, direction)[0]
+    modal_damping = np.einsum('ir,ij,jr->r', undamped.shapes[0], analysis.matrices.C[0],
+                              undamped.shapes[0])
+    omega = 2.0 * np.pi * np.abs(undamped.frequency_hz[0])
     undamped_list = [
         {'frequency_hz': float(undamped.frequency_hz[0, r]),
+         'modal_damping_ratio': float(modal_damping[r] / (2.0 * omega[r]))
+         if omega[r] > 0.0 else None,
          'shape': _floats(undamped.shapes[0, :, r]),
          'ked_percent': _floats(undamped.ked_percent[0, :, r]),
          'dominant_dof': DOF_NAMES[int(undamped.dominant_dof[0, r])],

@@ -183,6 +183,12 @@ def run_modes(args: argparse.Namespace) -> int:
     print(f'Damped (complex) modes, damping model {document["damping_model"]}:')
     print(tables.damped_modes_table(document).text('  '))
     print()
+    print('Mode shapes as the paper\'s Table 3 prints them (|entry| in mm and deg, divided by '
+          'the largest), undamped (zeta = u^T C u / 2w):')
+    print(tables.table3_table(document, 'undamped').text('  '))
+    print('and complex:')
+    print(tables.table3_table(document, 'damped').text('  '))
+    print()
     print(f'Non-proportionality index sigma (Eq. 31, SI): '
           f'{document["nonproportionality_index"]:.4g}; normalised: '
           f'{document["nonproportionality_index_normalised"]:.4g} (0 = proportional, max 1)')

@@ -130,6 +130,9 @@ def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[
         Image(KED_FILE, 'Kinetic-energy distribution per mode'),
         Heading(2, 'Damped (complex) modes'),
         tables.damped_modes_table(modes),
+        Paragraph('Mode shapes as the paper\'s Table 3 prints them: |entry| in mm (x, y, z) '
+                  'and deg (theta), divided by the largest, of the complex modes.'),
+        tables.table3_table(modes, 'damped'),
         Paragraph(f'Non-proportionality index sigma, Eq. (31): '
                   f'{modes["nonproportionality_index"]:.4g} (SI); normalised '
                   f'{modes["nonproportionality_index_normalised"]:.4g} (0: proportional, '

@@ -125,6 +125,64 @@ def damped_modes_table(modes: dict[str, Any]) -> Table:
     return Table.build(headers, rows, [True] * 6)
 
 
+# Table 3 of the paper: eigenvector entries in mm (x, y, z) and degrees (theta_x, y, z).
+TABLE3_SCALE = np.array([1e3, 1e3, 1e3, 180.0 / np.pi, 180.0 / np.pi, 180.0 / np.pi])
+
+
+def table3_entries(shape: Sequence[complex]) -> np.ndarray:
+    """
+    Return a mode shape as the paper's Table 3 prints it.
+
+    Parameters
+    ----------
+    shape : sequence of complex or float, length 6
+        The mode shape in SI (m, rad), real or complex.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        The magnitudes in mm and degrees, divided by the largest of them (so the dominant
+        entry is 1 and the others are at most 1).
+
+    """
+    magnitude = np.abs(np.asarray(shape)) * TABLE3_SCALE
+    return magnitude / magnitude.max()
+
+
+def table3_table(modes: dict[str, Any], kind: str = 'damped') -> Table:
+    """
+    Return the paper's Table 3 view of the modes: one column per mode.
+
+    Parameters
+    ----------
+    modes : dict
+        A ``mount_analysis/modes/1`` document.
+    kind : {'damped', 'undamped'}
+        The complex modes (with their damping ratios) or the real modes (with their modal
+        damping ratios u^T C u / (2 w)).
+
+    Returns
+    -------
+    Table
+        Per mode, the eigenvector magnitudes in mm and deg normalised to the dominant entry
+        (:func:`table3_entries`), then the damping ratio (%).
+
+    """
+    if kind == 'damped':
+        columns = [(mode['natural_frequency_hz'], table3_entries(mode['shape_magnitude']),
+                    mode['damping_ratio']) for mode in modes['damped']]
+    else:
+        columns = [(mode['frequency_hz'], table3_entries(mode['shape']),
+                    mode.get('modal_damping_ratio')) for mode in modes['undamped']]
+    units = ('mm', 'mm', 'mm', 'deg', 'deg', 'deg')
+    rows = [[f'|{dof}| ({unit})'] + [fixed(values[j], 2) for _, values, _ in columns]
+            for j, (dof, unit) in enumerate(zip(DOF_NAMES, units))]
+    rows.append(['zeta (%)'] + ['-' if z is None else fixed(100.0 * z, 2)
+                                for _, _, z in columns])
+    headers = ['mode'] + [f'{r + 1} ({f:.2f} Hz)' for r, (f, _, _) in enumerate(columns)]
+    return Table.build(headers, rows)
+
+
 def ked_table(modes: dict[str, Any]) -> Table:
     """Return the kinetic-energy distribution (%), one row per dof, one column per mode."""
     undamped = modes['undamped']
