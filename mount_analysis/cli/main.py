@@ -27,6 +27,7 @@ from mount_analysis import __version__
 from mount_analysis.cli import design as cli_design
 from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
+from mount_analysis.cli import sweep as cli_sweep
 from mount_analysis.cli.common import point_count, positive_float
 from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
 from mount_analysis.cli.common import add_floor_argument
@@ -343,6 +344,7 @@ COMMANDS: tuple[Command, ...] = (
     Command('identify', cli_design.IDENTIFY_HELP, cli_design.add_identify_arguments,
             cli_design.run_identify),
     Command('replay', replay.HELP, replay.add_arguments, replay.run),
+    Command('sweep', cli_sweep.HELP, cli_sweep.add_arguments, cli_sweep.run),
 )
 
 
