@@ -67,7 +67,8 @@ def test_reconstructed_body_reproduces_table_2(capsys: pytest.CaptureFixture) ->
 
 
 def test_table5_cp_design_with_the_reconstructed_body(capsys: pytest.CaptureFixture) -> None:
-    """Table 5 C_p: proportional damping (sigma 0), far less coupled than the original V6.
+    """
+    Table 5 C_p: proportional damping (sigma 0), far less coupled than the original V6.
 
     The bounce mode is pure z as in Table 3 (entries below 0.01); the stiffness residual stays
     at about 0.15 (the paper's tables cannot all hold: docs/paper_data.md section 5).
