@@ -364,6 +364,8 @@ def test_bad_messages_are_dropped_and_counted(harness, model):
     assert float(after['stiffness_residual']) == pytest.approx(tra['stiffness_residual'],
                                                                rel=1e-5)
     assert float(after['stiffness_residual']) >= 0.0
+    assert float(after['tra_etra_angle_deg']) == pytest.approx(tra['tra_etra_angle_deg'],
+                                                               rel=1e-5, abs=1e-9)
     assert 'first_natural_frequency_hz' in after and 'tolerance' in after
     assert harness.process.returncode is None
 
