@@ -98,3 +98,15 @@ def test_cli_floor_option(tmp_path: Path) -> None:
     assert cli.main(['impulse', config, '--plot', str(tmp_path / 'i.png'), '--floor', '0',
                      '--duration', '0.2']) == 0
     assert cli.main(['frf', config, '--plot', str(plot), '--floor', '2']) == 2
+
+
+def test_compare_takes_several_designs(tmp_path: Path) -> None:
+    """`frf --compare A B` overlays three designs (one --compare still works)."""
+    plot = tmp_path / 'three.png'
+    assert cli.main(['frf', str(CONFIG_DIR / 'focalized.yaml'), '--plot', str(plot),
+                     '--compare', str(CONFIG_DIR / 'focalized_hydraulic.yaml'),
+                     str(CONFIG_DIR / 'focalized_decoupled.yaml')]) == 0
+    assert cli.main(['impulse', str(CONFIG_DIR / 'focalized.yaml'), '--plot', str(plot),
+                     '--duration', '0.1', '--compare',
+                     str(CONFIG_DIR / 'focalized_hydraulic.yaml')]) == 0
+    assert plot.stat().st_size > 0

@@ -77,8 +77,9 @@ class Command:
 def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--plot FILE.png``, ``--compare OTHER.yaml`` and ``--title``."""
     parser.add_argument('--plot', metavar='FILE.png', help='write the six-panel figure (PNG)')
-    parser.add_argument('--compare', metavar='OTHER.yaml',
-                        help='overlay a second design in the plot: CONFIG dashed, OTHER solid')
+    parser.add_argument('--compare', metavar='OTHER.yaml', nargs='+', default=[],
+                        help='overlay other designs in the plot: CONFIG dashed, OTHER solid '
+                             '(several: one colour each)')
     parser.add_argument('--title', help='title of the figure (default: what and which designs)')
     add_floor_argument(parser)
 
@@ -239,10 +240,10 @@ def run_frf(args: argparse.Namespace) -> int:
         from mount_analysis.output.plots import frf_figure, FrfSeries
 
         designs = [(config, document)]
-        if args.compare:
-            other = load_configuration(args.compare)
+        for path in args.compare:
+            other = load_configuration(path)
             designs.append((other, frf_document(other, frequency)))
-        labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+        labels = design_labels(args.config, *args.compare)
         series = [FrfSeries.from_documents(label, frf, modes_document(analyse(c)))
                   for label, (c, frf) in zip(labels, designs)]
         title = args.title or 'Response to a unit crank torque: ' + ' vs '.join(
@@ -278,10 +279,9 @@ def run_impulse(args: argparse.Namespace) -> int:
         from mount_analysis.output.plots import time_figure, TimeSeries
 
         documents = [document]
-        if args.compare:
-            documents.append(impulse_document(load_configuration(args.compare), args.duration,
-                                              args.dt))
-        labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+        for path in args.compare:
+            documents.append(impulse_document(load_configuration(path), args.duration, args.dt))
+        labels = design_labels(args.config, *args.compare)
         series = [TimeSeries.from_document(label, impulse)
                   for label, impulse in zip(labels, documents)]
         title = args.title or 'Response to a 1 N m s torque impulse: ' + ' vs '.join(
