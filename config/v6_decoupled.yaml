@@ -4,7 +4,7 @@
 # at y > 0). Damping proportional: c = 0.778 ms * k (fitted to Table 3's 2.1 % roll and 2.5 %
 # bounce damping ratios). Body: the V6 reconstructed in docs/paper_data.md (as v6_diesel.yaml).
 # As printed, Table 5 is NOT exactly decoupled for this body (stiffness residual 0.15, see
-# docs/paper_data.md section 5): the paper's decoupled V6 cannot be reproduced from its tables.
+# docs/paper_data.md sections 5, 7): the paper's decoupled V6 cannot be reproduced from its tables.
 /**:
   ros__parameters:
     body:

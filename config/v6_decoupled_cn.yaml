@@ -2,7 +2,7 @@
 # springs at the C_p positions (as v6_decoupled.yaml), the damping elements of all four mounts
 # at the C_N positions, mounts 1 and 2 highly damped so that sigma = 1.1 in the paper's
 # normalisation (sigma of Eq. 31 over that of v6_decoupled with mount 1's damping x10), as the
-# paper states. The damping values are not printed; see docs/paper_data.md section 5.
+# paper states. The damping values are not printed; see docs/paper_data.md sections 5, 7.
 /**:
   ros__parameters:
     body:
