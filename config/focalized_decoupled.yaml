@@ -4,7 +4,7 @@
 # (318, 101, -150) mm;
 # mounts 3, 4 low-damped (c_a = 300, L_c = 2.5) with their dampers at the spring positions.
 # Both K and C satisfy the TRA eigenproblems (Eq. 30a,b): decoupled. The exact damper height
-# for 101 mm is 0.101*24*sin30*cos30/(25 sin^2 30 + cos^2 30) = 0.1497 m; Table 4 rounds to 150 mm.
+# for 101 mm is 0.101*24*sin30*cos30/(25 sin^2 30 + cos^2 30) = 0.14995 m; Table 4 rounds to 150 mm.
 mount_analysis:
   ros__parameters:
     body:
