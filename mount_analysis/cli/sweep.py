@@ -15,7 +15,7 @@ from pathlib import Path
 
 from mount_analysis.cli.common import add_floor_argument, add_json_argument, CliError, EXIT_OK
 from mount_analysis.cli.common import point_count, positive_float, print_json, print_warnings
-from mount_analysis.output.tables import fixed, number, Table
+from mount_analysis.output.tables import sweep_table
 from mount_analysis.params import load_configuration
 from mount_analysis.studies.sweep import parse_sweep, run_sweep, stacked_designs
 from mount_analysis.studies.sweep import sweep_document, SweepResult, varied_designs
@@ -64,25 +64,6 @@ def _designs(args: argparse.Namespace):
     return configs[0], labels, designs
 
 
-def sweep_table(result: SweepResult) -> Table:
-    """Return one row per design: modes, damping ratios, residuals, sigma."""
-    rows = []
-    for k, label in enumerate(result.labels):
-        rows.append([
-            label,
-            ' '.join(fixed(f, 2) for f in result.undamped.frequency_hz[k]),
-            ' '.join(fixed(100.0 * z, 1) for z in result.damped.damping_ratio[k]),
-            number(result.tra.stiffness_residual[k], 3),
-            number(result.tra.damping_residual[k], 3),
-            number(result.tra.coupling_ratio[k], 3),
-            number(result.nonproportionality.sigma[k], 4),
-            fixed(result.sigma_relative[k], 3),
-            'yes' if result.tra.decoupled[k] else 'no'])
-    headers = ['design', 'undamped f (Hz)', 'zeta (%)', 'res. 30a', 'res. 30b', 'FRF coupl.',
-               'sigma (SI)', 'sigma/max', 'decoupled']
-    return Table.build(headers, rows, [False, False, False] + [True] * 5 + [False])
-
-
 def _plots(args: argparse.Namespace, result: SweepResult) -> None:
     # The plotting helpers live in the command-line module that imports this one.
     from mount_analysis.cli.main import check_time_step, write_plot
@@ -117,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     print_warnings(config)
     print(f'sweep of {len(labels)} designs (damping model {designs.damping_model}); '
           'sigma/max: sigma of Eq. (31) over the largest of the sweep:')
-    print(sweep_table(result).text('  '))
+    print(sweep_table(sweep_document(result)).text('  '))
     for option in ('plot', 'impulse_plot'):
         if getattr(args, option):
             print(f'plot written to {getattr(args, option)}')

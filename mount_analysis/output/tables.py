@@ -183,6 +183,24 @@ def table3_table(modes: dict[str, Any], kind: str = 'damped') -> Table:
     return Table.build(headers, rows)
 
 
+def sweep_table(sweep: dict[str, Any]) -> Table:
+    """Return one row per design of a ``mount_analysis/sweep/1`` document."""
+    rows = []
+    for design in sweep['designs']:
+        rows.append([
+            design['label'],
+            ' '.join(fixed(f, 2) for f in design['undamped_frequency_hz']),
+            ' '.join(fixed(100.0 * z, 1) for z in design['damping_ratio']),
+            number(design['stiffness_residual'], 3), number(design['damping_residual'], 3),
+            number(design['frf_coupling_ratio'], 3),
+            number(design['nonproportionality_index'], 4),
+            fixed(design['nonproportionality_index_relative'], 3),
+            'yes' if design['decoupled'] else 'no'])
+    headers = ['design', 'undamped f (Hz)', 'zeta (%)', 'res. 30a', 'res. 30b', 'FRF coupl.',
+               'sigma (SI)', 'sigma/max', 'decoupled']
+    return Table.build(headers, rows, [False, False, False] + [True] * 5 + [False])
+
+
 def ked_table(modes: dict[str, Any]) -> Table:
     """Return the kinetic-energy distribution (%), one row per dof, one column per mode."""
     undamped = modes['undamped']
