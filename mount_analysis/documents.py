@@ -53,13 +53,23 @@ def matrices_document(config: Configuration) -> dict[str, Any]:
 
 
 def modes_document(analysis: Analysis) -> dict[str, Any]:
-    """Return ``mount_analysis/modes/1``: undamped and damped modes, ascending."""
+    """
+    Return ``mount_analysis/modes/1``: undamped and damped modes, ascending.
+
+    An undamped mode's ``modal_damping_ratio`` is u^T C u / (2 w) (u^T M u = 1): the damping
+    ratio the mode would have if C were proportional (then it equals the complex mode's).
+    """
     undamped, damped = analysis.undamped, analysis.damped
     direction = analysis.tra.direction
     undamped_alignment = mode_alignment(analysis.matrices.M, undamped.shapes, direction)[0]
     damped_alignment = mode_alignment(analysis.matrices.M, damped.shapes, direction)[0]
+    modal_damping = np.einsum('ir,ij,jr->r', undamped.shapes[0], analysis.matrices.C[0],
+                              undamped.shapes[0])
+    omega = 2.0 * np.pi * np.abs(undamped.frequency_hz[0])
     undamped_list = [
         {'frequency_hz': float(undamped.frequency_hz[0, r]),
+         'modal_damping_ratio': float(modal_damping[r] / (2.0 * omega[r]))
+         if omega[r] > 0.0 else None,
          'shape': _floats(undamped.shapes[0, :, r]),
          'ked_percent': _floats(undamped.ked_percent[0, :, r]),
          'dominant_dof': DOF_NAMES[int(undamped.dominant_dof[0, r])],
@@ -103,7 +113,13 @@ def _dynamic_modes_entries(analysis: Analysis) -> dict[str, Any]:
 
 
 def tra_document(analysis: Analysis) -> dict[str, Any]:
-    """Return ``mount_analysis/tra/1``: the TRA direction and the decoupling status."""
+    """
+    Return ``mount_analysis/tra/1``: the TRA direction and the decoupling status.
+
+    Beside the TRA, ``etra_axis`` is the elastic torque roll axis (the unit rotation part of
+    ``static_deflection`` = K^-1 T, m and rad per N m), ``tra_axis`` the unit rotation part of
+    q_TRA and ``tra_etra_angle_deg`` the angle between the two axes.
+    """
     status = analysis.tra
     settings = analysis.config.settings
     return {
@@ -124,6 +140,10 @@ def tra_document(analysis: Analysis) -> dict[str, Any]:
         'band_hz': _floats(settings.band_hz),
         **({} if analysis.internal_modes is None
            else {'evaluation_hz': float(settings.evaluation_hz)}),
+        'tra_axis': _floats(status.elastic.tra_axis[0]),
+        'etra_axis': _floats(status.elastic.axis[0]),
+        'static_deflection': _floats(status.elastic.deflection[0]),
+        'tra_etra_angle_deg': float(status.elastic.angle_deg[0]),
     }
 
 

@@ -151,3 +151,11 @@ def parameter_type(name: str) -> Callable[[str], Any]:
 
 point_count = parameter_type('analysis.points')
 band_frequency = parameter_type('analysis.band_hz')
+
+
+def add_floor_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--floor FRACTION``: the plots' magnitude floor relative to their largest response."""
+    parser.add_argument('--floor', type=fraction, default=1e-4, metavar='FRACTION',
+                        help='magnitude floor of the plots as a fraction of the largest '
+                             'response in the figure; curves below it are drawn as nothing '
+                             '(default 1e-4; 0 draws everything)')

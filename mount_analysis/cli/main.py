@@ -32,10 +32,12 @@ from mount_analysis.cli import design as cli_design
 from mount_analysis.cli import fit_mount as cli_fit_mount
 from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
+from mount_analysis.cli import sweep as cli_sweep
 from mount_analysis.cli import tra_band
 from mount_analysis.cli.common import point_count, positive_float
 from mount_analysis.cli.common import add_config_argument, add_frequency_range_arguments
 from mount_analysis.cli.common import add_json_argument, CliError
+from mount_analysis.cli.common import add_floor_argument
 from mount_analysis.cli.common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
 from mount_analysis.cli.common import missing_module_message, print_json, print_warnings
 from mount_analysis.output import tables
@@ -82,9 +84,11 @@ class Command:
 def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--plot FILE.png``, ``--compare OTHER.yaml`` and ``--title``."""
     parser.add_argument('--plot', metavar='FILE.png', help='write the six-panel figure (PNG)')
-    parser.add_argument('--compare', metavar='OTHER.yaml',
-                        help='overlay a second design in the plot: CONFIG dashed, OTHER solid')
+    parser.add_argument('--compare', metavar='OTHER.yaml', nargs='+', default=[],
+                        help='overlay other designs in the plot: CONFIG dashed, OTHER solid '
+                             '(several: one colour each)')
     parser.add_argument('--title', help='title of the figure (default: what and which designs)')
+    add_floor_argument(parser)
 
 
 def add_band_arguments(parser: argparse.ArgumentParser) -> None:
@@ -196,6 +200,12 @@ def print_modes(document: dict[str, Any]) -> None:
               f'{document["evaluation_hz"]:g} Hz; 0: static):')
         print(tables.internal_modes_table(document).text('  '))
         print()
+    print('Mode shapes as the paper\'s Table 3 prints them (|entry| in mm and deg, divided by '
+          'the largest), undamped (zeta = u^T C u / 2w):')
+    print(tables.table3_table(document, 'undamped').text('  '))
+    print('and complex:')
+    print(tables.table3_table(document, 'damped').text('  '))
+    print()
     print(f'Non-proportionality index sigma (Eq. 31, SI): '
           f'{document["nonproportionality_index"]:.4g}; normalised: '
           f'{document["nonproportionality_index_normalised"]:.4g} (0 = proportional, max 1)')
@@ -260,12 +270,12 @@ def _response_arguments(add_range: AddArguments) -> AddArguments:
 def _designs_to_plot(args: argparse.Namespace, config: Configuration, document: dict[str, Any],
                      make_document: Callable[[Configuration], dict[str, Any]]
                      ) -> list[tuple[str, Configuration, dict[str, Any]]]:
-    """Return (legend label, configuration, document) of CONFIG and of --compare OTHER."""
+    """Return (legend label, configuration, document) of CONFIG and of each --compare file."""
     designs = [(config, document)]
-    if args.compare:
-        other = load_configuration(args.compare)
+    for path in args.compare:
+        other = load_configuration(path)
         designs.append((other, make_document(other)))
-    labels = design_labels(*([args.config] + ([args.compare] if args.compare else [])))
+    labels = design_labels(args.config, *args.compare)
     return [(label, c, d) for label, (c, d) in zip(labels, designs)]
 
 
@@ -300,7 +310,7 @@ def run_frf(args: argparse.Namespace) -> int:
         series = [FrfSeries.from_documents(label, frf, modes_document(analyse(c)))
                   for label, c, frf in designs]
         write_plot(frf_figure(series, _plot_title(args, 'Response to a unit crank torque',
-                                                  series)), args.plot)
+                                                  series), args.floor), args.plot)
     return _print_response(args, config, document, lambda: [
         f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, {frequency.size} points:',
         tables.frf_peaks_table(document).text('  '),
@@ -320,7 +330,7 @@ def run_impulse(args: argparse.Namespace) -> int:
                                    lambda other: impulse_document(other, args.duration, args.dt))
         series = [TimeSeries.from_document(label, impulse) for label, _, impulse in designs]
         write_plot(time_figure(series, _plot_title(args, 'Response to a 1 N m s torque impulse',
-                                                   series)), args.plot)
+                                                   series), args.floor), args.plot)
     return _print_response(args, config, document, lambda: [
         f'Impulse response (1 N m s), {args.duration:g} s in steps of {args.dt:g} s:',
         tables.impulse_peaks_table(document).text('  ')])
@@ -330,6 +340,7 @@ def _report_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_argument(parser)
     parser.add_argument('--out', required=True, metavar='DIR',
                         help='directory for report.md, report.html and the figures')
+    add_floor_argument(parser)
     add_band_arguments(parser)
     add_time_arguments(parser)
 
@@ -342,7 +353,8 @@ def run_report(args: argparse.Namespace) -> int:
     config = load_configuration(args.config)
     frequency = frequency_grid(args, config)
     try:
-        files = write_report(config, args.config, args.out, frequency, args.duration, args.dt)
+        files = write_report(config, args.config, args.out, frequency, args.duration, args.dt,
+                             args.floor)
     except OSError as error:
         raise CliError(f'--out {args.out}: cannot write the report: '
                        f'{error.strerror or error}') from None
@@ -373,6 +385,7 @@ COMMANDS: tuple[Command, ...] = (
     Command('fit-mount', cli_fit_mount.HELP, cli_fit_mount.add_arguments, cli_fit_mount.run),
     Command('animate', cli_animate.HELP, cli_animate.add_arguments, cli_animate.run),
     Command('call', cli_call.HELP, cli_call.add_arguments, cli_call.run),
+    Command('sweep', cli_sweep.HELP, cli_sweep.add_arguments, cli_sweep.run),
 )
 
 

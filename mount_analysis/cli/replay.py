@@ -32,8 +32,10 @@ import os
 import sys
 from typing import Any, Optional, Sequence
 
-from mount_analysis.cli.common import add_frequency_range_arguments, missing_module_message
-from mount_analysis.cli.common import positive_float
+import yaml
+
+from mount_analysis.cli.common import add_floor_argument, add_frequency_range_arguments
+from mount_analysis.cli.common import missing_module_message, positive_float
 from mount_analysis.documents import json_ready
 from mount_analysis.logs.check import check
 from mount_analysis.logs.format import ReplayError
@@ -82,6 +84,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='estimate the torque-to-response FRF (H1, coherence), compare it '
                              'with the model and write the six-panel plot')
     add_frequency_range_arguments(parser, 'the log', ' of --frf')
+    add_floor_argument(parser)
     parser.add_argument('--segment', type=int, metavar='N',
                         help='samples per Welch segment of --frf (default: a power of two '
                              'giving at least four segments)')
@@ -216,7 +219,8 @@ def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
     from mount_analysis.output.plots import frf_comparison_figure, save_figure
 
     figure = frf_comparison_figure(
-        estimate, f'{os.path.basename(args.file)}: FRF estimated from the log (H1) vs the model')
+        estimate, f'{os.path.basename(args.file)}: FRF estimated from the log (H1) vs the model',
+        args.floor)
     try:
         save_figure(figure, args.frf)
     except OSError as error:

@@ -134,6 +134,82 @@ def internal_modes_table(modes: dict[str, Any]) -> Table:
     return Table.build(('branch', 'f_n (Hz)', 'zeta %', 'body energy %'), rows)
 
 
+# Table 3 of the paper: eigenvector entries in mm (x, y, z) and degrees (theta_x, y, z).
+TABLE3_SCALE = np.array([1e3, 1e3, 1e3, 180.0 / np.pi, 180.0 / np.pi, 180.0 / np.pi])
+
+
+def table3_entries(shape: Sequence[complex]) -> np.ndarray:
+    """
+    Return a mode shape as the paper's Table 3 prints it.
+
+    Parameters
+    ----------
+    shape : sequence of complex or float, length 6
+        The mode shape in SI (m, rad), real or complex.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        The magnitudes in mm and degrees, divided by the largest of them (so the dominant
+        entry is 1 and the others are at most 1).
+
+    """
+    magnitude = np.abs(np.asarray(shape)) * TABLE3_SCALE
+    return magnitude / magnitude.max()
+
+
+def table3_table(modes: dict[str, Any], kind: str = 'damped') -> Table:
+    """
+    Return the paper's Table 3 view of the modes: one column per mode.
+
+    Parameters
+    ----------
+    modes : dict
+        A ``mount_analysis/modes/1`` document.
+    kind : {'damped', 'undamped'}
+        The complex modes (with their damping ratios) or the real modes (with their modal
+        damping ratios u^T C u / (2 w)).
+
+    Returns
+    -------
+    Table
+        Per mode, the eigenvector magnitudes in mm and deg normalised to the dominant entry
+        (:func:`table3_entries`), then the damping ratio (%).
+
+    """
+    if kind == 'damped':
+        columns = [(mode['natural_frequency_hz'], table3_entries(mode['shape_magnitude']),
+                    mode['damping_ratio']) for mode in modes['damped']]
+    else:
+        columns = [(mode['frequency_hz'], table3_entries(mode['shape']),
+                    mode.get('modal_damping_ratio')) for mode in modes['undamped']]
+    units = ('mm', 'mm', 'mm', 'deg', 'deg', 'deg')
+    rows = [[f'|{dof}| ({unit})'] + [fixed(values[j], 2) for _, values, _ in columns]
+            for j, (dof, unit) in enumerate(zip(DOF_NAMES, units))]
+    rows.append(['zeta (%)'] + ['-' if z is None else fixed(100.0 * z, 2)
+                                for _, _, z in columns])
+    headers = ['mode'] + [f'{r + 1} ({f:.2f} Hz)' for r, (f, _, _) in enumerate(columns)]
+    return Table.build(headers, rows)
+
+
+def sweep_table(sweep: dict[str, Any]) -> Table:
+    """Return one row per design of a ``mount_analysis/sweep/1`` document."""
+    rows = []
+    for design in sweep['designs']:
+        rows.append([
+            design['label'],
+            ' '.join(fixed(f, 2) for f in design['undamped_frequency_hz']),
+            ' '.join(fixed(100.0 * z, 1) for z in design['damping_ratio']),
+            number(design['stiffness_residual'], 3), number(design['damping_residual'], 3),
+            number(design['frf_coupling_ratio'], 3),
+            number(design['nonproportionality_index'], 4),
+            fixed(design['nonproportionality_index_relative'], 3),
+            'yes' if design['decoupled'] else 'no'])
+    headers = ['design', 'undamped f (Hz)', 'zeta (%)', 'res. 30a', 'res. 30b', 'FRF coupl.',
+               'sigma (SI)', 'sigma/max', 'decoupled']
+    return Table.build(headers, rows, [False, False, False] + [True] * 5 + [False])
+
+
 def ked_table(modes: dict[str, Any]) -> Table:
     """Return the kinetic-energy distribution (%), one row per dof, one column per mode."""
     undamped = modes['undamped']
@@ -168,6 +244,13 @@ def tra_table(tra: dict[str, Any]) -> Table:
          'max |Q_perp|_M / |Q_TRA|_M over {:g}-{:g} Hz'.format(*tra['band_hz'])],
         ['TRA direction', vector(tra['tra_direction'], 4), 'x, y, z, theta_x, theta_y, theta_z'],
     ]
+    if 'etra_axis' in tra:
+        rows += [
+            ['TRA axis', vector(tra['tra_axis'], 4), 'unit rotation part of M^-1 T'],
+            ['eTRA axis', vector(tra['etra_axis'], 4), 'unit rotation part of K^-1 T (static)'],
+            ['TRA-eTRA angle (deg)', number(tra['tra_etra_angle_deg'], 3),
+             '0 when the static twist is about the TRA'],
+        ]
     return Table.build(['quantity', 'value', 'note'], rows, [False, True, False])
 
 

@@ -35,6 +35,8 @@ class DesignResults:
         The mode best aligned with the TRA.
     tra_mode_alignment : numpy.ndarray, shape (S,)
     decoupled : numpy.ndarray of bool, shape (S,)
+    tra_etra_angle_deg : numpy.ndarray, shape (S,)
+        Angle between the TRA and the elastic TRA (rotation part of K^-1 T), deg.
 
     """
 
@@ -48,6 +50,7 @@ class DesignResults:
     tra_mode_index: np.ndarray
     tra_mode_alignment: np.ndarray
     decoupled: np.ndarray
+    tra_etra_angle_deg: np.ndarray
 
     @classmethod
     def failed(cls, count: int) -> 'DesignResults':
@@ -59,7 +62,7 @@ class DesignResults:
             return np.full((count,) + shape, -1, dtype=np.int64)
 
         return cls(np.zeros(count, dtype=bool), nan(6), nan(6), missing(6), nan(), nan(),
-                   nan(), missing(), nan(), np.zeros(count, dtype=bool))
+                   nan(), missing(), nan(), np.zeros(count, dtype=bool), nan())
 
     @property
     def size(self) -> int:

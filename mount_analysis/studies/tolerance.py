@@ -355,6 +355,7 @@ def _analyse_matrices(matrices: SystemMatrices, damping_model: str,
         tra_mode_index=status.mode_index,
         tra_mode_alignment=status.mode_alignment,
         decoupled=status.decoupled,
+        tra_etra_angle_deg=status.elastic.angle_deg,
     )
     finite = np.all(np.isfinite(part.frequency_hz), axis=-1) & np.isfinite(
         part.stiffness_residual) & np.isfinite(part.damping_residual)
