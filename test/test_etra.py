@@ -9,7 +9,8 @@ from mount_analysis.cli import main as cli
 from mount_analysis.model import rotation_matrix
 from mount_analysis.params import load_parameters_file
 from mount_analysis.params import load_configuration
-from mount_analysis.studies.tolerance import make_plan, robustness_document, run_study
+from mount_analysis.studies.statistics import robustness_document
+from mount_analysis.studies.tolerance import make_plan, run_study
 from mount_analysis.studies.tolerance import Tolerances
 import numpy as np
 import pytest

@@ -32,8 +32,6 @@ import os
 import sys
 from typing import Any, Optional, Sequence
 
-import yaml
-
 from mount_analysis.cli.common import add_floor_argument, add_frequency_range_arguments
 from mount_analysis.cli.common import missing_module_message, positive_float
 from mount_analysis.documents import json_ready
