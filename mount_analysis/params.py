@@ -65,6 +65,9 @@ class ParameterSpec:
     read_only: bool = False
 
 
+DEFAULT_RECORD_DIRECTORY = '~/.ros/mount_analysis'
+STREAM_DEPTH_LIMITS = (1, 100000)
+
 GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('body.mass', 'double', 50.5, 'Powertrain mass (kg).'),
     ParameterSpec('body.inertia', 'double_array', [1.65, 2.43, 2.54, 0.0, 0.0, 0.0],
@@ -94,6 +97,14 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('torque_qos', 'string', 'reliable',
                   'QoS reliability of the torque subscription: reliable or best_effort.',
                   read_only=True),
+    ParameterSpec('record.directory', 'string', DEFAULT_RECORD_DIRECTORY,
+                  'Directory every record.path must resolve under (start-up only; a relative '
+                  'record.path is taken relative to it).', read_only=True),
+    ParameterSpec('stream.time_jump_reset_s', 'double', 1.0,
+                  'A torque stamp earlier than the previous one by more than this (s) restarts '
+                  'the simulation from rest; smaller backward steps are dropped.'),
+    ParameterSpec('stream.depth', 'integer', 1000,
+                  'Keep-last depth of the torque subscription (messages).', read_only=True),
     ParameterSpec('decouple.variables', 'string_array', [],
                   'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).'),
     ParameterSpec('decouple.apply', 'bool', False,
@@ -157,6 +168,9 @@ class Configuration:
     decouple_variables: tuple[str, ...] = ()
     decouple_apply: bool = False
     warnings: tuple[str, ...] = field(default=())
+    record_directory: str = DEFAULT_RECORD_DIRECTORY
+    time_jump_reset_s: float = 1.0
+    stream_depth: int = 1000
 
 
 # -- reading values ----------------------------------------------------------------------
@@ -369,6 +383,14 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
     if torque_qos not in TORQUE_QOS_CHOICES:
         raise ParameterError('torque_qos', f'must be one of {", ".join(TORQUE_QOS_CHOICES)}, '
                              f'got {torque_qos!r}')
+    time_jump = _get(params, _GLOBAL['stream.time_jump_reset_s'])
+    if not 0.0 < time_jump < 1e9:
+        raise ParameterError('stream.time_jump_reset_s', f'must be in (0, 1e9) s, got '
+                             f'{time_jump:g}')
+    depth = _get(params, _GLOBAL['stream.depth'])
+    if not STREAM_DEPTH_LIMITS[0] <= depth <= STREAM_DEPTH_LIMITS[1]:
+        raise ParameterError('stream.depth', f'must be {STREAM_DEPTH_LIMITS[0]} to '
+                             f'{STREAM_DEPTH_LIMITS[1]}, got {depth}')
     names = _mount_names(params)
     mounts = tuple(_mount(params, name, warnings) for name in names)
     warnings.extend(_unknown_parameter_warnings(params, names))
@@ -384,6 +406,9 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
         decouple_variables=tuple(_get(params, _GLOBAL['decouple.variables'])),
         decouple_apply=_get(params, _GLOBAL['decouple.apply']),
         warnings=tuple(warnings),
+        record_directory=_get(params, _GLOBAL['record.directory']),
+        time_jump_reset_s=time_jump,
+        stream_depth=depth,
     )
 
 
@@ -405,6 +430,9 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         'torque_qos': config.torque_qos,
         'decouple.variables': list(config.decouple_variables),
         'decouple.apply': bool(config.decouple_apply),
+        'record.directory': config.record_directory,
+        'stream.time_jump_reset_s': float(config.time_jump_reset_s),
+        'stream.depth': int(config.stream_depth),
         'mount_names': system.mount_names,
     }
     for mount in system.mounts:

@@ -18,7 +18,16 @@ A message is dropped, counted per reason and leaves the state untouched when
 - ``wrong_frame``: its frame_id is neither the configured body frame nor empty;
 - ``non_finite``: a component is NaN or infinite;
 - ``zero_stamp``: its stamp is exactly zero (an unstamped message cannot be placed in time);
-- ``not_later``: its stamp is not later than the previous accepted one.
+- ``not_later``: its stamp is not later than the previous accepted one (by at most the
+  time-jump threshold, see below);
+- ``negative_stamp``: its stamp is before 1970 (``sec < 0``);
+- ``invalid_nanosec``: its ``nanosec`` is not below 10^9 (an unnormalised stamp);
+- ``failed``: processing it raised an error (counted by the node, see :meth:`Simulation.drop`).
+
+Time jumps are handled the ROS way (tf2 clears its buffer on a jump back): with
+``time_jump_reset_ns`` set, a stamp earlier than the previous accepted one by more than that
+restarts the simulation from rest at the new stamp (counted in :attr:`Simulation.time_jumps`),
+so one rogue future stamp costs one reset, not the rest of the stream.
 """
 
 from __future__ import annotations
@@ -32,8 +41,31 @@ import numpy as np
 from mount_analysis.model import DesignArrays
 from mount_analysis.response import state_space, zoh_discretise
 
-DROP_REASONS = ('wrong_frame', 'non_finite', 'zero_stamp', 'not_later')
+DROP_REASONS = ('wrong_frame', 'non_finite', 'zero_stamp', 'not_later', 'negative_stamp',
+                'invalid_nanosec', 'failed')
 NANOSECONDS = 1_000_000_000
+
+
+def stamp_drop_reason(sec: int, nanosec: int) -> str | None:
+    """
+    Return the drop reason of a header stamp's fields, None for a well-formed stamp.
+
+    Parameters
+    ----------
+    sec, nanosec : int
+        ``builtin_interfaces/Time`` fields as received.
+
+    Returns
+    -------
+    str or None
+        ``negative_stamp`` for ``sec < 0``, ``invalid_nanosec`` for ``nanosec >= 10**9``.
+
+    """
+    if sec < 0:
+        return 'negative_stamp'
+    if not 0 <= nanosec < NANOSECONDS:
+        return 'invalid_nanosec'
+    return None
 
 
 class StepResult(NamedTuple):
@@ -74,13 +106,20 @@ class Simulation:
         The body frame; incoming messages must name it or no frame.
     cache_size : int
         How many distinct step sizes keep their transition matrix.
+    time_jump_reset_ns : int, optional
+        A stamp earlier than the previous one by more than this restarts from rest; None
+        (default): every earlier stamp is a ``not_later`` drop.
 
     """
 
-    def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64) -> None:
+    def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64,
+                 time_jump_reset_ns: int | None = None) -> None:
         self._cache_size = cache_size
         self._state_and_force = np.zeros(18)
         self._previous_ns: int | None = None
+        self.time_jump_reset_ns = time_jump_reset_ns
+        self.time_jumps = 0
+        self.last_time_jump_ns = 0
         self.simulated = 0
         self.dropped = dict.fromkeys(DROP_REASONS, 0)
         self.rebuild(design, frame_id)
@@ -150,6 +189,16 @@ class Simulation:
                 self._transitions.popitem(last=False)
         return matrix
 
+    def drop(self, reason: str) -> str:
+        """Count a message dropped for ``reason`` (one of :data:`DROP_REASONS`); return it."""
+        self.dropped[reason] += 1
+        return reason
+
+    def _jumps_back(self, stamp_ns: int) -> bool:
+        """Whether ``stamp_ns`` is a jump back in time beyond the reset threshold."""
+        return (self.time_jump_reset_ns is not None and self._previous_ns is not None
+                and self._previous_ns - stamp_ns > self.time_jump_reset_ns)
+
     def check(self, stamp_ns: int, frame_id: str, wrench: Sequence[float]) -> str | None:
         """Return the drop reason of a message, or None when it would be accepted."""
         if frame_id and frame_id != self.frame_id:
@@ -158,7 +207,10 @@ class Simulation:
             return 'non_finite'
         if stamp_ns == 0:
             return 'zero_stamp'
-        if self._previous_ns is not None and stamp_ns <= self._previous_ns:
+        if stamp_ns < 0:
+            return 'negative_stamp'
+        if self._previous_ns is not None and stamp_ns <= self._previous_ns \
+                and not self._jumps_back(stamp_ns):
             return 'not_later'
         return None
 
@@ -179,13 +231,17 @@ class Simulation:
         Returns
         -------
         StepResult or str
-            The state at ``stamp_ns``, or one of :data:`DROP_REASONS`.
+            The state at ``stamp_ns``, or one of :data:`DROP_REASONS`. After a jump back in
+            time (see the module docstring) the state is the rest state at ``stamp_ns``.
 
         """
         reason = self.check(stamp_ns, frame_id, wrench)
         if reason is not None:
-            self.dropped[reason] += 1
-            return reason
+            return self.drop(reason)
+        if self._jumps_back(stamp_ns):
+            self.last_time_jump_ns = self._previous_ns - stamp_ns
+            self.time_jumps += 1
+            self.reset()
         buffer = self._state_and_force
         if self._previous_ns is None:
             state = buffer[:12].copy()

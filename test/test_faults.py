@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 from pathlib import Path
 import signal
 import subprocess
@@ -411,9 +412,12 @@ def test_parameter_changes_while_streaming(rig):
 class RecordingRun:
     """A node recording to ``record_path``, a test client and a response counter."""
 
-    def __init__(self, offset: int, record_path: str | Path) -> None:
+    def __init__(self, offset: int, record_path: str | Path,
+                 record_directory: str | Path | None = None) -> None:
         self.domain = domain_id(offset=offset)
-        self.process = start_node(self.domain, extra=['-p', f'record.path:={record_path}'])
+        directory = record_directory or Path(record_path).parent
+        self.process = start_node(self.domain, extra=['-p', f'record.path:={record_path}',
+                                                      '-p', f'record.directory:={directory}'])
         self.client = TestClient(self.domain, name=f'recording_tester{offset}')
         self.stream: StreamProcess | None = None
 
@@ -492,19 +496,21 @@ def test_signal_while_recording(tmp_path, signum):
 @contextlib.contextmanager
 def recording_target(kind: str, directory: Path) -> Iterator[tuple[str, str]]:
     """
-    Yield (record.path, expected error text) for an unwritable or full target.
+    Yield (record.path, expected error text, record.directory) for an unwritable target.
 
     ``not_a_directory``: a file under a regular file (ENOTDIR; a read-only directory does not
     stop root). ``tmpfs_full``: a 512 KiB tmpfs, a few compressed chunks, that fills while
-    recording (needs mount privileges; skipped without). ``dev_full``: /dev/full, where every
-    write fails.
+    recording (needs mount privileges; skipped without). ``fifo``: a FIFO under the file's
+    name, which the node refuses without opening it (it only ever creates new regular files;
+    opening a FIFO for writing would block until a reader comes).
     """
     if kind == 'not_a_directory':
         plain = directory / 'plain_file'
         plain.write_text('not a directory\n')
-        yield str(plain / 'run.mcap'), 'Not a directory'
-    elif kind == 'dev_full':
-        yield '/dev/full', 'No space left on device'
+        yield str(plain / 'run.mcap'), 'Not a directory', directory
+    elif kind == 'fifo':
+        os.mkfifo(directory / 'run.mcap')
+        yield str(directory / 'run.mcap'), 'not a regular file', directory
     else:
         mount_point = directory / 'small'
         mount_point.mkdir()
@@ -513,19 +519,19 @@ def recording_target(kind: str, directory: Path) -> Iterator[tuple[str, str]]:
         if mounted.returncode != 0:
             pytest.skip(f'cannot mount a small tmpfs: {mounted.stderr.strip()}')
         try:
-            yield str(mount_point / 'run.mcap'), 'No space left on device'
+            yield str(mount_point / 'run.mcap'), 'No space left on device', mount_point
         finally:
             subprocess.run(['umount', '-l', str(mount_point)], capture_output=True)
 
 
-@pytest.mark.parametrize('kind', ['not_a_directory', 'tmpfs_full', 'dev_full'])
+@pytest.mark.parametrize('kind', ['not_a_directory', 'tmpfs_full', 'fifo'])
 def test_unwritable_or_full_recording_target(tmp_path, kind):
     """The node reports the recording error, keeps simulating and loses nothing."""
     start = 700 * SECOND
     count = 4000
-    with recording_target(kind, tmp_path) as (path, error_text):
-        run = RecordingRun(23 + ['not_a_directory', 'tmpfs_full', 'dev_full'].index(kind),
-                           path)
+    with recording_target(kind, tmp_path) as (path, error_text, record_directory):
+        run = RecordingRun(23 + ['not_a_directory', 'tmpfs_full', 'fifo'].index(kind),
+                           path, record_directory)
         try:
             run.connect()
             before = run.diagnostics.counters(run.client)

@@ -9,6 +9,7 @@ unwritable ``record.path``.
 """
 
 import array
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -114,7 +115,8 @@ def session(tmp_path_factory):
     directory = tmp_path_factory.mktemp('records')
     domain = domain_id(41)
     wall_start = time.time_ns()
-    process = start_node(domain, PARAMS_FILE, ['-p', f'record.path:={directory}'])
+    process = start_node(domain, PARAMS_FILE, ['-p', f'record.path:={directory}',
+                                               '-p', f'record.directory:={directory}'])
     client = TestClient(domain, 'recording_tester')
     try:
         wait_for_service_process(client, f'{NODE}/reset', process)
@@ -230,7 +232,9 @@ def test_metadata_holds_the_model_and_documents(session):
     expected = json.loads(json.dumps(parameters_from_configuration(config)))
     start = json.loads(records[0]['parameters'])
     assert start.pop('record.path') == str(Path(session['files'][0]).parent)
+    assert start.pop('record.directory') == str(Path(session['files'][0]).parent)
     expected.pop('record.path')
+    expected.pop('record.directory')
     assert start == expected
     analysis = analyse(config)
     assert json.loads(records[0]['modes']) == json.loads(json.dumps(modes_document(analysis)))
@@ -266,7 +270,8 @@ def test_replay_frf_of_the_recorded_sweep(session, capsys, tmp_path):
 def test_sigkill_leaves_a_readable_truncated_file(tmp_path, capsys):
     domain = domain_id(42)
     path = tmp_path / 'killed.mcap'
-    process = start_node(domain, PARAMS_FILE, ['-p', f'record.path:={path}'])
+    process = start_node(domain, PARAMS_FILE, ['-p', f'record.path:={path}',
+                                               '-p', f'record.directory:={tmp_path}'])
     client = TestClient(domain, 'kill_tester')
     try:
         wait_for_service_process(client, f'{NODE}/reset', process)
@@ -299,7 +304,8 @@ def test_unwritable_record_path_is_reported_and_the_node_simulates(tmp_path):
     blocker = tmp_path / 'a_file'
     blocker.write_text('not a directory\n')
     target = blocker / 'run.mcap'
-    process = start_node(domain, PARAMS_FILE, ['-p', f'record.path:={target}'])
+    process = start_node(domain, PARAMS_FILE, ['-p', f'record.path:={target}',
+                                               '-p', f'record.directory:={tmp_path}'])
     client = TestClient(domain, 'unwritable_tester')
     try:
         wait_for_service_process(client, f'{NODE}/reset', process)
@@ -402,12 +408,13 @@ class FakeNode:
         return NODE[1:]
 
 
-def fake_recorder():
+def fake_recorder(directory):
     """Return a NodeRecorder of the test engine on a FakeNode, and the node."""
     from mount_analysis.ros.recorder import NodeRecorder
     from mount_analysis.simulation import Simulation
 
-    config = load_configuration(PARAMS_FILE)
+    config = dataclasses.replace(load_configuration(PARAMS_FILE),
+                                 record_directory=str(directory))
     node = FakeNode()
     simulation = Simulation(config.system.design(), config.frame_id)
     return NodeRecorder(node, simulation, lambda: config, lambda: analyse(config), {}), node
@@ -417,12 +424,12 @@ RESPONSE_ENTITY = types.SimpleNamespace(topic_name=f'{NODE}/response', msg_type=
                                         qos_profile=QoSProfile(depth=1000))
 
 FULL_DISK_SCRIPT = '''
-import json, resource, sys
+import json, os, resource, sys
 sys.path.insert(0, sys.argv[1])
 from sensor_msgs.msg import JointState
 from test_node_recording import fake_recorder, RESPONSE_ENTITY
 
-recorder, node = fake_recorder()
+recorder, node = fake_recorder(os.path.dirname(sys.argv[2]))
 recorder.start(sys.argv[2])
 resource.setrlimit(resource.RLIMIT_FSIZE, (int(sys.argv[3]), int(sys.argv[3])))
 sent = 0
@@ -441,7 +448,7 @@ print(json.dumps({'sent': sent, 'errors': node.logger.errors,
 
 
 def test_restart_on_a_file_path_makes_a_new_file(tmp_path):
-    recorder, _ = fake_recorder()
+    recorder, _ = fake_recorder(tmp_path)
     target = tmp_path / 'run.mcap'
     assert recorder.start(str(target)) == str(target)
     recorder.record(RESPONSE_ENTITY, JointState(position=[1.0] * 6))

@@ -29,7 +29,7 @@ import os
 import sys
 import threading
 import time
-from typing import Any, Callable, Mapping, Optional
+from typing import Any, BinaryIO, Callable, Mapping, Optional
 
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, IndexType, LIBRARY_IDENTIFIER, Writer
@@ -121,6 +121,9 @@ class McapRecorder:
         Age of a chunk's first message, in seconds of ``clock``, after which it is finished.
     clock : callable, optional
         Returns seconds (monotonic); default :func:`time.monotonic`.  For tests.
+    stream : binary file, optional
+        An already open file to write instead of opening ``path`` (which then only names
+        it), e.g. from :func:`mount_analysis.logs.target.create_recording_file`.
 
     Raises
     ------
@@ -134,7 +137,8 @@ class McapRecorder:
     def __init__(self, path: str | os.PathLike, *, profile: str = 'ros2',
                  compression: str = 'zstd', chunk_size: int = DEFAULT_CHUNK_SIZE,
                  max_chunk_age_s: float = 1.0,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic,
+                 stream: Optional[BinaryIO] = None) -> None:
         if compression not in _COMPRESSIONS:
             raise ValueError(f'compression must be one of {sorted(_COMPRESSIONS)}, '
                              f'not {compression!r}')
@@ -156,9 +160,9 @@ class McapRecorder:
         self._good_offset = 0
         target = os.fspath(path)
         try:
-            if os.path.isdir(target):
+            if stream is None and os.path.isdir(target):
                 target, stream = _timestamped_file(target)
-            else:
+            elif stream is None:
                 stream = open(target, 'wb')
         except OSError as exc:
             raise RecordingError(exc.errno, f'cannot create the recording {target}: '

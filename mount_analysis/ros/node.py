@@ -6,17 +6,25 @@ Run it as ``ros2 run mount_analysis node [--ros-args --params-file FILE]`` or
 built-in default engine. Interface (SPEC.md section 4):
 
 - subscribes ``torque`` (geometry_msgs/WrenchStamped, [force; torque] about the CG in the body
-  frame; reliable or best-effort per ``torque_qos``, keep-last 1000);
+  frame; reliable or best-effort per ``torque_qos``, keep-last ``stream.depth``, default 1000);
 - publishes ``~/response`` (sensor_msgs/JointState: q, dq/dt and the applied generalised force
   as effort), ``~/mounts/<name>/force`` (WrenchStamped: what mount <name> puts into the chassis,
   body frame), ``~/modes`` (std_msgs/String, the modes JSON, transient-local) and
   ``/diagnostics`` at 1 Hz;
 - services ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset`` (std_srvs/Trigger)
-  and ``~/record`` (std_srvs/SetBool).
+  and ``~/record`` (std_srvs/SetBool), each with a request queue of 100 (a burst of requests
+  from one client is answered in full).
 
 Every torque message is simulated exactly (see :mod:`mount_analysis.simulation`). A parameter
 change is validated as a whole (:mod:`mount_analysis.ros.parameters`) and applied from the next
 message on; the simulation state is kept.
+
+A torque message is checked before anything else touches it (the recording included): one that
+would be dropped is counted and never recorded; an error while processing one drops and counts
+it (``failed``), never the node.  Messages lost on the way (publication sequence gaps) are
+counted as ``lost_in_transport``.  ``~/decouple`` runs in a worker thread and is answered when
+done, so the stream is simulated meanwhile.  SIGINT and SIGTERM stop the node within
+:data:`~mount_analysis.ros.spinning.SHUTDOWN_GRACE_S` even when a callback is still busy.
 """
 
 from __future__ import annotations
@@ -31,11 +39,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
-from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -46,36 +53,22 @@ from mount_analysis.analysis import analyse, Analysis
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.ros.parameters import NodeParameters, spec_of, widen_numbers
+from mount_analysis.ros.qos import latched_qos, QUIET, service_qos, stream_qos
 from mount_analysis.ros.recorder import NodeRecorder
+from mount_analysis.ros.spinning import SHUTDOWN_GRACE_S, spin_until_stopped
+from mount_analysis.ros.transport import SequenceGaps, take_queued
+from mount_analysis.ros.worker import AnalysisWorker
 from mount_analysis.params import Configuration, configuration_from_parameters, NODE_NAME
 from mount_analysis.params import ParameterError
+from mount_analysis.logs.target import check_record_path
 from mount_analysis.logs.writer import RecordingError
-from mount_analysis.simulation import DROP_REASONS, Simulation, StepResult
+from mount_analysis.simulation import DROP_REASONS, NANOSECONDS, Simulation, StepResult
+from mount_analysis.simulation import stamp_drop_reason
 
-STREAM_DEPTH = 1000
 DRAIN_LIMIT = 100
 DIAGNOSTICS_PERIOD_S = 1.0
 SIGNAL_POLL_S = 0.1
 STATUS_NAME = 'mount_analysis: TRA decoupling'
-# Publishers without QoS-event handlers: each handler is one more entity in every executor
-# wait, which is what limits the message rate. The torque subscription and ~/response keep
-# rclpy's default handlers (incompatible-QoS warnings).
-QUIET = PublisherEventCallbacks(use_default_callbacks=False)
-RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
-               'best_effort': ReliabilityPolicy.BEST_EFFORT}
-
-
-def stream_qos(reliability: str = 'reliable') -> QoSProfile:
-    """Return the QoS of the torque, response and mount-force streams (keep-last 1000)."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STREAM_DEPTH,
-                      reliability=RELIABILITY[reliability])
-
-
-def latched_qos() -> QoSProfile:
-    """Return the QoS of ``~/modes``: reliable, transient-local, depth 1."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class ServiceError(RuntimeError):
@@ -104,7 +97,11 @@ class MountAnalysisNode(Node):
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
         self._analysis: Analysis | None = None
-        self._simulation = Simulation(self._config.system.design(), self._config.frame_id)
+        self._simulation = Simulation(self._config.system.design(), self._config.frame_id,
+                                      time_jump_reset_ns=jump_threshold_ns(self._config))
+        self._gaps = SequenceGaps()
+        self._torque_publishers = 1
+        self._worker = AnalysisWorker(self)
         self._response = JointState(name=list(DOF_NAMES))
         self._response.header.frame_id = self._config.frame_id
         self._response_publisher = self.create_publisher(JointState, '~/response', stream_qos())
@@ -115,15 +112,20 @@ class MountAnalysisNode(Node):
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
                                                             event_callbacks=QUIET)
         self._torque_subscription = self.create_subscription(
-            WrenchStamped, 'torque', self._on_torque, stream_qos(self._config.torque_qos))
+            WrenchStamped, 'torque', self._on_torque,
+            stream_qos(self._config.torque_qos, self._config.stream_depth))
         self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
-        self.create_service(Trigger, '~/get_modes', self._on_get_modes)
-        self.create_service(Trigger, '~/get_tra_status', self._on_get_tra_status)
-        self.create_service(Trigger, '~/decouple', self._on_decouple)
-        self.create_service(Trigger, '~/reset', self._on_reset)
-        self.create_service(SetBool, '~/record', self._on_record)
+        self.create_service(Trigger, '~/get_modes', self._on_get_modes, qos_profile=service_qos())
+        self.create_service(Trigger, '~/get_tra_status', self._on_get_tra_status,
+                            qos_profile=service_qos())
+        # Its own callback group: while a decouple is awaited, the default (mutually
+        # exclusive) group stays free for the torque subscription.
+        self.create_service(Trigger, '~/decouple', self._on_decouple, qos_profile=service_qos(),
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_service(Trigger, '~/reset', self._on_reset, qos_profile=service_qos())
+        self.create_service(SetBool, '~/record', self._on_record, qos_profile=service_qos())
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.add_pre_set_parameters_callback(widen_numbers)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -151,8 +153,20 @@ class MountAnalysisNode(Node):
 
     def destroy_node(self) -> None:
         """Close the recording (SIGINT, SIGTERM, shutdown), then destroy the node."""
-        self._recording.close()
+        self.close_recording()
         super().destroy_node()
+
+    def close_recording(self) -> None:
+        """Close the recording and stop the analysis worker (also from another thread)."""
+        self._worker.shutdown()
+        self._recording.close()
+
+    def stop_when_stuck(self) -> None:
+        """Say that a callback outlived the stop request, and close the recording."""
+        self.get_logger().warning(
+            f'a callback is still running {SHUTDOWN_GRACE_S:g} s after the stop request: '
+            'closing the recording and exiting without waiting for it')
+        self.close_recording()
 
     # -- model ----------------------------------------------------------------------------
 
@@ -173,6 +187,11 @@ class MountAnalysisNode(Node):
             return SetParametersResult(successful=True)
         try:
             self._parameter_set.validate(parameters)
+            for parameter in parameters:
+                if parameter.name == 'record.path' and isinstance(parameter.value, str):
+                    check_record_path(parameter.value, self._config.record_directory)
+        except RecordingError as error:
+            return SetParametersResult(successful=False, reason=f'record.path: {error.strerror}')
         except ParameterError as error:
             return SetParametersResult(successful=False, reason=str(error))
         except Exception as error:  # noqa: B902 - a request must never stop the node
@@ -199,6 +218,7 @@ class MountAnalysisNode(Node):
         self._config = config
         self._analysis = None
         self._simulation.rebuild(config.system.design(), config.frame_id)
+        self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
         self._recording.model_changed()
         self._response.header.frame_id = config.frame_id
         self._refresh_mount_publishers()
@@ -223,35 +243,56 @@ class MountAnalysisNode(Node):
 
     # -- streaming ------------------------------------------------------------------------
 
-    def _on_torque(self, message: WrenchStamped) -> None:
+    def _on_torque(self, message: WrenchStamped, info: dict[str, Any]) -> None:
         """
         Simulate a torque message, then the ones already queued behind it (up to a limit).
 
         Taking the queued messages here, instead of one per executor wake-up, saves the
         executor's wait-set rebuild per message; the limit keeps services and timers served.
         """
-        self._simulate(message)
-        subscription = self._torque_subscription
+        self._take(message, info)
         for _ in range(DRAIN_LIMIT):
-            with subscription.handle:
-                taken = subscription.handle.take_message(subscription.msg_type,
-                                                         subscription.raw)
+            taken = take_queued(self._torque_subscription)
             if taken is None:
                 return
-            self._simulate(taken[0])
+            self._take(*taken)
+
+    def _take(self, message: WrenchStamped, info: dict[str, Any]) -> None:
+        """Count transport losses, then simulate one message; an error drops only it."""
+        try:
+            lost = self._gaps.observe(info, self._torque_publishers)
+            if lost:
+                self.get_logger().warning(
+                    f'{lost} torque message(s) lost in transport (publication sequence gap; '
+                    f'{self._gaps.lost} in all)', throttle_duration_sec=5.0)
+            self._simulate(message)
+        except Exception as error:  # noqa: B902 - a bad message must never stop the node
+            self._simulation.drop('failed')
+            self.get_logger().error(f'dropped a torque message (failed: '
+                                    f'{type(error).__name__}: {error})',
+                                    throttle_duration_sec=5.0)
 
     def _simulate(self, message: WrenchStamped) -> None:
-        """Simulate one torque message and publish the state at its stamp."""
-        self._recording.record(self._torque_subscription, message)
+        """Check, record and simulate one torque message; publish the state at its stamp."""
         force, torque = message.wrench.force, message.wrench.torque
         stamp = message.header.stamp
-        result = self._simulation.accept(
-            stamp.sec * 1_000_000_000 + stamp.nanosec, message.header.frame_id,
-            (force.x, force.y, force.z, torque.x, torque.y, torque.z))
-        if isinstance(result, str):
-            self.get_logger().warning(f'dropped a torque message ({result})',
+        wrench = (force.x, force.y, force.z, torque.x, torque.y, torque.z)
+        simulation = self._simulation
+        stamp_ns = stamp.sec * NANOSECONDS + stamp.nanosec
+        reason = stamp_drop_reason(stamp.sec, stamp.nanosec) or simulation.check(
+            stamp_ns, message.header.frame_id, wrench)
+        if reason is not None:
+            simulation.drop(reason)
+            self.get_logger().warning(f'dropped a torque message ({reason})',
                                       throttle_duration_sec=5.0)
             return
+        self._recording.record(self._torque_subscription, message)
+        jumps = simulation.time_jumps
+        result = simulation.accept(stamp_ns, message.header.frame_id, wrench)
+        if simulation.time_jumps != jumps:
+            self.get_logger().warning(
+                f'jump back in time by {simulation.last_time_jump_ns / NANOSECONDS:.9g} s: '
+                'simulation reset')
         self._publish_step(stamp, result)
 
     def _publish_step(self, stamp: Any, result: StepResult) -> None:
@@ -291,6 +332,9 @@ class MountAnalysisNode(Node):
                   'messages_dropped': simulation.dropped_total}
         values.update({f'messages_dropped_{reason}': simulation.dropped[reason]
                        for reason in DROP_REASONS})
+        values['lost_in_transport'] = self._gaps.lost
+        values['time_jump_resets'] = simulation.time_jumps
+        self._torque_publishers = self._torque_subscription.get_publisher_count()
         values.update(self._recording.diagnostic_values())
         status = DiagnosticStatus(name=STATUS_NAME, hardware_id=self.get_fully_qualified_name())
         try:
@@ -339,19 +383,28 @@ class MountAnalysisNode(Node):
         """Answer ``~/get_tra_status`` with ``mount_analysis/tra/1``."""
         return self._answer(response, lambda: tra_document(self.analysis()))
 
-    def _on_decouple(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+    async def _on_decouple(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         """
         Answer ``~/decouple`` with ``mount_analysis/decouple/1`` for ``decouple.variables``.
 
-        With ``decouple.apply`` true, a successful result is applied through the node's own
-        parameters (atomically), so get_parameters, the services, the simulation and the
-        recording all see it; the document's ``applied`` says whether it was.
+        The design synthesis runs in the analysis worker thread on the model of the moment of
+        the request, and the request is answered when it is done; the stream is simulated
+        meanwhile. With ``decouple.apply`` true, a successful result is applied through the
+        node's own parameters (atomically), so get_parameters, the services, the simulation
+        and the recording all see it; the document's ``applied`` says whether it was.
         success is false when no design meets the tolerance, with the best residual found.
         """
-        def run() -> str:
-            config = self._config
-            document = decouple_document(config, list(config.decouple_variables),
-                                         source=f'node {self.get_fully_qualified_name()}')
+        config = self._config
+        try:
+            document = await self._worker.run(
+                decouple_document, config, list(config.decouple_variables),
+                source=f'node {self.get_fully_qualified_name()}')
+        except Exception as error:  # noqa: B902 - the node never dies from a request
+            response.success = False
+            response.message = str(error) or type(error).__name__
+            return response
+
+        def finish() -> str:
             document['applied'] = False
             if config.decouple_apply and document['success']:
                 changes = [Parameter(name, value=value)
@@ -365,7 +418,7 @@ class MountAnalysisNode(Node):
                 raise ServiceError(json.dumps(document))
             return json.dumps(document)
 
-        return self._answer(response, run)
+        return self._answer(response, finish)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         """Return the simulation to rest; the next message starts from rest at its stamp."""
@@ -384,6 +437,11 @@ class MountAnalysisNode(Node):
             return self._recording.stop()
 
         return self._answer(response, toggle)
+
+
+def jump_threshold_ns(config: Configuration) -> int:
+    """Return ``stream.time_jump_reset_s`` in integer nanoseconds."""
+    return int(round(config.time_jump_reset_s * NANOSECONDS))
 
 
 def main(args: list[str] | None = None) -> int:
@@ -412,8 +470,7 @@ def main(args: list[str] | None = None) -> int:
         node = MountAnalysisNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=SIGNAL_POLL_S)
+        spin_until_stopped(executor, stop, SIGNAL_POLL_S, node.stop_when_stuck)
     except ParameterError as error:
         rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {error}')
         code = 1

@@ -30,7 +30,6 @@ simulating.
 
 from __future__ import annotations
 
-import os
 from typing import Any, Callable, Mapping, Optional
 
 import rclpy.logging
@@ -43,6 +42,7 @@ from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.logs.format import INFO_RECORD, info_metadata, MODEL_RECORD
 from mount_analysis.logs.format import model_metadata, RESET_RECORD
 from mount_analysis.params import Configuration
+from mount_analysis.logs.target import create_recording_file
 from mount_analysis.logs.writer import McapRecorder, RecordingError
 from mount_analysis.logs.schemas import offered_qos_profiles_yaml
 from mount_analysis.simulation import Simulation
@@ -76,11 +76,6 @@ def _header_stamp_ns(message: Any) -> Optional[int]:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def _numbered(path: str, count: int) -> str:
-    stem, extension = os.path.splitext(path)
-    return f'{stem}_{count}{extension or ".mcap"}'
-
-
 class NodeRecorder:
     """
     Record the node's topics and model to MCAP files, one file per start.
@@ -112,7 +107,6 @@ class NodeRecorder:
         self._recorder: Optional[McapRecorder] = None
         self._channels: dict[str, int] = {}
         self._latched: dict[str, tuple[Any, Any]] = {}
-        self._used_files: set[str] = set()
         self.files: list[str] = []
         self.last_error = ''
 
@@ -155,17 +149,6 @@ class NodeRecorder:
 
     # -- start and stop --------------------------------------------------------------------
 
-    def _target(self, path: str) -> str:
-        """Return the file or directory to record to; a file of this run gets a new name."""
-        target = os.path.abspath(os.path.expanduser(path or os.getcwd()))
-        if os.path.isdir(target) or target not in self._used_files:
-            return target
-        count = 2
-        while _numbered(target, count) in self._used_files or os.path.exists(
-                _numbered(target, count)):
-            count += 1
-        return _numbered(target, count)
-
     def start(self, path: Optional[str] = None) -> str:
         """
         Start a new recording and write the model metadata; return the file.
@@ -174,8 +157,10 @@ class NodeRecorder:
         ----------
         path : str, optional
             A file or a directory (a time-stamped file is made in it); default the running
-            ``record.path``, or the working directory when that is empty.  A file already
-            recorded to by this node is not overwritten: ``NAME_2.mcap``, ... is used.
+            ``record.path``, or ``record.directory`` when that is empty.  The file is made
+            by :func:`mount_analysis.logs.target.create_recording_file`: under
+            ``record.directory`` only, never over an existing file (``NAME_2.mcap``, ... is
+            used), never through a link, never a FIFO or device.
 
         Returns
         -------
@@ -190,16 +175,17 @@ class NodeRecorder:
         """
         if self._recorder is not None:
             return self._recorder.path
-        target = self._target(self._configuration().record_path if path is None else path)
+        config = self._configuration()
+        target = config.record_path if path is None else path
         try:
-            recorder = McapRecorder(target, max_chunk_age_s=MAX_CHUNK_AGE_S)
+            target, stream = create_recording_file(target, config.record_directory)
+            recorder = McapRecorder(target, max_chunk_age_s=MAX_CHUNK_AGE_S, stream=stream)
         except RecordingError as error:
             self._report(error, target)
             raise
         self._recorder = recorder
         self._channels = {}
         self.files.append(recorder.path)
-        self._used_files.add(recorder.path)
         try:
             recorder.add_metadata(INFO_RECORD, info_metadata(
                 __version__, self._node.get_fully_qualified_name(), self._now_ns(),

@@ -1,0 +1,75 @@
+"""
+Spinning a node so that SIGINT and SIGTERM always stop it, even under a busy callback.
+
+The executor spins in its own thread while the main thread (where Python runs signal handlers)
+waits for the stop request.  A callback running at the request gets a grace period to finish
+(so a step publishes all its outputs and the recording stays consistent); after that the
+process is ended without waiting for it, whatever the callback is doing.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from typing import Callable
+
+from rclpy.executors import Executor, ExternalShutdownException
+
+SHUTDOWN_GRACE_S = 2.0
+
+
+def _spin(executor: Executor, stop: threading.Event, poll_s: float,
+          failures: list[BaseException]) -> None:
+    """Spin until ``stop`` is set (the executor thread); keep what ended it otherwise."""
+    try:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=poll_s)
+    except ExternalShutdownException:
+        pass
+    except BaseException as error:  # noqa: B902 - handed to the main thread
+        failures.append(error)
+    finally:
+        stop.set()
+
+
+def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
+                       on_stuck: Callable[[], None],
+                       grace_s: float = SHUTDOWN_GRACE_S) -> None:
+    """
+    Spin ``executor`` in a thread until ``stop`` is set; call from the main thread.
+
+    Parameters
+    ----------
+    executor : rclpy.executors.Executor
+        With the node added.
+    stop : threading.Event
+        Set by the signal handlers (and when spinning ends by itself).
+    poll_s : float
+        Longest wait of one spin and of the main thread between looks at ``stop``.
+    on_stuck : callable
+        Called when a callback is still running ``grace_s`` after the stop request (close
+        the recording there); the process then exits with status 0 at once.
+    grace_s : float
+        How long a running callback may take to finish after the stop request.
+
+    Raises
+    ------
+    BaseException
+        What ended the spinning other than the stop request or a ROS shutdown.
+
+    """
+    failures: list[BaseException] = []
+    spinner = threading.Thread(target=_spin, args=(executor, stop, poll_s, failures),
+                               name='executor', daemon=True)
+    spinner.start()
+    while not stop.wait(poll_s):
+        pass
+    spinner.join(grace_s)
+    if spinner.is_alive():
+        on_stuck()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
+    if failures:
+        raise failures[0]
