@@ -192,7 +192,8 @@ def test_transport_losses_are_counted_from_sequence_numbers():
         stream.summary(timeout=60.0)
         rig.client.spin_for(1.0)
         simulated = len(rig.stamps)
-        values = rig.diagnostic_values(lambda v: int(v['messages_simulated']) >= simulated, timeout=20.0)
+        values = rig.diagnostic_values(lambda v: int(v['messages_simulated']) >= simulated,
+                                       timeout=20.0)
     finally:
         if stream is not None:
             stream.close()

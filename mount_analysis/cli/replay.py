@@ -10,8 +10,9 @@ Usage (also as ``mount-analysis replay FILE.mcap ...``)::
   truncation, problems) as text, or with ``--json`` as one JSON document that also holds the
   ``check`` and ``frf`` results;
 - ``--check`` re-simulates the recorded torque through the recorded model
-  (:func:`mount_analysis.logs.check.check`) and reports the largest deviation from the
-  recorded response;
+  (:func:`mount_analysis.logs.check.check`, streaming: its memory does not grow with the
+  log) and reports the largest deviation from the recorded response; a log without torque
+  messages has nothing to check (a warning, exit 0);
 - ``--frf PLOT.png`` estimates the torque-to-response FRF (H1 with coherence) and compares it
   with the model's FRF in a six-panel plot;
 - ``--publish`` (needs ROS) republishes the recorded topics, CDR bytes as recorded, with their
@@ -385,8 +386,7 @@ def run(args: argparse.Namespace) -> int:
         _error('--topics is an option of --publish')
         return EXIT_UNUSABLE
     try:
-        log = _read(args.file, bool(args.check or args.frf or args.publish),
-                    not args.no_progress)
+        log = _read(args.file, bool(args.frf or args.publish), not args.no_progress)
     except (LogError, OSError) as error:
         _error(f'{args.file}: {getattr(error, "strerror", None) or error}')
         return EXIT_UNUSABLE
@@ -405,7 +405,9 @@ def run(args: argparse.Namespace) -> int:
             status = EXIT_UNUSABLE
         else:
             document['check'] = result
-            if not args.json:
+            if result['nothing_to_check']:
+                _warn(result['notes'][0])
+            elif not args.json:
                 print(check_text(result))
             if not result['ok']:
                 status = EXIT_MISMATCH

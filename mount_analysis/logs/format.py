@@ -27,14 +27,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import json
-from typing import Any, Mapping, Optional, Sequence
-
-import numpy as np
+from typing import Any, Mapping, Optional
 
 from mount_analysis.logs.reader import Log
 from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import ParameterError, parameters_from_configuration
-from mount_analysis.simulation import NANOSECONDS, Simulation, StepResult
+from mount_analysis.simulation import NANOSECONDS, Simulation
 
 
 SUMMARY_SCHEMA = 'mount_analysis/replay/1'
@@ -253,17 +251,6 @@ def decoded_messages(log: Log, topic: str) -> list[tuple[int, int, Any]]:
     return log.decoded(topic)
 
 
-def relative_deviation(difference: np.ndarray, recorded: np.ndarray) -> float:
-    """Return max |difference| / max |recorded| over each column, the largest over columns."""
-    if difference.size == 0:
-        return 0.0
-    scale = np.abs(recorded).max(axis=0)
-    error = np.abs(difference).max(axis=0)
-    tiny = np.finfo(float).tiny
-    ratios = np.where(scale > tiny, error / np.maximum(scale, tiny), np.where(error > 0, 1, 0))
-    return float(ratios.max())
-
-
 def count_problem(simulated: int, recorded: int, truncated: bool, what: str,
                   problems: list[str], notes: list[str]) -> None:
     """Report a count mismatch; one message short at the end of a truncated log is normal."""
@@ -275,29 +262,3 @@ def count_problem(simulated: int, recorded: int, truncated: bool, what: str,
         notes.append(text + ' (the file was cut between them)')
     else:
         problems.append(text)
-
-
-def compare_mounts(log: Log, roles: TopicRoles, results: Sequence[StepResult],
-                   mount_names: Sequence[tuple[str, ...]], problems: list[str],
-                   notes: list[str]) -> tuple[float, float]:
-    """Compare the simulated mount wrenches with each recorded mount topic, in order."""
-    expected: dict[str, list[np.ndarray]] = {}
-    for result, names in zip(results, mount_names):
-        for name, row in zip(names, result.mount_wrenches):
-            expected.setdefault(name, []).append(row)
-    largest_abs, largest_relative = 0.0, 0.0
-    for name, rows in expected.items():
-        topic = roles.mount_topic(name)
-        if topic not in log.messages:
-            problems.append(f'mount {name}: no recorded messages on {topic}')
-            continue
-        recorded = [wrench_values(m) for _, _, m in log.decoded(topic)]
-        count = min(len(rows), len(recorded))
-        count_problem(len(rows), len(recorded), log.truncated, f'forces of mount {name}',
-                      problems, notes)
-        if count:
-            difference = np.array(rows[:count]) - np.array(recorded[:count])
-            largest_abs = max(largest_abs, float(np.abs(difference).max()))
-            largest_relative = max(largest_relative,
-                                   relative_deviation(difference, np.array(recorded[:count])))
-    return largest_abs, largest_relative

@@ -232,9 +232,12 @@ class Log:
 class _LogBuilder:
     """Collects the records of one streaming pass into a :class:`Log`."""
 
-    def __init__(self, log: Log, topics: Optional[set[str]]) -> None:
+    def __init__(self, log: Log, topics: Optional[set[str]],
+                 visit: Optional[Callable[[LogMessage], None]] = None) -> None:
         self.log = log
         self.topics = topics
+        self.visit = visit
+        self.visit_error: Optional[BaseException] = None
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, ChannelInfo] = {}
         self.kept: dict[int, list[LogMessage]] = {}
@@ -291,8 +294,16 @@ class _LogBuilder:
             log.end_ns = record.log_time
         kept = self.kept.get(record.channel_id)
         if kept is not None:
-            kept.append(LogMessage(record.log_time, record.publish_time, record.sequence,
-                                   record.data, info))
+            message = LogMessage(record.log_time, record.publish_time, record.sequence,
+                                 record.data, info)
+            if self.visit is None:
+                kept.append(message)
+            else:
+                try:
+                    self.visit(message)
+                except Exception as error:
+                    self.visit_error = error
+                    raise
 
     def finish(self) -> Log:
         if self.unknown_channel_messages:
@@ -311,7 +322,8 @@ def _parse(record_type: Any, body: bytes) -> Any:
 
 
 def read_log(path: str | os.PathLike, *, topics: Optional[Iterable[str]] = None,
-             progress: Optional[Callable[[int, int], None]] = None) -> Log:
+             progress: Optional[Callable[[int, int], None]] = None,
+             visit: Optional[Callable[[LogMessage], None]] = None) -> Log:
     """
     Read an MCAP log in one streaming pass, also when it is truncated.
 
@@ -328,6 +340,10 @@ def read_log(path: str | os.PathLike, *, topics: Optional[Iterable[str]] = None,
         Keep the messages of these topics only (all topics are still counted); default all.
     progress : callable, optional
         Called as ``progress(bytes_read, file_size)`` about every MiB and at the end.
+    visit : callable, optional
+        Called with each message of the kept topics, in file order, instead of keeping it
+        (:attr:`Log.messages` then holds empty lists): a pass whose memory does not grow
+        with the file.  An exception it raises ends the pass and propagates.
 
     Returns
     -------
@@ -344,7 +360,7 @@ def read_log(path: str | os.PathLike, *, topics: Optional[Iterable[str]] = None,
     """
     target = os.fspath(path)
     log = Log(path=target)
-    builder = _LogBuilder(log, None if topics is None else set(topics))
+    builder = _LogBuilder(log, None if topics is None else set(topics), visit)
     with open(target, 'rb') as stream:
         size = os.fstat(stream.fileno()).st_size
         magic = stream.read(len(MCAP_MAGIC))
@@ -422,6 +438,8 @@ def _read_record(builder: _LogBuilder, opcode: int, body: bytes, offset: int) ->
                     builder.channel(record)
         return opcode == Opcode.FOOTER
     except Exception as exc:  # corrupt bytes can fail in struct, zstd, lz4, utf-8 or CRC
+        if builder.visit_error is not None:
+            raise builder.visit_error from None
         log.problems.append(f'the {_opcode_name(opcode)} record at byte {offset} is corrupt '
                             f'and was skipped: {exc}')
         return False

@@ -93,11 +93,12 @@ def relative_parts(path: str, root: str) -> tuple[list[str], bool]:
         normal = os.path.normpath(expanded)
         for base in dict.fromkeys([root, os.path.normpath(os.path.abspath(root))]):
             if normal == base or normal.startswith(base.rstrip(os.sep) + os.sep):
-                rest = normal[len(base):]
-                return [p for p in rest.split(os.sep) if p not in ('', '.')], trailing
+                rest = [p for p in normal[len(base):].split(os.sep) if p not in ('', '.')]
+                return rest, trailing or not rest
         raise _refused(path, f'it is outside record.directory {root} (set record.directory '
                              'at start-up to record elsewhere)')
-    return [p for p in parts if p not in ('', '.')], trailing
+    rest = [p for p in parts if p not in ('', '.')]
+    return rest, trailing or not rest
 
 
 def check_record_path(path: str, directory: str) -> None:
