@@ -25,7 +25,7 @@ def _check_peak_bytes(path, capsys) -> tuple[dict, int]:
 
 
 def test_check_memory_does_not_grow_with_the_log(tmp_path, capsys):
-    """replay --check held the whole log in memory (661 MB for 60k torque messages)."""
+    """The check held the whole log in memory (661 MB for 60k torque messages)."""
     short, long = tmp_path / 'short.mcap', tmp_path / 'long.mcap'
     write_node_log(short, 1000)
     write_node_log(long, 8000)

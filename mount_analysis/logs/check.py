@@ -162,7 +162,7 @@ class _Replay:
 
 
 def _empty_result(tolerance: float, roles: TopicRoles) -> dict[str, Any]:
-    """The result for a log without torque messages: nothing to check."""
+    """Return the result for a log without torque messages: nothing to check."""
     return {
         'messages': 0, 'accepted': 0, 'dropped': {}, 'compared': 0,
         'max_abs_deviation': {'position': 0.0, 'velocity': 0.0, 'effort': 0.0,
