@@ -23,6 +23,8 @@ QUICK_ARGUMENTS = {
     'bench_corners.py': ['--repeat', '3'],
     'bench_frf.py': ['--frequencies', '2000', '--repeat', '3'],
     'bench_time_response.py': ['--duration', '0.1', '--repeat', '3'],
+    'bench_replay_memory.py': ['--quick'],
+    'bench_stream_during_decouple.py': ['--quick'],
 }
 TIMEOUT_S = 1800
 
