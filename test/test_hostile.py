@@ -227,9 +227,10 @@ def test_a_burst_of_service_requests_is_answered_in_full():
 
 def test_sigint_stops_the_node_under_a_huge_parameter_change():
     """SIGINT during a change of many mounts used to wait for the whole change (> 5 s)."""
+    # 6000 mounts took the node over 10 s to validate and apply (10,000: 17 s).
     rig = HostileRig(68)
     try:
-        names = [f'n{k}' for k in range(1500)]
+        names = [f'n{k}' for k in range(6000)]
         values = {'mount_names': ['m1', 'm2', 'm3', 'm4'] + names}
         for name in names:
             values[f'mounts.{name}.position'] = [0.1, 0.0, 0.0]
@@ -240,7 +241,8 @@ def test_sigint_stops_the_node_under_a_huge_parameter_change():
                                                f'{NODE}/set_parameters_atomically')
         assert client.wait_for_service(timeout_sec=10.0)
         client.call_async(SetParametersAtomically.Request(parameters=messages(values)))
-        rig.client.spin_for(2.0)
+        rig.client.spin_for(3.0)
+        assert rig.process.returncode is None
         asked = time.monotonic()
         rig.process.process.send_signal(signal.SIGINT)
         code = rig.process.wait(timeout=30.0)
