@@ -153,3 +153,27 @@ NodeModel.TestCase.settings = settings(
     max_examples=15, stateful_step_count=25, deadline=None,
     suppress_health_check=[HealthCheck.too_slow])
 test_node_model = NodeModel.TestCase
+
+
+def test_a_message_whose_processing_fails_is_dropped_and_counted(monkeypatch):
+    """An error in the per-message path drops that message (failed), not the node."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = MountAnalysisNode(context=context)
+        message = WrenchStamped()
+        message.header.stamp.sec = 1
+
+        def broken(*args: Any) -> None:
+            raise RuntimeError('broken on purpose')
+
+        monkeypatch.setattr(node._simulation, 'accept', broken)
+        node._take(message, {'publication_sequence_number': 1})
+        assert node._simulation.dropped['failed'] == 1
+        monkeypatch.undo()
+        message.header.stamp.sec = 2
+        node._take(message, {'publication_sequence_number': 2})
+        assert node._simulation.simulated == 1
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
