@@ -20,6 +20,7 @@ import time
 from fault_utils import drive, NODE, ResponseCounter, StreamProcess
 from fault_utils import stream_arguments, SUSTAINABLE_RATE_HZ
 from hostile_utils import decouple_variables, HostileRig, recording_arguments
+from mount_analysis.cli import replay
 from mount_analysis.logs.format import MODEL_RECORD
 from mount_analysis.logs.reader import read_log
 import pytest
@@ -121,9 +122,9 @@ def test_two_nodes_recording_to_one_path_get_two_files(tmp_path):
         assert len(log.metadata_records(MODEL_RECORD)) == 1
 
 
-def test_a_rogue_future_stamp_costs_one_reset_not_the_stream():
+def test_a_rogue_future_stamp_costs_one_reset_not_the_stream(tmp_path, capsys):
     """One message stamped 2038 used to make every later message not_later until ~/reset."""
-    rig = HostileRig(64)
+    rig = HostileRig(64, recording_arguments(tmp_path, 'jump.mcap'))
     try:
         first = [SECOND + k * MILLISECOND for k in range(100)]
         rogue = 2_147_000_000 * SECOND
@@ -142,6 +143,8 @@ def test_a_rogue_future_stamp_costs_one_reset_not_the_stream():
     assert values['time_jump_resets'] == '1' and values['messages_simulated'] == '201'
     assert values['messages_dropped_not_later'] == '1'
     assert 'simulation reset' in stderr and 'jump back in time by' in stderr
+    # The log re-simulates with the same reset (the threshold is in its parameters).
+    assert replay.main([str(tmp_path / 'jump.mcap'), '--check']) == 0, capsys.readouterr()
 
 
 def test_decouple_under_a_2khz_stream_loses_no_message():
