@@ -22,8 +22,9 @@ message on; the simulation state is kept.
 A torque message is checked before anything else touches it (the recording included): one that
 would be dropped is counted and never recorded; an error while processing one drops and counts
 it (``failed``), never the node.  Messages lost on the way (publication sequence gaps) are
-counted as ``lost_in_transport``.  ``~/decouple`` runs in a worker thread and is answered when
-done, so the stream is simulated meanwhile.  SIGINT and SIGTERM stop the node within
+counted as ``lost_in_transport``.  ``~/decouple`` runs in a worker process
+(:mod:`mount_analysis.ros.worker`) and is answered when done, so the stream is simulated
+meanwhile.  SIGINT and SIGTERM stop the node within
 :data:`~mount_analysis.ros.spinning.SHUTDOWN_GRACE_S` even when a callback is still busy.
 """
 
