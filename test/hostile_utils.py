@@ -10,6 +10,7 @@ the diagnostics.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 import signal
 from typing import Any, Mapping, Sequence
@@ -23,6 +24,18 @@ from sensor_msgs.msg import JointState
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'focalized_hydraulic.yaml'
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def isolated_context(offset: int) -> Any:
+    """Return an initialised rclpy context on this test's own domain, loopback only."""
+    import rclpy
+
+    domain = domain_id(offset)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ['ROS_DOMAIN_ID'] = str(domain)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    return context
 
 
 def recording_arguments(directory: str | Path, path: str | Path = '') -> list[str]:

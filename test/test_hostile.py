@@ -12,14 +12,14 @@ change.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 import signal
 import time
 
 from fault_utils import drive, NODE, ResponseCounter, StreamProcess
 from fault_utils import stream_arguments, SUSTAINABLE_RATE_HZ
-from hostile_utils import decouple_variables, HostileRig, recording_arguments
+from hostile_utils import decouple_variables, HostileRig, isolated_context
+from hostile_utils import recording_arguments
 from mount_analysis.cli import replay
 from mount_analysis.logs.format import MODEL_RECORD
 from mount_analysis.logs.reader import read_log
@@ -262,8 +262,7 @@ def test_take_queued_matches_this_rclpy():
     from geometry_msgs.msg import WrenchStamped
     from mount_analysis.ros.transport import take_queued
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=int(os.environ.get('ROS_DOMAIN_ID', '0') or 0))
+    context = isolated_context(82)
     try:
         node = rclpy.create_node('take_probe', context=context)
         qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)

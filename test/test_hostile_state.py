@@ -25,6 +25,7 @@ from typing import Any
 from geometry_msgs.msg import WrenchStamped
 from hypothesis import HealthCheck, settings, strategies as st
 from hypothesis.stateful import invariant, rule, RuleBasedStateMachine
+from hostile_utils import isolated_context
 from mount_analysis.ros.node import MountAnalysisNode
 import numpy as np
 import pytest
@@ -64,8 +65,7 @@ class NodeModel(RuleBasedStateMachine):
     def __init__(self) -> None:
         super().__init__()
         self.directory = tempfile.TemporaryDirectory(prefix='hostile_state_')
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
+        self.context = isolated_context(80)
         self.node = MountAnalysisNode(context=self.context, parameter_overrides=[
             Parameter('record.directory', value=self.directory.name)])
         self.expected = {name: self.node.get_parameter(name).value for name in VALID_CHANGES}
@@ -157,8 +157,7 @@ test_node_model = NodeModel.TestCase
 
 def test_a_message_whose_processing_fails_is_dropped_and_counted(monkeypatch):
     """An error in the per-message path drops that message (failed), not the node."""
-    context = rclpy.Context()
-    rclpy.init(context=context)
+    context = isolated_context(81)
     try:
         node = MountAnalysisNode(context=context)
         message = WrenchStamped()
