@@ -80,6 +80,10 @@ class SequenceGaps:
 
         """
         number = info.get('publication_sequence_number')
+        expected = self._expected
+        if expected and number == expected[0]:
+            expected[0] = number + 1  # the usual case: the next of the latest sequence
+            return 0
         if not isinstance(number, int) or number <= 0 or number >= 2 ** 63:
             return 0
         below = [k for k, expected in enumerate(self._expected) if expected <= number]
