@@ -46,6 +46,7 @@ STIFF_MOUNT_N_PER_M = 1e9
 POSITION_M = (-100.0, 100.0)
 ANGLE_DEG = (-360.0, 360.0)
 MAX_BRANCHES = 16
+DEFAULT_RECORD_DIRECTORY = '~/.ros/mount_analysis'
 
 GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('body.mass', 'double', 50.5, 'Powertrain mass (kg).', unit='kg',
@@ -90,6 +91,17 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('torque_qos', 'string', 'reliable',
                   'QoS reliability of the torque subscription: reliable or best_effort.',
                   read_only=True, choices=('reliable', 'best_effort'), node_only=True),
+    ParameterSpec('record.directory', 'string', DEFAULT_RECORD_DIRECTORY,
+                  'Directory every record.path must resolve under (start-up only; a relative '
+                  'record.path is taken relative to it).', read_only=True, pattern=r'.*\S.*',
+                  max_chars=4096, node_only=True),
+    ParameterSpec('stream.time_jump_reset_s', 'double', 1.0,
+                  'A torque stamp earlier than the previous one by more than this (s) restarts '
+                  'the simulation from rest; smaller backward steps are dropped.', unit='s',
+                  bounds=(1e-9, 1e9), node_only=True),
+    ParameterSpec('stream.depth', 'integer', 1000,
+                  'Keep-last depth of the torque subscription (messages).', read_only=True,
+                  bounds=(1, 100000), node_only=True),
     ParameterSpec('decouple.variables', 'string_array', [],
                   'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).',
                   max_items=1000, max_chars=1000, node_only=True),
@@ -282,6 +294,21 @@ class Configuration:
     def decouple_apply(self) -> bool:
         """Return the node setting ``decouple.apply``."""
         return bool(self.node['decouple.apply'])
+
+    @property
+    def record_directory(self) -> str:
+        """Return the node setting ``record.directory``."""
+        return self.node['record.directory']
+
+    @property
+    def time_jump_reset_s(self) -> float:
+        """Return the node setting ``stream.time_jump_reset_s``."""
+        return self.node['stream.time_jump_reset_s']
+
+    @property
+    def stream_depth(self) -> int:
+        """Return the node setting ``stream.depth``."""
+        return self.node['stream.depth']
 
     @property
     def visualization(self) -> VisualizationSettings:

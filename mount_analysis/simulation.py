@@ -18,7 +18,16 @@ A message is dropped, counted per :class:`DropReason` and leaves the state untou
 - ``wrong_frame``: its frame_id is neither the configured body frame nor empty;
 - ``non_finite``: a component is NaN or infinite;
 - ``zero_stamp``: its stamp is exactly zero (an unstamped message cannot be placed in time);
-- ``not_later``: its stamp is not later than the previous accepted one.
+- ``not_later``: its stamp is not later than the previous accepted one (by at most the
+  time-jump threshold, see below);
+- ``negative_stamp``: its stamp is before 1970 (``sec < 0``);
+- ``invalid_nanosec``: its ``nanosec`` is not below 10^9 (an unnormalised stamp);
+- ``failed``: processing it raised an error (counted by the node, see :meth:`Simulation.drop`).
+
+Time jumps are handled the ROS way (tf2 clears its buffer on a jump back): with
+``time_jump_reset_ns`` set, a stamp earlier than the previous accepted one by more than that
+restarts the simulation from rest at the new stamp (counted in :attr:`Simulation.time_jumps`),
+so one rogue future stamp costs one reset, not the rest of the stream.
 """
 
 from __future__ import annotations
@@ -49,6 +58,9 @@ class DropReason(str, Enum):
     NON_FINITE = 'non_finite'
     ZERO_STAMP = 'zero_stamp'
     NOT_LATER = 'not_later'
+    NEGATIVE_STAMP = 'negative_stamp'
+    INVALID_NANOSEC = 'invalid_nanosec'
+    FAILED = 'failed'
 
     def __str__(self) -> str:
         """Return the value, as the documents write it."""
@@ -77,6 +89,28 @@ def header_stamp_ns(message: Any) -> int:
     """
     stamp = message.header.stamp
     return int(stamp.sec) * NANOSECONDS + int(stamp.nanosec)
+
+
+def stamp_drop_reason(sec: int, nanosec: int) -> DropReason | None:
+    """
+    Return the drop reason of a header stamp's fields, None for a well-formed stamp.
+
+    Parameters
+    ----------
+    sec, nanosec : int
+        ``builtin_interfaces/Time`` fields as received.
+
+    Returns
+    -------
+    DropReason or None
+        ``negative_stamp`` for ``sec < 0``, ``invalid_nanosec`` for ``nanosec >= 10**9``.
+
+    """
+    if sec < 0:
+        return DropReason.NEGATIVE_STAMP
+    if not 0 <= nanosec < NANOSECONDS:
+        return DropReason.INVALID_NANOSEC
+    return None
 
 
 class StepResult(NamedTuple):
@@ -117,13 +151,20 @@ class Simulation:
         The body frame; incoming messages must name it or no frame.
     cache_size : int
         How many distinct step sizes keep their transition matrix.
+    time_jump_reset_ns : int, optional
+        A stamp earlier than the previous one by more than this restarts from rest; None
+        (default): every earlier stamp is a ``not_later`` drop.
 
     """
 
-    def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64) -> None:
+    def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64,
+                 time_jump_reset_ns: int | None = None) -> None:
         self._cache_size = cache_size
         self._state_and_force = np.zeros(18)
         self._previous_ns: int | None = None
+        self.time_jump_reset_ns = time_jump_reset_ns
+        self.time_jumps = 0
+        self.last_time_jump_ns = 0
         self.simulated = 0
         self.dropped = dict.fromkeys(DROP_REASONS, 0)
         self.rebuild(design, frame_id)
@@ -195,6 +236,16 @@ class Simulation:
                 self._transitions.popitem(last=False)
         return matrix
 
+    def drop(self, reason: DropReason) -> DropReason:
+        """Count a message dropped for ``reason`` (one of :data:`DROP_REASONS`); return it."""
+        self.dropped[reason] += 1
+        return reason
+
+    def _jumps_back(self, stamp_ns: int) -> bool:
+        """Whether ``stamp_ns`` is a jump back in time beyond the reset threshold."""
+        return (self.time_jump_reset_ns is not None and self._previous_ns is not None
+                and self._previous_ns - stamp_ns > self.time_jump_reset_ns)
+
     def check(self, stamp_ns: int, frame_id: str,
               wrench: Sequence[float]) -> DropReason | None:
         """Return the drop reason of a message, or None when it would be accepted."""
@@ -204,7 +255,10 @@ class Simulation:
             return DropReason.NON_FINITE
         if stamp_ns == 0:
             return DropReason.ZERO_STAMP
-        if self._previous_ns is not None and stamp_ns <= self._previous_ns:
+        if stamp_ns < 0:
+            return DropReason.NEGATIVE_STAMP
+        if self._previous_ns is not None and stamp_ns <= self._previous_ns \
+                and not self._jumps_back(stamp_ns):
             return DropReason.NOT_LATER
         return None
 
@@ -225,13 +279,17 @@ class Simulation:
         Returns
         -------
         StepResult or DropReason
-            The state at ``stamp_ns``, or why the message was dropped.
+            The state at ``stamp_ns``, or one of :data:`DROP_REASONS`. After a jump back in
+            time (see the module docstring) the state is the rest state at ``stamp_ns``.
 
         """
         reason = self.check(stamp_ns, frame_id, wrench)
         if reason is not None:
-            self.dropped[reason] += 1
-            return reason
+            return self.drop(reason)
+        if self._jumps_back(stamp_ns):
+            self.last_time_jump_ns = self._previous_ns - stamp_ns
+            self.time_jumps += 1
+            self.reset()
         buffer = self._state_and_force
         if self._previous_ns is None:
             state = buffer[:-6].copy()

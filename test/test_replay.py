@@ -322,19 +322,17 @@ def test_cli_subcommand(tmp_path, capsys):
     assert document['schema'] == 'mount_analysis/replay/1' and document['check']['ok']
 
 
-def test_replay_events_are_typed_and_ordered_change_reset_torque():
-    """At one time a parameter change applies before a reset, and both before a torque message."""
+def test_replay_events_are_typed_and_ordered_change_then_reset():
+    """At one time a parameter change applies before a reset; events come in time order."""
     from types import SimpleNamespace
 
-    from mount_analysis.logs.check import EventKind, replay_events
+    from mount_analysis.logs.check import EventKind, metadata_events
     from mount_analysis.logs.format import RESET_RECORD
 
     log = SimpleNamespace(metadata_records=lambda name: (
         [{'time_ns': '20'}, {'time_ns': '5'}] if name == RESET_RECORD else []))
     records = [SimpleNamespace(time_ns=0), SimpleNamespace(time_ns=20)]
-    torque = [(20, 19, 'torque at 20'), (5, 4, 'torque at 5'), (30, 29, 'torque at 30')]
-    events = replay_events(log, records, torque)
+    events = metadata_events(log, records)
     assert [(e.time_ns, e.kind) for e in events] == [
-        (5, EventKind.RESET), (5, EventKind.TORQUE), (20, EventKind.MODEL_CHANGE),
-        (20, EventKind.RESET), (20, EventKind.TORQUE), (30, EventKind.TORQUE)]
-    assert events[2].item is records[1] and events[1].item == 'torque at 5'
+        (5, EventKind.RESET), (20, EventKind.MODEL_CHANGE), (20, EventKind.RESET)]
+    assert events[1].record is records[1] and events[0].record is None
