@@ -6,11 +6,11 @@ values (``{'body.mass': 50.5, 'mounts.m1.position': [0.3, -0.2, -0.1], ...}``), 
 a parameters file holds under ``ros__parameters`` and what the node declares.
 
 Every rule of a single parameter (type, default, unit, bounds, choices, lengths) is stated
-once, in :data:`GLOBAL_PARAMETERS` and :data:`MOUNT_FIELDS`; a new parameter is one more
-:class:`ParameterSpec` there (``node_only=True`` for a setting of the node, read back through
-``Configuration.node[name]``). The rules that relate parameters to each other (a positive
-definite inertia, a band with low < high, a model with finite matrices and modes) follow in
-:func:`configuration_from_parameters`.
+once, in the table of :mod:`mount_analysis.parameter_table` (re-exported here); a new parameter
+is one more :class:`ParameterSpec` there (``node_only=True`` for a setting of the node, read
+back through ``Configuration.node[name]``). The rules that relate parameters to each other (a
+positive definite inertia, a band with low < high, a model with finite matrices and modes)
+follow in :func:`configuration_from_parameters`.
 """
 
 from __future__ import annotations
@@ -22,10 +22,13 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from mount_analysis.modal import complex_modes, undamped_modes
-from mount_analysis.model import Body, DAMPING_MODELS, Mount, MountingSystem
+from mount_analysis.model import Body, Mount, MountingSystem
 from mount_analysis.parameter_files import default_config_path, load_parameters_file
 from mount_analysis.parameter_files import NODE_NAME, parameters_from_yaml, parameters_to_yaml
 from mount_analysis.parameter_specs import finite_norm, ParameterError, ParameterSpec
+from mount_analysis.parameter_table import DYNAMIC_MOUNT_FIELDS, GLOBAL_PARAMETERS, GLOBAL_SPECS
+from mount_analysis.parameter_table import MAX_MOUNTS, MOUNT_FIELDS, MOUNT_NAMES_SPEC, mount_of
+from mount_analysis.parameter_table import mount_parameter_name, mount_specs, spec_of
 
 __all__ = [
     'AnalysisSettings', 'Configuration', 'DYNAMIC_MOUNT_FIELDS', 'configuration_from_parameters',
@@ -36,178 +39,8 @@ __all__ = [
     'VisualizationSettings',
 ]
 
-MOUNT_NAME_PATTERN = r'[A-Za-z][A-Za-z0-9_]*'
-# Mount names become topic names (~/mounts/<name>/force): a letter, then letters, digits or
-# underscores, short enough that the topic stays far below rmw's name length limit.
-MOUNT_NAME_MAX_CHARS = 63
-MAX_MOUNTS = 64
 HEAVY_MASS_KG = 2000.0
 STIFF_MOUNT_N_PER_M = 1e9
-POSITION_M = (-100.0, 100.0)
-ANGLE_DEG = (-360.0, 360.0)
-MAX_BRANCHES = 16
-DEFAULT_RECORD_DIRECTORY = '~/.ros/mount_analysis'
-
-GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
-    ParameterSpec('body.mass', 'double', 50.5, 'Powertrain mass (kg).', unit='kg',
-                  bounds=(1e-3, 1e5), required=True),
-    ParameterSpec('body.inertia', 'double_array', [1.65, 2.43, 2.54, 0.0, 0.0, 0.0],
-                  'Inertia tensor entries [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the CG in the '
-                  'body frame (kg m^2); Ixy is J[0,1] itself, not its negative.', 6,
-                  unit='kg m^2', bounds=(-1e5, 1e5), required=True),
-    ParameterSpec('excitation.torque_axis', 'double_array', [1.0, 0.0, 0.0],
-                  'Crank-torque axis in the body frame (unit vector; normalised).', 3),
-    ParameterSpec('mount_names', 'string_array', [],
-                  'Names of the mounts; each has parameters mounts.<name>.*.',
-                  max_items=MAX_MOUNTS, pattern=MOUNT_NAME_PATTERN,
-                  max_chars=MOUNT_NAME_MAX_CHARS, required=True),
-    ParameterSpec('damping.model', 'string', 'mount',
-                  'Damping model: mount (from the mounts\' c values), rayleigh '
-                  '(alpha M + beta K) or none.', choices=DAMPING_MODELS),
-    ParameterSpec('damping.rayleigh', 'double_array', [0.0, 0.0],
-                  'Rayleigh coefficients [alpha (1/s), beta (s)].', 2,
-                  bounds=((0.0, 1e4), (0.0, 1.0))),
-    ParameterSpec('tra.tolerance', 'double', 0.01,
-                  'Largest decoupling residual (sine of an angle) counted as decoupled.',
-                  bounds=(1e-9, 1.0)),
-    ParameterSpec('analysis.band_hz', 'double_array', [1.0, 50.0],
-                  'Frequency band of the FRF-based figures [low, high] (Hz).', 2, unit='Hz',
-                  bounds=(1e-3, 1e5)),
-    ParameterSpec('analysis.points', 'integer', 400,
-                  'Number of frequencies (log-spaced) in analysis.band_hz.',
-                  bounds=(2, 100000)),
-    ParameterSpec('analysis.evaluation_hz', 'double', 0.0,
-                  'Frequency (Hz) at which frequency-dependent mounts enter the TRA residuals '
-                  'and modes as K = Re K*, C = Im K* / w; 0: the static limit.', unit='Hz',
-                  bounds=(0.0, 1e5)),
-    ParameterSpec('analysis.allow_rigid_body_modes', 'bool', False,
-                  'Accept a stiffness matrix with zero-frequency modes (they are reported).'),
-    ParameterSpec('frame_id', 'string', 'powertrain',
-                  'Body frame of the published messages; incoming torque must use it or none.',
-                  max_chars=255, node_only=True),
-    ParameterSpec('record.path', 'string', '',
-                  'MCAP file or directory to record to from start-up; empty: off.',
-                  max_chars=4096, node_only=True),
-    ParameterSpec('torque_qos', 'string', 'reliable',
-                  'QoS reliability of the torque subscription: reliable or best_effort.',
-                  read_only=True, choices=('reliable', 'best_effort'), node_only=True),
-    ParameterSpec('record.directory', 'string', DEFAULT_RECORD_DIRECTORY,
-                  'Directory every record.path must resolve under (start-up only; a relative '
-                  'record.path is taken relative to it).', read_only=True, pattern=r'.*\S.*',
-                  max_chars=4096, node_only=True),
-    ParameterSpec('stream.time_jump_reset_s', 'double', 1.0,
-                  'A torque stamp earlier than the previous one by more than this (s) restarts '
-                  'the simulation from rest; smaller backward steps are dropped.', unit='s',
-                  bounds=(1e-9, 1e9), node_only=True),
-    ParameterSpec('stream.depth', 'integer', 1000,
-                  'Keep-last depth of the torque subscription (messages).', read_only=True,
-                  bounds=(1, 100000), node_only=True),
-    ParameterSpec('decouple.variables', 'string_array', [],
-                  'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).',
-                  max_items=1000, max_chars=1000, node_only=True),
-    ParameterSpec('decouple.apply', 'bool', False,
-                  'Apply a successful ~/decouple result to the running node.', node_only=True),
-    ParameterSpec('visualization.fixed_frame', 'string', 'chassis',
-                  'Frame of ~/markers: fixed to the chassis, equal to the body frame at rest.',
-                  pattern=r'\S+', max_chars=255, node_only=True),
-    ParameterSpec('visualization.rate_hz', 'double', 30.0,
-                  'Rate of ~/markers while torque streams or a mode is animated (Hz); 0: off.',
-                  unit='Hz', bounds=(0.0, 1000.0), node_only=True),
-    ParameterSpec('visualization.scale', 'double', 50.0,
-                  'Magnification of the simulated q in ~/markers: 50 shows the static response '
-                  'of the example engines to 100 N m of crank torque (about 0.4 mm, 1.5 mrad) '
-                  'as 2 cm, 75 mrad.', bounds=(0.0, 1e6), node_only=True),
-    ParameterSpec('visualization.body_size', 'double_array', [],
-                  'Box drawn for the powertrain [x, y, z] along its principal axes (m); '
-                  'empty: the uniform box with the same mass and principal moments.', 3,
-                  unit='m', bounds=(1e-6, 1e3), may_be_empty=True, node_only=True),
-    ParameterSpec('visualization.mode', 'integer', 0,
-                  'Shown in ~/markers: 0 the live response, 1..6 an undamped mode, -1..-6 a '
-                  'complex (damped) mode, animated.', bounds=(-6, 6), node_only=True),
-    ParameterSpec('visualization.time_scale', 'double', 10.0,
-                  'Slow-motion factor of a mode animation (a mode of f Hz plays at f / '
-                  'time_scale Hz).', bounds=(1e-6, 1e6), node_only=True),
-)
-
-MOUNT_FIELDS: tuple[ParameterSpec, ...] = (
-    ParameterSpec('position', 'double_array', None,
-                  'Elastic centre of the spring in the body frame (m).', 3, unit='m',
-                  bounds=POSITION_M),
-    ParameterSpec('orientation_deg', 'double_array', [0.0, 0.0, 0.0],
-                  'Euler angles [theta, phi, psi] of the spring, Eq. (4) (deg).', 3,
-                  unit='deg', bounds=ANGLE_DEG),
-    ParameterSpec('stiffness', 'double_array', None,
-                  'Rates [k_a, k_b, k_c] (N/m): k_a along the compression axis r, k_b along '
-                  'p, k_c along q.', 3, unit='N/m', bounds=(0.0, 1e10)),
-    ParameterSpec('damping', 'double_array', [0.0, 0.0, 0.0],
-                  'Damping [c_a, c_b, c_c] (N s/m) along the damper\'s r, p, q axes.', 3,
-                  unit='N s/m', bounds=(0.0, 1e6)),
-    ParameterSpec('damper_position', 'double_array', [],
-                  'Position of the damping element (m); empty: at the spring.', 3, unit='m',
-                  bounds=POSITION_M, may_be_empty=True),
-    ParameterSpec('damper_orientation_deg', 'double_array', [],
-                  'Euler angles of the damping element (deg); empty: the spring\'s.', 3,
-                  unit='deg', bounds=ANGLE_DEG, may_be_empty=True),
-    ParameterSpec('maxwell_stiffness', 'double_array', [],
-                  'Maxwell branches along the compression axis: spring rates k_j (N/m), each '
-                  'in series with the damper of maxwell_damping; empty: none.', unit='N/m',
-                  bounds=(0.0, 1e10), max_items=MAX_BRANCHES),
-    ParameterSpec('maxwell_damping', 'double_array', [],
-                  'Maxwell branches: damper rates c_j (N s/m), as many as maxwell_stiffness.',
-                  unit='N s/m', bounds=(0.0, 1e8), max_items=MAX_BRANCHES),
-    ParameterSpec('track', 'double_array', [],
-                  'Inertia-track branch [k_t (N/m), c_t (N s/m), m_t (kg)] along the '
-                  'compression axis: k_t in series with the fluid column; empty: none.', 3,
-                  bounds=((0.0, 1e10), (0.0, 1e8), (0.0, 1e5)), may_be_empty=True),
-)
-# The branches of a frequency-dependent mount: empty arrays (not None) when unused.
-DYNAMIC_MOUNT_FIELDS = ('maxwell_stiffness', 'maxwell_damping', 'track')
-
-_GLOBAL = {spec.name: spec for spec in GLOBAL_PARAMETERS}
-_FIELDS = {spec.name: spec for spec in MOUNT_FIELDS}
-_NAMES = _GLOBAL['mount_names']
-
-
-def mount_parameter_name(mount: str, field_name: str) -> str:
-    """Return the dotted parameter name ``mounts.<mount>.<field>``."""
-    return f'mounts.{mount}.{field_name}'
-
-
-def mount_of(name: str) -> tuple[str, str] | None:
-    """Return (mount, field) of a ``mounts.<mount>.<field>`` name, else None."""
-    parts = name.split('.')
-    if len(parts) == 3 and parts[0] == 'mounts':
-        return parts[1], parts[2]
-    return None
-
-
-def mount_specs(mount: str) -> list[ParameterSpec]:
-    """Return the parameter specs of one mount, with full names."""
-    return [spec.named(mount_parameter_name(mount, spec.name)) for spec in MOUNT_FIELDS]
-
-
-def spec_of(name: str) -> ParameterSpec | None:
-    """
-    Return the spec of a parameter of this package, None for any other name.
-
-    Raises
-    ------
-    ParameterError
-        For ``mounts.<mount>.<field>`` of a known field whose mount name breaks the rules of
-        ``mount_names`` (it could never be listed).
-
-    """
-    if name in _GLOBAL:
-        return _GLOBAL[name]
-    found = mount_of(name)
-    if found is None or found[1] not in _FIELDS:
-        return None
-    try:
-        _NAMES.named(name).check([found[0]])
-    except ParameterError as error:
-        rule = error.rule.removeprefix('element 0 ')
-        raise ParameterError(name, f'is not a parameter of a valid mount name: {rule}') from None
-    return _FIELDS[found[1]].named(name)
 
 
 @dataclass(frozen=True)
@@ -350,7 +183,7 @@ def _torque_axis(values: list[float]) -> np.ndarray:
 
 
 def _mount_names(params: Mapping[str, Any]) -> list[str]:
-    names = _NAMES.read(params)
+    names = MOUNT_NAMES_SPEC.read(params)
     if not names:
         raise ParameterError('mount_names', 'needs at least one mount')
     seen = set()
@@ -395,7 +228,7 @@ def _other_parameter_warnings(params: Mapping[str, Any], names: list[str]) -> li
     warnings = []
     for name in sorted(set(params)):
         found = mount_of(name)
-        if name in _GLOBAL or (found is not None and found[0] in names):
+        if name in GLOBAL_SPECS or (found is not None and found[0] in names):
             continue
         spec = spec_of(name)
         if spec is None:
@@ -459,7 +292,7 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
 
     """
     warnings: list[str] = []
-    value = {name: spec.read(params) for name, spec in _GLOBAL.items()
+    value = {name: spec.read(params) for name, spec in GLOBAL_SPECS.items()
              if name != 'mount_names'}
     mass = value['body.mass']
     if mass > HEAVY_MASS_KG:

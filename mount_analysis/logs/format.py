@@ -32,7 +32,7 @@ from typing import Any, Mapping, Optional
 from mount_analysis.logs.reader import Log
 from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import ParameterError, parameters_from_configuration
-from mount_analysis.simulation import NANOSECONDS, Simulation
+from mount_analysis.simulation import Simulation
 
 
 SUMMARY_SCHEMA = 'mount_analysis/replay/1'
