@@ -71,6 +71,7 @@ setup(
         'mcap>=1.6',  # Writer.flush(), used to bound chunks in time
         'mcap-ros2-support',
         'tqdm',
+        'threadpoolctl',
     ],
     extras_require={
         'ros': [

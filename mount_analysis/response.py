@@ -7,13 +7,12 @@ take one design (6, 6) matrices. The state is x = [q, dq/dt] (12,).
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 from mount_analysis.model import SystemMatrices
+from mount_analysis.zoh import TransitionCache, zoh_discretise  # noqa: F401 - public here too
 
 
 def dynamic_stiffness(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
@@ -149,21 +148,6 @@ def state_space(mass: np.ndarray, stiffness: np.ndarray,
     return system, inputs
 
 
-def zoh_discretise(system: np.ndarray, inputs: np.ndarray,
-                   dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Return (Phi, Gamma) of the exact zero-order-hold step x+ = Phi x + Gamma f.
-
-    Uses the matrix exponential of the augmented matrix [[A, B], [0, 0]] dt.
-    """
-    states, input_count = inputs.shape
-    augmented = np.zeros((states + input_count, states + input_count))
-    augmented[:states, :states] = system
-    augmented[:states, states:] = inputs
-    exponential = expm(augmented * dt)
-    return exponential[:states, :states], exponential[:states, states:]
-
-
 class ZohStepper:
     """
     Exact zero-order-hold stepper for one design, with (Phi, Gamma) cached per step size.
@@ -179,20 +163,13 @@ class ZohStepper:
 
     def __init__(self, matrices: SystemMatrices, cache_size: int = 64) -> None:
         self.system, self.inputs = state_space(matrices.M, matrices.K, matrices.C)
-        self._cache: OrderedDict[float, tuple[np.ndarray, np.ndarray]] = OrderedDict()
-        self._cache_size = cache_size
+        self._cache = TransitionCache(self.system, self.inputs, cache_size)
 
     def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Return (Phi, Gamma) for step ``dt`` (s), from the cache when possible."""
-        cached = self._cache.get(dt)
-        if cached is None:
-            cached = zoh_discretise(self.system, self.inputs, dt)
-            self._cache[dt] = cached
-            if len(self._cache) > self._cache_size:
-                self._cache.popitem(last=False)
-        else:
-            self._cache.move_to_end(dt)
-        return cached
+        matrix = self._cache.matrix(dt, dt)
+        states = self.system.shape[0]
+        return matrix[:, :states], matrix[:, states:]
 
     def step(self, state: np.ndarray, force: np.ndarray, dt: float) -> np.ndarray:
         """Advance ``state`` (12,) by ``dt`` holding generalised force ``force`` (6,)."""

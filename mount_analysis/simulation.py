@@ -5,8 +5,14 @@ Event-driven exact zero-order-hold simulation of the powertrain; no ROS.
 stamp t_k carrying generalised force f_k (``[force; torque]`` about the CG, body frame):
 
 1. advances the state from the previous stamp t_(k-1) to t_k holding the previous force
-   f_(k-1) (exact for a piecewise-constant input: matrix exponential of the augmented matrix,
-   cached per step size in whole nanoseconds);
+   f_(k-1), exactly for a piecewise-constant input whatever the step (see
+   :mod:`mount_analysis.zoh`): in modal coordinates z = V^-1 x, z+ = e^(lambda h) z +
+   (e^(lambda h) - 1) / lambda V^-1 B f, which costs the same for every step length, so
+   stamps from a real clock (every step a little different) cost no more than a regular grid.
+   When the model's eigenvector matrix V is ill-conditioned (decided once per model,
+   :attr:`Simulation.stepping` says which), and for steps too long for the modal form, the
+   step is the matrix exponential of the augmented matrix instead, cached per step size in
+   whole nanoseconds;
 2. yields the state at t_k, stamped t_k, with the wrench each mount puts into the chassis;
 3. holds f_k from t_k on.
 
@@ -23,14 +29,14 @@ A message is dropped, counted per reason and leaves the state untouched when
 
 from __future__ import annotations
 
-from collections import OrderedDict
 import math
 from typing import NamedTuple, Sequence
 
 import numpy as np
 
 from mount_analysis.model import DesignArrays
-from mount_analysis.response import state_space, zoh_discretise
+from mount_analysis.response import state_space
+from mount_analysis.zoh import modal_zoh, ModalZoh, TransitionCache
 
 DROP_REASONS = ('wrong_frame', 'non_finite', 'zero_stamp', 'not_later')
 NANOSECONDS = 1_000_000_000
@@ -79,7 +85,7 @@ class Simulation:
 
     def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64) -> None:
         self._cache_size = cache_size
-        self._state_and_force = np.zeros(18)
+        self._state_and_force = np.zeros(0)
         self._previous_ns: int | None = None
         self.simulated = 0
         self.dropped = dict.fromkeys(DROP_REASONS, 0)
@@ -94,19 +100,49 @@ class Simulation:
         if design.size != 1:
             raise ValueError(f'the simulation runs one design, got a batch of {design.size}')
         matrices = design.matrices().single()
-        self._system, self._inputs = state_space(matrices.M, matrices.K, matrices.C)
+        system, inputs = state_space(matrices.M, matrices.K, matrices.C)
         per_mount = np.concatenate([design.mount_stiffness_matrices()[0],
                                     design.mount_damping_matrices()[0]], axis=2)
         self._mount_count = per_mount.shape[0]
-        self._mount_map = np.ascontiguousarray(per_mount.reshape(-1, 12))
-        self._transitions: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._mount_map = np.ascontiguousarray(per_mount.reshape(-1, per_mount.shape[-1]))
+        self._states = system.shape[0]
+        previous = self._state_and_force
+        self._state_and_force = np.zeros(system.shape[0] + inputs.shape[1])
+        if previous.size == self._state_and_force.size:
+            self._state_and_force[:] = previous
+        self._transitions = TransitionCache(system, inputs, self._cache_size)
+        self._modal = modal_zoh(system, inputs)
+        self._modal_limit_ns = 0
+        if self._modal is not None:
+            self._modal_limit_ns = int(min(self._modal.max_step, 1e3) * NANOSECONDS)
+            self._modal_outputs = np.concatenate(
+                [self._modal.vectors, self._mount_map @ self._modal.vectors])
+        self._sync_modal_state()
         self.frame_id = frame_id
         self.mount_names = tuple(design.mount_names)
+
+    def _sync_modal_state(self) -> None:
+        """Set the modal state V^-1 x and modal force V^-1 B f from the physical ones."""
+        if self._modal is not None:
+            buffer = self._state_and_force
+            self._modal_state = self._modal.inverse @ buffer[:self._states]
+            self._modal_force = self._modal.modal_inputs @ buffer[self._states:]
+
+    @property
+    def stepping(self) -> str:
+        """Return how steps are computed for this model: 'modal' or 'expm' (V ill-conditioned)."""
+        return 'modal' if self._modal is not None else 'expm'
+
+    @property
+    def modal_form(self) -> ModalZoh | None:
+        """Return the model's modal form (None when V is too ill-conditioned for it)."""
+        return self._modal
 
     def reset(self) -> None:
         """Return to rest with no held force and forget the previous stamp."""
         self._state_and_force[:] = 0.0
         self._previous_ns = None
+        self._sync_modal_state()
 
     def restore(self, state: Sequence[float], held_force: Sequence[float],
                 previous_stamp_ns: int) -> None:
@@ -115,19 +151,20 @@ class Simulation:
 
         Used to re-simulate a log whose recording started mid-run.
         """
-        self._state_and_force[:12] = state
-        self._state_and_force[12:] = held_force
+        self._state_and_force[:self._states] = state
+        self._state_and_force[self._states:] = held_force
         self._previous_ns = int(previous_stamp_ns)
+        self._sync_modal_state()
 
     @property
     def state(self) -> np.ndarray:
         """Return a copy of the state [q, dq/dt] (12,)."""
-        return self._state_and_force[:12].copy()
+        return self._state_and_force[:self._states].copy()
 
     @property
     def held_force(self) -> np.ndarray:
         """Return a copy of the generalised force being held (6,)."""
-        return self._state_and_force[12:].copy()
+        return self._state_and_force[self._states:].copy()
 
     @property
     def previous_stamp_ns(self) -> int | None:
@@ -141,14 +178,7 @@ class Simulation:
 
     def transition(self, dt_ns: int) -> np.ndarray:
         """Return [Phi, Gamma] (12, 18) of a step of ``dt_ns`` nanoseconds, cached."""
-        matrix = self._transitions.get(dt_ns)
-        if matrix is None:
-            phi, gamma = zoh_discretise(self._system, self._inputs, dt_ns / NANOSECONDS)
-            matrix = np.ascontiguousarray(np.concatenate([phi, gamma], axis=1))
-            self._transitions[dt_ns] = matrix
-            if len(self._transitions) > self._cache_size:
-                self._transitions.popitem(last=False)
-        return matrix
+        return self._transitions.matrix(dt_ns, dt_ns / NANOSECONDS)
 
     def check(self, stamp_ns: int, frame_id: str, wrench: Sequence[float]) -> str | None:
         """Return the drop reason of a message, or None when it would be accepted."""
@@ -186,14 +216,35 @@ class Simulation:
         if reason is not None:
             self.dropped[reason] += 1
             return reason
-        buffer = self._state_and_force
+        buffer, states = self._state_and_force, self._states
         if self._previous_ns is None:
-            state = buffer[:12].copy()
+            outputs = self._physical_outputs(buffer[:states].copy())
+        elif stamp_ns - self._previous_ns <= self._modal_limit_ns:
+            outputs = self._modal_step((stamp_ns - self._previous_ns) / NANOSECONDS)
+            buffer[:states] = outputs[:states]
         else:
             state = self.transition(stamp_ns - self._previous_ns) @ buffer
-            buffer[:12] = state
-        buffer[12:] = wrench
+            buffer[:states] = state
+            outputs = self._physical_outputs(state)
+        buffer[states:] = wrench
+        if self._modal is not None:
+            self._modal_force = self._modal.modal_inputs @ buffer[states:]
         self._previous_ns = stamp_ns
         self.simulated += 1
-        return StepResult(stamp_ns, state[:6], state[6:], buffer[12:].copy(),
-                          (self._mount_map @ state).reshape(self._mount_count, 6))
+        return StepResult(stamp_ns, outputs[:6], outputs[6:states], buffer[states:].copy(),
+                          outputs[states:].reshape(self._mount_count, 6))
+
+    def _modal_step(self, dt: float) -> np.ndarray:
+        """Step the modal state by ``dt`` seconds; return [x; mount wrenches] after it."""
+        decay, held = self._modal.coefficients(dt)
+        modal_state = self._modal_state
+        modal_state *= decay
+        held *= self._modal_force
+        modal_state += held
+        return (self._modal_outputs @ modal_state).real
+
+    def _physical_outputs(self, state: np.ndarray) -> np.ndarray:
+        """Return [x; mount wrenches] of a physical state (and set the modal state from it)."""
+        if self._modal is not None:
+            self._modal_state = self._modal.inverse @ state
+        return np.concatenate([state, self._mount_map @ state])

@@ -224,10 +224,10 @@ def test_zoh_stepper(random_system, rng) -> None:
     response = sampled_response(matrices, forces, 1e-3)
     np.testing.assert_allclose(state[:6], response.q[-1], rtol=1e-12, atol=1e-18)
     first = stepper.transition(1e-3)
-    assert stepper.transition(1e-3) is first
+    assert np.shares_memory(stepper.transition(1e-3)[0], first[0])
     stepper.transition(2e-3)
     stepper.transition(3e-3)             # evicts 1e-3 (cache of two)
-    assert stepper.transition(1e-3) is not first
+    assert not np.shares_memory(stepper.transition(1e-3)[0], first[0])
     np.testing.assert_array_equal(stepper.transition(1e-3)[0], first[0])
     x, f = rng.normal(size=12), rng.normal(size=6)
     expected = np.linalg.solve(matrices.M, f - matrices.K @ x[:6] - matrices.C @ x[6:])
