@@ -94,6 +94,11 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('torque_qos', 'string', 'reliable',
                   'QoS reliability of the torque subscription: reliable or best_effort.',
                   read_only=True),
+    ParameterSpec('publish.decimation', 'integer', 1,
+                  'Publish ~/response and the mount forces every Nth simulated step (N >= 1); '
+                  'every torque message is still simulated.'),
+    ParameterSpec('publish.mount_forces', 'bool', True,
+                  'Publish ~/mounts/<name>/force (false: ~/response only).'),
     ParameterSpec('decouple.variables', 'string_array', [],
                   'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).'),
     ParameterSpec('decouple.apply', 'bool', False,
@@ -154,6 +159,8 @@ class Configuration:
     frame_id: str = 'powertrain'
     record_path: str = ''
     torque_qos: str = 'reliable'
+    publish_decimation: int = 1
+    publish_mount_forces: bool = True
     decouple_variables: tuple[str, ...] = ()
     decouple_apply: bool = False
     warnings: tuple[str, ...] = field(default=())
@@ -369,6 +376,9 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
     if torque_qos not in TORQUE_QOS_CHOICES:
         raise ParameterError('torque_qos', f'must be one of {", ".join(TORQUE_QOS_CHOICES)}, '
                              f'got {torque_qos!r}')
+    decimation = _get(params, _GLOBAL['publish.decimation'])
+    if decimation < 1:
+        raise ParameterError('publish.decimation', f'must be at least 1, got {decimation}')
     names = _mount_names(params)
     mounts = tuple(_mount(params, name, warnings) for name in names)
     warnings.extend(_unknown_parameter_warnings(params, names))
@@ -381,6 +391,8 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
         frame_id=_get(params, _GLOBAL['frame_id']),
         record_path=_get(params, _GLOBAL['record.path']),
         torque_qos=torque_qos,
+        publish_decimation=decimation,
+        publish_mount_forces=_get(params, _GLOBAL['publish.mount_forces']),
         decouple_variables=tuple(_get(params, _GLOBAL['decouple.variables'])),
         decouple_apply=_get(params, _GLOBAL['decouple.apply']),
         warnings=tuple(warnings),
@@ -403,6 +415,8 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         'frame_id': config.frame_id,
         'record.path': config.record_path,
         'torque_qos': config.torque_qos,
+        'publish.decimation': int(config.publish_decimation),
+        'publish.mount_forces': bool(config.publish_mount_forces),
         'decouple.variables': list(config.decouple_variables),
         'decouple.apply': bool(config.decouple_apply),
         'mount_names': system.mount_names,

@@ -227,6 +227,10 @@ BAD_INPUTS: list[tuple[str, Callable[[], dict[str, Any]], str]] = [
     ('band reversed', lambda: changed(analysis__band_hz=[50.0, 1.0]), 'analysis.band_hz'),
     ('float for an integer', lambda: changed(analysis__points=400.0), 'analysis.points'),
     ('unknown qos', lambda: changed(torque_qos='fast'), 'torque_qos'),
+    ('zero decimation', lambda: changed(publish__decimation=0), 'publish.decimation'),
+    ('float decimation', lambda: changed(publish__decimation=2.0), 'publish.decimation'),
+    ('mount forces not a bool', lambda: changed(publish__mount_forces=1),
+     'publish.mount_forces'),
     ('rigid-body modes', lambda: single_axial_mount(base()), 'mounts'),
 ]
 

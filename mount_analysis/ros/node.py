@@ -40,6 +40,7 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
+from threadpoolctl import threadpool_limits
 
 from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.analysis import analyse, Analysis
@@ -108,6 +109,7 @@ class MountAnalysisNode(Node):
         self._response = JointState(name=list(DOF_NAMES))
         self._response.header.frame_id = self._config.frame_id
         self._response_publisher = self.create_publisher(JointState, '~/response', stream_qos())
+        self._steps_to_publication = 0
         self._mount_publishers: dict[str, Any] = {}
         self._refresh_mount_publishers()
         self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos(),
@@ -197,6 +199,7 @@ class MountAnalysisNode(Node):
         if config.system.mount_names != self._config.system.mount_names:
             self._parameter_set.sync_mounts(config.system.mount_names)
         self._config = config
+        self._steps_to_publication = min(self._steps_to_publication, config.publish_decimation - 1)
         self._analysis = None
         self._simulation.rebuild(config.system.design(), config.frame_id)
         self._recording.model_changed()
@@ -255,21 +258,43 @@ class MountAnalysisNode(Node):
         self._publish_step(stamp, result)
 
     def _publish_step(self, stamp: Any, result: StepResult) -> None:
-        """Publish ``~/response`` and every ``~/mounts/<name>/force`` for one step."""
+        """
+        Publish ``~/response`` and every ``~/mounts/<name>/force`` for one step.
+
+        Only every ``publish.decimation``-th step is published, the mount forces only with
+        ``publish.mount_forces``; a running recording still gets every step and every force.
+        """
+        published = self._publication_due()
+        recording = self._recording.active
+        if not (published or recording):
+            return
         response = self._response
         response.header.stamp = stamp
         response.position = result.position.tolist()
         response.velocity = result.velocity.tolist()
         response.effort = result.effort.tolist()
-        self._response_publisher.publish(response)
+        if published:
+            self._response_publisher.publish(response)
         self._recording.record(self._response_publisher, response)
+        forces = published and self._config.publish_mount_forces
+        if not (forces or recording):
+            return
         for (publisher, output), row in zip(self._mount_outputs, result.mount_wrenches.tolist()):
             output.header.stamp = stamp
             wrench = output.wrench
             wrench.force.x, wrench.force.y, wrench.force.z = row[0], row[1], row[2]
             wrench.torque.x, wrench.torque.y, wrench.torque.z = row[3], row[4], row[5]
-            publisher.publish(output)
+            if forces:
+                publisher.publish(output)
             self._recording.record(publisher, output)
+
+    def _publication_due(self) -> bool:
+        """Count one simulated step; return whether it is published (publish.decimation)."""
+        due = self._steps_to_publication == 0
+        if due:
+            self._steps_to_publication = self._config.publish_decimation
+        self._steps_to_publication -= 1
+        return due
 
     # -- outputs --------------------------------------------------------------------------
 
@@ -288,7 +313,8 @@ class MountAnalysisNode(Node):
         """Publish the TRA decoupling status and the message counters on /diagnostics."""
         simulation = self._simulation
         values = {'messages_simulated': simulation.simulated,
-                  'messages_dropped': simulation.dropped_total}
+                  'messages_dropped': simulation.dropped_total,
+                  'simulation_stepping': simulation.stepping}
         values.update({f'messages_dropped_{reason}': simulation.dropped[reason]
                        for reason in DROP_REASONS})
         values.update(self._recording.diagnostic_values())
@@ -371,6 +397,7 @@ class MountAnalysisNode(Node):
         """Return the simulation to rest; the next message starts from rest at its stamp."""
         def reset() -> str:
             self._simulation.reset()
+            self._steps_to_publication = 0
             self._recording.reset()
             return 'simulation reset to rest'
 
@@ -393,6 +420,7 @@ def main(args: list[str] | None = None) -> int:
     Returns 0 after a clean shutdown, 1 when the parameters make no valid model and 2 when
     ROS cannot start (for example an unreadable parameters file).
     """
+    threadpool_limits(limits=1)  # the node's matrices are small: more BLAS threads only spin
     # SIGINT and SIGTERM only ask the spin loop below to stop. The callback running then
     # finishes: a step publishes its response and all its mount forces and the recording
     # stays consistent. (rclpy's own handlers shut the context down at once, under a running

@@ -1,0 +1,106 @@
+"""
+The node with real-clock stamps, and its publishing settings (publish.decimation, .mount_forces).
+
+The node runs as its own process (config/focalized_hydraulic.yaml); its responses are compared
+with an independent matrix-exponential simulation written in test_node.
+"""
+
+import signal
+import time
+
+from mount_analysis.params import configuration_from_parameters, load_parameters_file
+import numpy as np
+import pytest
+from rostest_utils import domain_id, start_node, TestClient, wait_for_service_process
+from test_node import assert_close_relative, check_against, expected_states, Harness
+from test_node import MOUNTS, NODE, PARAMS_FILE
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope='module')
+def harness():
+    """Start a node for this module and connect the test node to it."""
+    domain = domain_id(offset=41)
+    process = start_node(domain, PARAMS_FILE)
+    client = TestClient(domain)
+    try:
+        wait_for_service_process(client, f'{NODE}/get_modes', process)
+        yield Harness(client, process)
+        assert process.stop(signal.SIGINT) == 0, process.stderr()
+        assert 'Traceback' not in process.stderr()
+    finally:
+        client.close()
+        process.close()
+
+
+@pytest.fixture
+def model(harness):
+    """Yield the file's model; restore the file's parameters and publishing defaults after."""
+    flat = load_parameters_file(PARAMS_FILE)
+    yield configuration_from_parameters(flat)
+    result = harness.set_atomically({**flat, 'publish.decimation': 1,
+                                     'publish.mount_forces': True})
+    assert result.successful, result.reason
+
+
+def clock_stamped(harness, count, rng):
+    """Publish ``count`` random wrenches, each stamped with the test node's clock now()."""
+    clock = harness.client.node.get_clock()
+    stamps, wrenches = [], rng.normal(scale=[40.0, 40.0, 40.0, 30.0, 10.0, 10.0],
+                                      size=(count, 6))
+    for wrench in wrenches:
+        time.sleep(rng.uniform(0.0, 2e-3))
+        stamps.append(clock.now().nanoseconds)
+        harness.publish(stamps[-1:], [wrench])
+    return stamps, wrenches
+
+
+def test_real_clock_stamps_match_an_independent_expm_simulation(harness, model):
+    harness.reset()
+    stamps, wrenches = clock_stamped(harness, 300, np.random.default_rng(21))
+    steps = np.diff(stamps)
+    assert len(set(steps.tolist())) > 0.9 * len(steps)      # every step a different length
+    harness.wait_responses(len(stamps))
+    matrices = model.system.matrices()
+    check_against(harness, [matrices] * len(stamps), stamps, wrenches)
+
+
+def test_decimation_publishes_every_nth_step_and_mount_forces_can_be_off(harness, model):
+    result = harness.set_atomically({'publish.decimation': 10, 'publish.mount_forces': False})
+    assert result.successful, result.reason
+    harness.reset()
+    stamps, wrenches = clock_stamped(harness, 95, np.random.default_rng(22))
+    assert harness.client.spin_until(lambda: len(harness.responses) >= 10, 15.0)
+    harness.client.spin_for(0.3)
+    got_stamps, position, velocity, effort = harness.response_arrays()
+    assert got_stamps == stamps[::10]
+    assert all(not harness.forces[name] for name in MOUNTS)
+    expected = expected_states([model.system.matrices()] * len(stamps), stamps, wrenches)
+    assert_close_relative(position, expected[::10, :6])
+    assert_close_relative(velocity, expected[::10, 6:])
+    np.testing.assert_array_equal(effort, wrenches[::10])
+
+
+def test_mount_forces_back_on_publish_every_step(harness, model):
+    assert harness.set_atomically({'publish.mount_forces': False}).successful
+    assert harness.set_atomically({'publish.mount_forces': True}).successful
+    harness.reset()
+    stamps, wrenches = clock_stamped(harness, 20, np.random.default_rng(23))
+    harness.wait_responses(len(stamps))
+    check_against(harness, [model.system.matrices()] * len(stamps), stamps, wrenches)
+
+
+@pytest.mark.parametrize('value', [0, -3, 2.5, 'ten'])
+def test_bad_decimation_is_rejected(harness, model, value):
+    result = harness.set_atomically({'publish.decimation': value})
+    assert not result.successful
+    if isinstance(value, int):
+        assert result.reason.startswith('publish.decimation'), result.reason
+
+
+def test_diagnostics_report_the_stepping(harness, model):
+    harness.diagnostics.clear()
+    assert harness.client.spin_until(lambda: harness.diagnostics, 5.0)
+    values = {item.key: item.value for item in harness.diagnostics[-1].status[0].values}
+    assert values['simulation_stepping'] == 'modal', values
