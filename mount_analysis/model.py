@@ -179,7 +179,8 @@ def batch_element_matrices(rates: np.ndarray, angles_deg: np.ndarray,
 
     When every design has the same angles and positions (a stiffness or damping study), the
     basis of :func:`element_basis` is the same for all designs: only the weighting by the
-    rates is done per design. The result is the same, to the bit, as design by design.
+    rates is done per design; when the rates are shared too, the matrices are computed once
+    (a read-only broadcast view). The result is the same, to the bit, as design by design.
 
     Parameters
     ----------
@@ -195,12 +196,16 @@ def batch_element_matrices(rates: np.ndarray, angles_deg: np.ndarray,
     numpy.ndarray, shape (N, n, 6, 6)
 
     """
-    shared = rates.shape[0] > 1 and all(
-        np.array_equal(array, np.broadcast_to(array[:1], array.shape))
-        for array in (angles_deg, position))
+    def same_for_all(array: np.ndarray) -> bool:
+        return bool(np.array_equal(array, np.broadcast_to(array[:1], array.shape)))
+
+    shared = rates.shape[0] > 1 and same_for_all(angles_deg) and same_for_all(position)
     if not shared:
         return element_matrix(rates, angles_deg, position)
-    return _weighted(rates, element_basis(angles_deg[0], position[0])[None])
+    basis = element_basis(angles_deg[0], position[0])[None]
+    if same_for_all(rates):  # e.g. the dampers of a stiffness study: one design's matrices
+        return np.broadcast_to(_weighted(rates[:1], basis), rates.shape[:2] + (6, 6))
+    return _weighted(rates, basis)
 
 
 def _symmetric(matrix: np.ndarray) -> np.ndarray:

@@ -58,6 +58,10 @@ def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndar
     omega = np.asarray(omega, dtype=float)
     if method not in ('auto', 'solve', 'modal'):
         raise ValueError(f'unknown method {method!r}: expected auto, solve or modal')
+    if method != 'modal' and omega.size and not np.any(omega):
+        # Only w = 0: the static response K^-1 f, one real solve (the damping plays no part).
+        static = np.linalg.solve(stiffness, force[..., None])[..., 0]
+        return np.repeat(static[:, None, :], omega.size, axis=1).astype(complex)
     if method == 'modal' or (method == 'auto' and omega.size >= MODAL_ROUTE_MIN_FREQUENCIES):
         decomposition = _modal_decomposition(mass, stiffness, damping, force)
         if method == 'modal' or np.all(decomposition[2] < MODAL_ROUTE_MAX_CONDITION):

@@ -80,11 +80,18 @@ class Simulation:
         The body frame; incoming messages must name it or no frame.
     cache_size : int
         How many distinct step sizes keep their transition matrix.
+    stepping : {'auto', 'expm'}
+        'auto': modal stepping when the model allows it (see :attr:`stepping`); 'expm':
+        always the cached augmented-matrix exponential.
 
     """
 
-    def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64) -> None:
+    def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64,
+                 stepping: str = 'auto') -> None:
+        if stepping not in ('auto', 'expm'):
+            raise ValueError(f'stepping must be auto or expm, got {stepping!r}')
         self._cache_size = cache_size
+        self._allow_modal = stepping == 'auto'
         self._state_and_force = np.zeros(0)
         self._previous_ns: int | None = None
         self.simulated = 0
@@ -111,8 +118,9 @@ class Simulation:
         if previous.size == self._state_and_force.size:
             self._state_and_force[:] = previous
         self._transitions = TransitionCache(system, inputs, self._cache_size)
-        self._modal = modal_zoh(system, inputs)
+        self._modal = modal_zoh(system, inputs) if self._allow_modal else None
         self._modal_limit_ns = 0
+        self._coefficients_ns = 0
         if self._modal is not None:
             self._modal_limit_ns = int(min(self._modal.max_step, 1e3) * NANOSECONDS)
             self._modal_outputs = np.concatenate(
@@ -220,7 +228,7 @@ class Simulation:
         if self._previous_ns is None:
             outputs = self._physical_outputs(buffer[:states].copy())
         elif stamp_ns - self._previous_ns <= self._modal_limit_ns:
-            outputs = self._modal_step((stamp_ns - self._previous_ns) / NANOSECONDS)
+            outputs = self._modal_step(stamp_ns - self._previous_ns)
             buffer[:states] = outputs[:states]
         else:
             state = self.transition(stamp_ns - self._previous_ns) @ buffer
@@ -234,13 +242,15 @@ class Simulation:
         return StepResult(stamp_ns, outputs[:6], outputs[6:states], buffer[states:].copy(),
                           outputs[states:].reshape(self._mount_count, 6))
 
-    def _modal_step(self, dt: float) -> np.ndarray:
-        """Step the modal state by ``dt`` seconds; return [x; mount wrenches] after it."""
-        decay, held = self._modal.coefficients(dt)
+    def _modal_step(self, dt_ns: int) -> np.ndarray:
+        """Step the modal state by ``dt_ns``; return [x; mount wrenches] after it."""
+        if dt_ns != self._coefficients_ns:  # a regular stream reuses the last step's
+            self._coefficients = self._modal.coefficients(dt_ns / NANOSECONDS)
+            self._coefficients_ns = dt_ns
+        decay, held = self._coefficients
         modal_state = self._modal_state
         modal_state *= decay
-        held *= self._modal_force
-        modal_state += held
+        modal_state += held * self._modal_force
         return (self._modal_outputs @ modal_state).real
 
     def _physical_outputs(self, state: np.ndarray) -> np.ndarray:

@@ -68,17 +68,23 @@ def eigen_residual(mass: np.ndarray, matrix: np.ndarray, direction: np.ndarray) 
     numpy.ndarray, shape (N,), in [0, 1]
 
     """
-    image = np.einsum('nij,nj->ni', matrix, direction)
-    weighted_image = (mass_inverse(mass) @ image[..., None])[..., 0]
+    return _residual_and_fit(mass, mass_inverse(mass), matrix, direction)[0]
+
+
+def _residual_and_fit(mass: np.ndarray, inverse_mass: np.ndarray, matrix: np.ndarray,
+                      direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return :func:`eigen_residual` and :func:`rayleigh_quotient`, given M^-1 (batched)."""
+    image = (matrix @ direction[..., None])[..., 0]
+    weighted_image = (inverse_mass @ image[..., None])[..., 0]
     image_norm2 = np.einsum('ni,ni->n', image, weighted_image)
     fit = rayleigh_quotient(mass, matrix, direction)
     # The part of X q that lambda M q leaves, in the M^-1 norm: the sine is formed from it
     # directly (sqrt(1 - cos^2) would lose everything below ~1e-8 to round-off).
-    rest = image - fit[:, None] * np.einsum('nij,nj->ni', mass, direction)
+    rest = image - fit[:, None] * (mass @ direction[..., None])[..., 0]
     rest_norm2 = np.einsum('ni,ni->n', rest, weighted_image - fit[:, None] * direction)
     safe = np.where(image_norm2 > 0.0, image_norm2, 1.0)
     sine2 = np.where(image_norm2 > 0.0, rest_norm2 / safe, 0.0)
-    return np.sqrt(np.clip(sine2, 0.0, 1.0))
+    return np.sqrt(np.clip(sine2, 0.0, 1.0)), fit
 
 
 @dataclass(frozen=True)
@@ -140,10 +146,11 @@ def coupling_ratio(mass: np.ndarray, direction: np.ndarray, response: np.ndarray
     numpy.ndarray, shape (N,)
 
     """
-    along = np.einsum('ni,nij,nfj->nf', direction, mass, response)
-    parallel = along[..., None] * direction[:, None, :]
-    orthogonal = response - parallel
-    orthogonal_norm2 = np.einsum('nfi,nij,nfj->nf', orthogonal.conj(), mass, orthogonal).real
+    weighted = (mass @ direction[..., None])[..., 0]
+    along = (response @ weighted[..., None])[..., 0]
+    orthogonal = response - along[..., None] * direction[:, None, :]
+    # Q^H M Q as matmuls (M is symmetric): for a real (static) response all of it is real.
+    orthogonal_norm2 = (orthogonal.conj() * (orthogonal @ mass)).sum(axis=-1).real
     ratio = np.sqrt(np.clip(orthogonal_norm2, 0.0, None)) / np.abs(along)
     return ratio.max(axis=-1)
 
@@ -207,22 +214,26 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
     """
     mass, stiffness, damping = matrices.M, matrices.K, matrices.C
     direction = tra_direction(mass, matrices.T)
-    stiffness_residual = eigen_residual(mass, stiffness, direction)
+    inverse_mass = mass_inverse(mass)
+    stiffness_residual, lambda_k = _residual_and_fit(mass, inverse_mass, stiffness, direction)
     if damping_model == 'mount':
-        damping_residual = eigen_residual(mass, damping, direction)
+        damping_residual, lambda_c = _residual_and_fit(mass, inverse_mass, damping, direction)
     else:
         damping_residual = np.zeros_like(stiffness_residual)
+        lambda_c = rayleigh_quotient(mass, damping, direction)
     if modes is None:
         modes = undamped_modes(mass, stiffness)
     alignment = mode_alignment(mass, modes.shapes, direction)
     best = np.argmax(alignment, axis=-1)
     response = frequency_response(mass, stiffness, damping, matrices.T, omega)
+    if np.size(omega) and not np.any(omega):
+        response = response.real  # the static response K^-1 T: real arithmetic suffices
     return TraStatus(
         direction=direction,
         stiffness_residual=stiffness_residual,
         damping_residual=damping_residual,
-        lambda_k=rayleigh_quotient(mass, stiffness, direction),
-        lambda_c=rayleigh_quotient(mass, damping, direction),
+        lambda_k=lambda_k,
+        lambda_c=lambda_c,
         mode_index=best,
         mode_alignment=np.take_along_axis(alignment, best[:, None], axis=-1)[:, 0],
         coupling_ratio=coupling_ratio(mass, direction, response),

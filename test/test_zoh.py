@@ -192,3 +192,22 @@ def test_transition_cache_is_least_recently_used():
     assert len(cache) == 2 and cache.matrix(1, 1e-3) is first
     phi, gamma = augmented_step(system, inputs, 1e-3)
     np.testing.assert_array_equal(first, np.concatenate([phi, gamma], axis=1))
+
+
+def test_expm_stepping_can_be_chosen_and_agrees_with_modal():
+    config = load_configuration(CONFIG / 'focalized_hydraulic.yaml')
+    design = config.system.design()
+    modal = Simulation(design, 'powertrain')
+    exact = Simulation(design, 'powertrain', stepping='expm')
+    assert (modal.stepping, exact.stepping) == ('modal', 'expm')
+    rng = np.random.default_rng(9)
+    stamp, positions = 10**18, []
+    for _ in range(200):
+        stamp += int(rng.integers(1_000_000, 1_050_000))
+        force = rng.normal(size=6) * 50.0
+        positions.append([modal.accept(stamp, '', force).position,
+                          exact.accept(stamp, '', force).position])
+    positions = np.array(positions)
+    assert relative(positions[:, 0], positions[:, 1]) < 1e-10
+    with pytest.raises(ValueError):
+        Simulation(design, 'powertrain', stepping='fast')

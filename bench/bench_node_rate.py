@@ -1,0 +1,230 @@
+"""
+Sustained input rate of the node through DDS with real-clock stamps, 0 messages lost.
+
+Run: ``python bench/bench_node_rate.py [--duration 60] [--rates 2000,5000,10000,15000,20000]
+[--cases all,no_mount_forces,decimation_10] [--params-file FILE]``.
+
+For every case the node runs as its own process (own ROS_DOMAIN_ID, localhost only):
+
+- ``all``: everything published (``~/response`` and every ``~/mounts/<name>/force``);
+- ``no_mount_forces``: ``publish.mount_forces:=false``;
+- ``decimation_10``: ``publish.decimation:=10`` (every message simulated, every 10th published).
+
+This process publishes torque (reliable, keep-last 1000) at each rate for ``--duration``
+seconds, every message stamped with its clock's ``now()`` (so every step differs by some
+microseconds, like a real publisher's), in bursts paced by the wall clock. A second process
+subscribes to everything the node publishes and counts it. A rate is sustained when the node
+simulated every message sent (its ``/diagnostics`` ``messages_simulated``, none dropped) and
+the receiver got every published response and mount force. Reported per case and rate: sent,
+simulated, received, the rate achieved and the node's CPU time per message (user + system,
+from /proc). The machine's load average is printed too: the figures depend on it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO_ROOT))
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from mount_analysis.params import load_configuration  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+DEFAULT_ENGINE = REPO_ROOT / 'config' / 'focalized_hydraulic.yaml'
+CASES = {'all': [], 'no_mount_forces': ['-p', 'publish.mount_forces:=false'],
+         'decimation_10': ['-p', 'publish.decimation:=10']}
+BURST_PERIOD_S = 0.001
+SETTLE_TIMEOUT_S = 20.0
+
+
+def environment(domain: int) -> dict[str, str]:
+    """Return the child processes' environment: the domain, localhost only, the package."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                PYTHONPATH=os.pathsep.join([str(REPO_ROOT), os.environ.get('PYTHONPATH', '')]))
+
+
+def cpu_seconds(pid: int) -> float:
+    """Return the CPU time (user + system, s) a process has used so far (Linux /proc)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def receive(mounts: list[str]) -> int:
+    """Receiver mode: count responses and mount forces until SIGINT, then print JSON."""
+    rclpy.init()
+    node = rclpy.create_node(f'bench_receiver_{os.getpid()}')
+    counts = {'response': 0, 'mount_forces': 0}
+
+    def count(key: str):
+        def callback(_message) -> None:
+            counts[key] += 1
+        return callback
+
+    subscriptions = [node.create_subscription(JointState, '/mount_analysis/response',
+                                              count('response'), QOS)]
+    subscriptions += [node.create_subscription(WrenchStamped,
+                                               f'/mount_analysis/mounts/{name}/force',
+                                               count('mount_forces'), QOS)
+                      for name in mounts]
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(True))
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    print('ready', flush=True)
+    while not stop:
+        executor.spin_once(timeout_sec=0.05)
+    print(json.dumps(counts), flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+class Publisher:
+    """This process's side: torque publisher stamping with its clock, diagnostics reader."""
+
+    def __init__(self, domain: int) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node(f'bench_rate_{os.getpid()}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.torque = self.node.create_publisher(WrenchStamped, '/torque', QOS)
+        self.counters: dict[str, str] = {}
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
+
+    def _on_diagnostics(self, message: DiagnosticArray) -> None:
+        for status in message.status:
+            if status.name.startswith('mount_analysis'):
+                self.counters = {item.key: item.value for item in status.values}
+
+    def simulated(self) -> int:
+        """Return the node's messages_simulated from its latest /diagnostics."""
+        return int(self.counters.get('messages_simulated', 0))
+
+    def spin(self, seconds: float) -> None:
+        """Spin for ``seconds``."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def stream(self, rate: float, duration: float) -> tuple[int, float]:
+        """Publish at ``rate`` for ``duration`` s, stamps from the clock; return (sent, s)."""
+        message = WrenchStamped()
+        message.header.frame_id = 'powertrain'
+        clock = self.node.get_clock()
+        total = int(rate * duration)
+        sent = 0
+        start = time.perf_counter()
+        while sent < total:
+            due = min(total, int((time.perf_counter() - start) * rate) + 1)
+            while sent < due:
+                message.header.stamp = clock.now().to_msg()
+                message.wrench.torque.x = 10.0 + (sent % 100) * 0.1
+                self.torque.publish(message)
+                sent += 1
+            time.sleep(BURST_PERIOD_S)
+        return sent, time.perf_counter() - start
+
+    def close(self) -> None:
+        """Destroy the node and the context."""
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def run_case(case: str, rate: float, duration: float, path: Path,
+             mounts: list[str]) -> dict[str, float]:
+    """Run one node with one case's parameters at one rate; return the counts."""
+    domain = 150 + (os.getpid() + int(rate) // 1000 + len(case)) % 80
+    env = environment(domain)
+    node = subprocess.Popen(
+        [sys.executable, '-m', 'mount_analysis.ros.node', '--ros-args', '--params-file',
+         str(path), '--log-level', 'warn'] + CASES[case], env=env, start_new_session=True)
+    receiver = subprocess.Popen([sys.executable, __file__, '--receive', ','.join(mounts)],
+                                env=env, start_new_session=True, stdout=subprocess.PIPE,
+                                text=True)
+    publisher = Publisher(domain)
+    try:
+        receiver.stdout.readline()
+        deadline = time.monotonic() + 30.0
+        while (publisher.torque.get_subscription_count() < 1 or not publisher.counters
+               or publisher.node.count_subscribers('/mount_analysis/response') < 1):
+            publisher.spin(0.1)
+            if time.monotonic() > deadline or node.poll() is not None:
+                raise RuntimeError('the node or the receiver did not come up')
+        publisher.spin(1.0)
+        cpu_before = cpu_seconds(node.pid)
+        sent, seconds = publisher.stream(rate, duration)
+        settle = time.monotonic() + SETTLE_TIMEOUT_S
+        while publisher.simulated() < sent and time.monotonic() < settle:
+            publisher.spin(0.2)
+        publisher.spin(1.5)
+        node_cpu = cpu_seconds(node.pid) - cpu_before
+        counters = dict(publisher.counters)
+    finally:
+        publisher.close()
+        receiver.send_signal(signal.SIGINT)
+        received = json.loads(receiver.communicate(timeout=30.0)[0].strip().splitlines()[-1])
+        node.send_signal(signal.SIGINT)
+        node.wait(timeout=30.0)
+    decimation = 10 if case == 'decimation_10' else 1
+    published = -(-sent // decimation)
+    forces = 0 if case == 'no_mount_forces' else published * len(mounts)
+    simulated = int(counters.get('messages_simulated', 0))
+    return {'sent': sent, 'seconds': seconds, 'simulated': simulated,
+            'dropped': int(counters.get('messages_dropped', 0)),
+            'responses': received['response'], 'expected_responses': published,
+            'forces': received['mount_forces'], 'expected_forces': forces,
+            'node_cpu_us': node_cpu / max(simulated, 1) * 1e6,
+            'ok': simulated == sent and received['response'] == published
+            and received['mount_forces'] == forces}
+
+
+def main() -> int:
+    """Print the figures."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--duration', type=float, default=60.0)
+    parser.add_argument('--rates', default='2000,5000,10000,15000,20000')
+    parser.add_argument('--cases', default=','.join(CASES))
+    parser.add_argument('--params-file', default=str(DEFAULT_ENGINE))
+    parser.add_argument('--receive', help=argparse.SUPPRESS)
+    arguments = parser.parse_args()
+    if arguments.receive is not None:
+        return receive([name for name in arguments.receive.split(',') if name])
+    path = Path(arguments.params_file)
+    mounts = list(load_configuration(path).system.mount_names)
+    print(f'engine: {path}; {arguments.duration:g} s per rate; load average '
+          f'{" ".join(f"{v:.2f}" for v in os.getloadavg())} on {os.cpu_count()} CPUs')
+    for case in arguments.cases.split(','):
+        best = 0.0
+        for rate in [float(r) for r in arguments.rates.split(',')]:
+            result = run_case(case, rate, arguments.duration, path, mounts)
+            print(f'{case:>16} @ {rate:7.0f}/s: sent {result["sent"]}, simulated '
+                  f'{result["simulated"]} (dropped {result["dropped"]}), responses '
+                  f'{result["responses"]}/{result["expected_responses"]}, forces '
+                  f'{result["forces"]}/{result["expected_forces"]}; achieved '
+                  f'{result["sent"] / result["seconds"]:.0f}/s; node CPU '
+                  f'{result["node_cpu_us"]:.1f} us/message; '
+                  f'{"0 lost" if result["ok"] else "LOST"}', flush=True)
+            if not result['ok']:
+                break
+            best = rate
+        print(f'{case:>16}: largest sustained rate {best:.0f} messages/s '
+              f'(load average now {os.getloadavg()[0]:.2f})', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
