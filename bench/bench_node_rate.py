@@ -14,18 +14,24 @@ This process publishes torque (reliable, keep-last 1000) at each rate for ``--du
 seconds, every message stamped with its clock's ``now()`` (so every step differs by some
 microseconds, like a real publisher's), in bursts paced by the wall clock. A second process
 subscribes to everything the node publishes and counts it. A rate is sustained when the node
-simulated every message sent (its ``/diagnostics`` ``messages_simulated``, none dropped) and
-the receiver got every published response and mount force. Reported per case and rate: sent,
+simulated every message sent (its ``/diagnostics`` ``messages_simulated``, none dropped: no
+input lost). Whether that Python subscriber received every published response and mount force
+is reported too: when it falls behind, DDS drops the oldest of its samples (keep-last 1000),
+which measures the subscriber more than the node. Reported per case and rate: sent,
 simulated, received, the rate achieved and the node's CPU time per message (user + system,
-from /proc). The machine's load average is printed too: the figures depend on it.
+from /proc). The machine's load average is printed too: the figures depend on it. First, per
+case, the node's torque path in this process (wall and CPU per message, no subscriber;
+``--profile``: where its time goes).
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import json
 import os
 from pathlib import Path
+import pstats
 import signal
 import subprocess
 import sys
@@ -188,8 +194,52 @@ def run_case(case: str, rate: float, duration: float, path: Path,
             'responses': received['response'], 'expected_responses': published,
             'forces': received['mount_forces'], 'expected_forces': forces,
             'node_cpu_us': node_cpu / max(simulated, 1) * 1e6,
-            'ok': simulated == sent and received['response'] == published
+            'ok': simulated == sent and not int(counters.get('messages_dropped', 0)),
+            'received_all': received['response'] == published
             and received['mount_forces'] == forces}
+
+
+def callback_costs(path: Path, count: int, profile: bool) -> None:
+    """
+    Print the node's per-message wall and CPU time in this process, per case (no subscriber).
+
+    Each message is stamped with the clock and goes through the node's whole torque path
+    (record check, simulate, fill and publish the outputs). With ``profile``, a cProfile of
+    the 'all' case: where the time of a message goes.
+    """
+    from mount_analysis.ros.node import MountAnalysisNode
+    from threadpoolctl import threadpool_limits
+
+    for case, extra in CASES.items():
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=150 + os.getpid() % 80,
+                   args=['--ros-args', '--params-file', str(path), '--log-level', 'warn']
+                   + extra)
+        node = MountAnalysisNode(context=context)
+        message = WrenchStamped()
+        message.header.frame_id = 'powertrain'
+        message.wrench.torque.x = 10.0
+        clock = node.get_clock()
+
+        def callback() -> None:
+            message.header.stamp = clock.now().to_msg()
+            node._simulate(message)
+
+        with threadpool_limits(limits=1):
+            for _ in range(count // 10):
+                callback()
+            wall, cpu = time.perf_counter(), time.process_time()
+            for _ in range(count):
+                callback()
+            wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+            print(f'{case:>16}: node torque path in-process {wall / count * 1e6:.1f} us wall, '
+                  f'{cpu / count * 1e6:.1f} us CPU per message (publishing to no subscriber)')
+            if profile and case == 'all':
+                profiler = cProfile.Profile()
+                profiler.runcall(lambda: [callback() for _ in range(count)])
+                pstats.Stats(profiler).sort_stats('tottime').print_stats(12)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 def main() -> int:
@@ -199,6 +249,10 @@ def main() -> int:
     parser.add_argument('--rates', default='2000,5000,10000,15000,20000')
     parser.add_argument('--cases', default=','.join(CASES))
     parser.add_argument('--params-file', default=str(DEFAULT_ENGINE))
+    parser.add_argument('--callbacks', type=int, default=20000,
+                        help='messages of the in-process cost per case (0: skip)')
+    parser.add_argument('--profile', action='store_true',
+                        help='cProfile the in-process torque path')
     parser.add_argument('--receive', help=argparse.SUPPRESS)
     arguments = parser.parse_args()
     if arguments.receive is not None:
@@ -207,6 +261,8 @@ def main() -> int:
     mounts = list(load_configuration(path).system.mount_names)
     print(f'engine: {path}; {arguments.duration:g} s per rate; load average '
           f'{" ".join(f"{v:.2f}" for v in os.getloadavg())} on {os.cpu_count()} CPUs')
+    if arguments.callbacks:
+        callback_costs(path, arguments.callbacks, arguments.profile)
     for case in arguments.cases.split(','):
         best = 0.0
         for rate in [float(r) for r in arguments.rates.split(',')]:
@@ -217,7 +273,9 @@ def main() -> int:
                   f'{result["forces"]}/{result["expected_forces"]}; achieved '
                   f'{result["sent"] / result["seconds"]:.0f}/s; node CPU '
                   f'{result["node_cpu_us"]:.1f} us/message; '
-                  f'{"0 lost" if result["ok"] else "LOST"}', flush=True)
+                  f'{"0 lost" if result["ok"] else "LOST"}'
+                  f'{"" if result["received_all"] else " (the subscriber fell behind)"}',
+                  flush=True)
             if not result['ok']:
                 break
             best = rate

@@ -4,9 +4,10 @@ Benchmark the tolerance study against its floor: numpy's batched eigh of the sam
 Run: ``python bench/bench_robustness_floor.py [--samples 200000] [--rounds 5]
 [--params-file FILE] [--profile]``.
 
-The study (``studies.run_study``: a Monte Carlo stiffness study, 10 % on every rate, chunks
-of 10,000) generates each design, builds its M, K, C, solves K u = w^2 M u, and evaluates
-the TRA status and the statistics inputs. Its floor is the one thing it cannot avoid: the
+The study (``studies.run_study`` and its ``robustness_document``, what ``mount-analysis
+robustness`` runs: a Monte Carlo stiffness study, 10 % on every rate, chunks of 10,000)
+generates each design, builds its M, K, C, solves K u = w^2 M u, evaluates the TRA status,
+and takes the statistics. Its floor is the one thing it cannot avoid: the
 eigen-solution of the 6x6 pencils. The baseline is ``numpy.linalg.eigh`` of the same pencils,
 already mass-normalised (L^-1 K L^-T), in the same chunks. Both are timed in alternating
 rounds; the figure is the study's cost per design over eigh's. ``--profile`` adds a cProfile
@@ -29,7 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from benchtools import compare, format_time, machine  # noqa: E402
 from mount_analysis.params import load_configuration  # noqa: E402
-from mount_analysis.studies.tolerance import make_plan, run_study, Tolerances  # noqa: E402
+from mount_analysis.studies.tolerance import make_plan, robustness_document  # noqa: E402
+from mount_analysis.studies.tolerance import run_study, Tolerances  # noqa: E402
 
 DEFAULT_ENGINE = REPO_ROOT / 'config' / 'focalized_hydraulic.yaml'
 CHUNK = 10000
@@ -62,8 +64,8 @@ def main() -> int:
     print(machine())
     print(f'engine: {arguments.params_file}; {arguments.samples} designs in chunks of {CHUNK}')
     result = compare(lambda: [np.linalg.eigh(chunk) for chunk in chunks], arguments.samples,
-                     lambda: run_study(plan, chunk_size=CHUNK), arguments.samples,
-                     repeat=arguments.rounds)
+                     lambda: robustness_document(plan, run_study(plan, chunk_size=CHUNK)),
+                     arguments.samples, repeat=arguments.rounds)
     print(f'robustness study {format_time(result.candidate_s)}/design, numpy batched eigh of '
           f'the same pencils {format_time(result.baseline_s)}/design: the study costs '
           f'{1.0 / result.ratio:.2f}x its floor')

@@ -23,6 +23,9 @@ QUICK_ARGUMENTS = {
     'bench_corners.py': ['--repeat', '3'],
     'bench_frf.py': ['--frequencies', '2000', '--repeat', '3'],
     'bench_time_response.py': ['--duration', '0.1', '--repeat', '3'],
+    'bench_simulation_step.py': ['--messages', '5000', '--rounds', '3'],
+    'bench_node_rate.py': ['--duration', '5', '--rates', '1000,2000'],
+    'bench_robustness_floor.py': ['--samples', '50000', '--rounds', '3'],
 }
 TIMEOUT_S = 1800
 

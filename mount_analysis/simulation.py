@@ -7,8 +7,9 @@ stamp t_k carrying generalised force f_k (``[force; torque]`` about the CG, body
 1. advances the state from the previous stamp t_(k-1) to t_k holding the previous force
    f_(k-1), exactly for a piecewise-constant input whatever the step (see
    :mod:`mount_analysis.zoh`): in modal coordinates z = V^-1 x, z+ = e^(lambda h) z +
-   (e^(lambda h) - 1) / lambda V^-1 B f, which costs the same for every step length, so
-   stamps from a real clock (every step a little different) cost no more than a regular grid.
+   (e^(lambda h) - 1) / lambda V^-1 B f, which costs n complex exponentials for a new step
+   length, so stamps from a real clock (every step a little different) cost about what a
+   regular grid does.
    When the model's eigenvector matrix V is ill-conditioned (decided once per model,
    :attr:`Simulation.stepping` says which), and for steps too long for the modal form, the
    step is the matrix exponential of the augmented matrix instead, cached per step size in
@@ -120,7 +121,7 @@ class Simulation:
         self._transitions = TransitionCache(system, inputs, self._cache_size)
         self._modal = modal_zoh(system, inputs) if self._allow_modal else None
         self._modal_limit_ns = 0
-        self._coefficients_ns = 0
+        self._growth_ns = 0
         if self._modal is not None:
             self._modal_limit_ns = int(min(self._modal.max_step, 1e3) * NANOSECONDS)
             self._modal_outputs = np.concatenate(
@@ -130,11 +131,17 @@ class Simulation:
         self.mount_names = tuple(design.mount_names)
 
     def _sync_modal_state(self) -> None:
-        """Set the modal state V^-1 x and modal force V^-1 B f from the physical ones."""
+        """Set the modal state V^-1 x and the held force's modal terms from the physical ones."""
         if self._modal is not None:
-            buffer = self._state_and_force
-            self._modal_state = self._modal.inverse @ buffer[:self._states]
-            self._modal_force = self._modal.modal_inputs @ buffer[self._states:]
+            self._modal_state = self._modal.inverse @ self._state_and_force[:self._states]
+            self._hold_modal_force()
+
+    def _hold_modal_force(self) -> None:
+        """Set the modal terms of the held force f: V^-1 B f / lambda (and V^-1 B f at 0)."""
+        force = self._state_and_force[self._states:]
+        self._modal_offset = self._modal.modal_offsets @ force
+        rigid = self._modal.rigid_inputs
+        self._rigid_force = None if rigid is None else rigid @ force
 
     @property
     def stepping(self) -> str:
@@ -236,21 +243,28 @@ class Simulation:
             outputs = self._physical_outputs(state)
         buffer[states:] = wrench
         if self._modal is not None:
-            self._modal_force = self._modal.modal_inputs @ buffer[states:]
+            self._hold_modal_force()
         self._previous_ns = stamp_ns
         self.simulated += 1
         return StepResult(stamp_ns, outputs[:6], outputs[6:states], buffer[states:].copy(),
                           outputs[states:].reshape(self._mount_count, 6))
 
     def _modal_step(self, dt_ns: int) -> np.ndarray:
-        """Step the modal state by ``dt_ns``; return [x; mount wrenches] after it."""
-        if dt_ns != self._coefficients_ns:  # a regular stream reuses the last step's
-            self._coefficients = self._modal.coefficients(dt_ns / NANOSECONDS)
-            self._coefficients_ns = dt_ns
-        decay, held = self._coefficients
+        """
+        Step the modal state by ``dt_ns``; return [x; mount wrenches] after it.
+
+        z+ = e^(lambda h) z + (e^(lambda h) - 1) / lambda V^-1 B f is computed as
+        z + (e^(lambda h) - 1) (z + V^-1 B f / lambda), plus h V^-1 B f for lambda = 0.
+        """
+        if dt_ns != self._growth_ns:  # a regular stream reuses the last step's
+            self._growth = self._modal.growth(dt_ns / NANOSECONDS)
+            self._growth_ns = dt_ns
         modal_state = self._modal_state
-        modal_state *= decay
-        modal_state += held * self._modal_force
+        deviation = modal_state + self._modal_offset
+        deviation *= self._growth
+        modal_state += deviation
+        if self._rigid_force is not None:
+            modal_state += (dt_ns / NANOSECONDS) * self._rigid_force
         return (self._modal_outputs @ modal_state).real
 
     def _physical_outputs(self, state: np.ndarray) -> np.ndarray:

@@ -67,6 +67,11 @@ class ModalZoh:
         V (unit columns) and V^-1.
     modal_inputs : numpy.ndarray, shape (n, m), complex
         V^-1 B.
+    modal_offsets : numpy.ndarray, shape (n, m), complex
+        diag(1 / lambda) V^-1 B (rows of lambda = 0 are zero): for a held f, z + offsets f is
+        the modal state's distance from its equilibrium, which a step scales by e^(lambda h).
+    rigid_inputs : numpy.ndarray, shape (n, m), complex, or None
+        The rows of V^-1 B where lambda = 0 (others zero); None without such a pole.
     condition : float
         The 2-norm condition number of V.
     max_step : float
@@ -87,6 +92,9 @@ class ModalZoh:
         self._rigid = zero.astype(float) if zero.any() else None
         self._inverse_poles = np.divide(1.0, self.poles, out=np.zeros_like(self.poles),
                                         where=~zero)
+        self.modal_offsets = self._inverse_poles[:, None] * self.modal_inputs
+        self.rigid_inputs = None if self._rigid is None else \
+            self._rigid[:, None] * self.modal_inputs
         largest = float(np.max(np.abs(self.poles), initial=0.0))
         self.max_step = MODAL_MAX_PHASE / largest if largest > 0.0 else np.inf
 
@@ -108,6 +116,10 @@ class ModalZoh:
         if self._rigid is not None:
             held += self._rigid * dt
         return decay, held
+
+    def growth(self, dt: float) -> np.ndarray:
+        """Return e^(lambda dt) - 1 per mode, (n,) complex (expm1: exact for tiny lambda dt)."""
+        return np.expm1(self.poles * np.complex128(dt))
 
     def transition(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Return the real (Phi, Gamma) of a step of ``dt`` seconds from the modal form."""

@@ -292,8 +292,8 @@ def perturb(base: DesignArrays, factors: Sequence[Factor], unit: np.ndarray) -> 
         S designs.
 
     """
-    designs = base.repeat(unit.shape[0])
-    arrays = {name: getattr(designs, name).copy() for name in
+    designs = base.repeat(unit.shape[0])  # fresh arrays: moved in place below
+    arrays = {name: getattr(designs, name) for name in
               ('stiffness', 'damping', 'position', 'orientation_deg', 'damper_position',
                'damper_orientation_deg')}
     follower = {'position': 'damper_position', 'orientation_deg': 'damper_orientation_deg'}
