@@ -5,9 +5,11 @@ The node runs as its own process (config/focalized_hydraulic.yaml); its response
 with an independent matrix-exponential simulation written in test_node.
 """
 
+import json
 import signal
 import time
 
+from mount_analysis.cli import replay
 from mount_analysis.params import configuration_from_parameters, load_parameters_file
 import numpy as np
 import pytest
@@ -104,3 +106,28 @@ def test_diagnostics_report_the_stepping(harness, model):
     assert harness.client.spin_until(lambda: harness.diagnostics, 5.0)
     values = {item.key: item.value for item in harness.diagnostics[-1].status[0].values}
     assert values['simulation_stepping'] == 'modal', values
+
+
+def test_recording_keeps_every_step_when_publishing_is_decimated(tmp_path, capsys):
+    domain = domain_id(offset=47)
+    target = tmp_path / 'decimated.mcap'
+    process = start_node(domain, PARAMS_FILE, ['-p', f'record.path:={target}',
+                                               '-p', 'publish.decimation:=5',
+                                               '-p', 'publish.mount_forces:=false'])
+    client = TestClient(domain, 'decimated_tester')
+    try:
+        wait_for_service_process(client, f'{NODE}/get_modes', process)
+        harness = Harness(client, process)
+        stamps, _ = clock_stamped(harness, 50, np.random.default_rng(24))
+        assert client.spin_until(lambda: len(harness.responses) >= 10, 15.0)
+        client.spin_for(0.3)
+        assert [r.header.stamp.sec * 10**9 + r.header.stamp.nanosec
+                for r in harness.responses] == stamps[::5]
+        assert process.stop(signal.SIGINT) == 0, process.stderr()
+    finally:
+        client.close()
+        process.close()
+    assert replay.main([str(target), '--check', '--json']) == 0
+    check = json.loads(capsys.readouterr().out)['check']
+    assert check['compared'] == check['accepted'] == check['messages'] == 50
+    assert check['max_relative_deviation'] <= 1e-12
