@@ -68,6 +68,14 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def node_process_id(pid: int) -> int:
+    """Return the node's process id: ``pid`` itself, or its child when run under py-spy."""
+    children = Path(f'/proc/{pid}/task/{pid}/children')
+    listed = children.read_text().split() if children.exists() else []
+    return int(listed[0]) if listed and 'py-spy' in Path(f'/proc/{pid}/cmdline').read_text() \
+        else pid
+
+
 def receive(mounts: list[str]) -> int:
     """Receiver mode: count responses and mount forces until SIGINT, then print JSON."""
     rclpy.init()
@@ -150,14 +158,22 @@ class Publisher:
         rclpy.try_shutdown(context=self.context)
 
 
-def run_case(case: str, rate: float, duration: float, path: Path,
-             mounts: list[str]) -> dict[str, float]:
-    """Run one node with one case's parameters at one rate; return the counts."""
+def run_case(case: str, rate: float, duration: float, path: Path, mounts: list[str],
+             profile_prefix: str | None = None) -> dict[str, float]:
+    """
+    Run one node with one case's parameters at one rate; return the counts.
+
+    With ``profile_prefix`` the node runs under ``py-spy record --native`` (raw collapsed
+    stacks to PREFIX-CASE-RATE.txt; py-spy must be installed).
+    """
     domain = 150 + (os.getpid() + int(rate) // 1000 + len(case)) % 80
     env = environment(domain)
-    node = subprocess.Popen(
-        [sys.executable, '-m', 'mount_analysis.ros.node', '--ros-args', '--params-file',
-         str(path), '--log-level', 'warn'] + CASES[case], env=env, start_new_session=True)
+    command = [sys.executable, '-m', 'mount_analysis.ros.node', '--ros-args', '--params-file',
+               str(path), '--log-level', 'warn'] + CASES[case]
+    if profile_prefix:
+        command = ['py-spy', 'record', '--native', '--format', 'raw', '--output',
+                   f'{profile_prefix}-{case}-{rate:.0f}.txt', '--'] + command
+    node = subprocess.Popen(command, env=env, start_new_session=True)
     receiver = subprocess.Popen([sys.executable, __file__, '--receive', ','.join(mounts)],
                                 env=env, start_new_session=True, stdout=subprocess.PIPE,
                                 text=True)
@@ -171,13 +187,14 @@ def run_case(case: str, rate: float, duration: float, path: Path,
             if time.monotonic() > deadline or node.poll() is not None:
                 raise RuntimeError('the node or the receiver did not come up')
         publisher.spin(1.0)
-        cpu_before = cpu_seconds(node.pid)
+        node_pid = node_process_id(node.pid)
+        cpu_before = cpu_seconds(node_pid)
         sent, seconds = publisher.stream(rate, duration)
         settle = time.monotonic() + SETTLE_TIMEOUT_S
         while publisher.simulated() < sent and time.monotonic() < settle:
             publisher.spin(0.2)
         publisher.spin(1.5)
-        node_cpu = cpu_seconds(node.pid) - cpu_before
+        node_cpu = cpu_seconds(node_pid) - cpu_before
         counters = dict(publisher.counters)
     finally:
         publisher.close()
@@ -253,6 +270,8 @@ def main() -> int:
                         help='messages of the in-process cost per case (0: skip)')
     parser.add_argument('--profile', action='store_true',
                         help='cProfile the in-process torque path')
+    parser.add_argument('--node-profile', metavar='PREFIX',
+                        help='run the node under py-spy, stacks to PREFIX-CASE-RATE.txt')
     parser.add_argument('--receive', help=argparse.SUPPRESS)
     arguments = parser.parse_args()
     if arguments.receive is not None:
@@ -266,7 +285,8 @@ def main() -> int:
     for case in arguments.cases.split(','):
         best = 0.0
         for rate in [float(r) for r in arguments.rates.split(',')]:
-            result = run_case(case, rate, arguments.duration, path, mounts)
+            result = run_case(case, rate, arguments.duration, path, mounts,
+                              arguments.node_profile)
             print(f'{case:>16} @ {rate:7.0f}/s: sent {result["sent"]}, simulated '
                   f'{result["simulated"]} (dropped {result["dropped"]}), responses '
                   f'{result["responses"]}/{result["expected_responses"]}, forces '

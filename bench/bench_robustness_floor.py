@@ -11,7 +11,8 @@ and takes the statistics. Its floor is the one thing it cannot avoid: the
 eigen-solution of the 6x6 pencils. The baseline is ``numpy.linalg.eigh`` of the same pencils,
 already mass-normalised (L^-1 K L^-T), in the same chunks. Both are timed in alternating
 rounds; the figure is the study's cost per design over eigh's. ``--profile`` adds a cProfile
-of one study run (top functions by own time).
+of one study run (top functions by own time). Wall and CPU time are both reported: on a
+loaded machine the CPU time is the steadier of the two.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import cProfile
 from pathlib import Path
 import pstats
 import sys
+import time
 
 import numpy as np
 
@@ -63,12 +65,19 @@ def main() -> int:
     chunks = pencils(plan, arguments.samples)
     print(machine())
     print(f'engine: {arguments.params_file}; {arguments.samples} designs in chunks of {CHUNK}')
-    result = compare(lambda: [np.linalg.eigh(chunk) for chunk in chunks], arguments.samples,
-                     lambda: robustness_document(plan, run_study(plan, chunk_size=CHUNK)),
-                     arguments.samples, repeat=arguments.rounds)
-    print(f'robustness study {format_time(result.candidate_s)}/design, numpy batched eigh of '
-          f'the same pencils {format_time(result.baseline_s)}/design: the study costs '
-          f'{1.0 / result.ratio:.2f}x its floor')
+    def floor() -> None:
+        for chunk in chunks:
+            np.linalg.eigh(chunk)
+
+    def study() -> None:
+        robustness_document(plan, run_study(plan, chunk_size=CHUNK))
+
+    for clock, name in ((time.perf_counter, 'wall'), (time.process_time, 'CPU')):
+        result = compare(floor, arguments.samples, study, arguments.samples,
+                         repeat=arguments.rounds, clock=clock)
+        print(f'{name} time: robustness study {format_time(result.candidate_s)}/design, numpy '
+              f'batched eigh of the same pencils {format_time(result.baseline_s)}/design: the '
+              f'study costs {1.0 / result.ratio:.2f}x its floor (median of per-round ratios)')
     if arguments.profile:
         profile = cProfile.Profile()
         profile.runcall(run_study, plan, CHUNK)

@@ -40,16 +40,17 @@ def format_time(seconds: float) -> str:
     return f'{seconds / 1e-9:.3g} ns'
 
 
-def elapsed(function: Callable[[], object]) -> float:
-    """Return the wall time of one call (s)."""
-    start = time.perf_counter()
+def elapsed(function: Callable[[], object],
+            clock: Callable[[], float] = time.perf_counter) -> float:
+    """Return the time of one call (s) by ``clock`` (wall time by default)."""
+    start = clock()
     function()
-    return time.perf_counter() - start
+    return clock() - start
 
 
 def compare(baseline: Callable[[], object], baseline_items: int,
             candidate: Callable[[], object], candidate_items: int,
-            repeat: int = 5) -> Comparison:
+            repeat: int = 5, clock: Callable[[], float] = time.perf_counter) -> Comparison:
     """
     Time a baseline and a candidate in alternation and return the medians.
 
@@ -61,6 +62,8 @@ def compare(baseline: Callable[[], object], baseline_items: int,
         Items per call, so that a baseline loop over a subset can be extrapolated per item.
     repeat : int
         Number of alternating rounds (after one warm-up call of each).
+    clock : callable
+        The timer: ``time.perf_counter`` (wall, default) or ``time.process_time`` (CPU).
 
     Returns
     -------
@@ -71,8 +74,8 @@ def compare(baseline: Callable[[], object], baseline_items: int,
     candidate()
     base_times, cand_times, ratios = [], [], []
     for _ in range(repeat):
-        base = elapsed(baseline) / baseline_items
-        cand = elapsed(candidate) / candidate_items
+        base = elapsed(baseline, clock) / baseline_items
+        cand = elapsed(candidate, clock) / candidate_items
         base_times.append(base)
         cand_times.append(cand)
         ratios.append(base / cand)

@@ -155,6 +155,30 @@ def coupling_ratio(mass: np.ndarray, direction: np.ndarray, response: np.ndarray
     return ratio.max(axis=-1)
 
 
+def static_response(modes: UndampedModes, force: np.ndarray) -> np.ndarray:
+    """
+    Return the static deflection K^-1 f from the undamped modes: sum_r u_r (u_r^T f) / w_r^2.
+
+    The mass-normalised shapes diagonalise K (U^T K U = diag(w^2)), so K^-1 = U diag(1/w^2)
+    U^T: two batched products instead of a solve. K must be positive definite.
+
+    Parameters
+    ----------
+    modes : UndampedModes
+        Of the batch (N designs).
+    force : numpy.ndarray, shape (N, 6)
+        Generalised force.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, 6)
+
+    """
+    shapes = modes.shapes
+    participation = (np.swapaxes(shapes, -1, -2) @ force[..., None])[..., 0] / modes.eigenvalues
+    return (shapes @ participation[..., None])[..., 0]
+
+
 @dataclass(frozen=True)
 class TraStatus:
     """
@@ -225,9 +249,11 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
         modes = undamped_modes(mass, stiffness)
     alignment = mode_alignment(mass, modes.shapes, direction)
     best = np.argmax(alignment, axis=-1)
-    response = frequency_response(mass, stiffness, damping, matrices.T, omega)
     if np.size(omega) and not np.any(omega):
-        response = response.real  # the static response K^-1 T: real arithmetic suffices
+        static = static_response(modes, matrices.T)
+        response = np.repeat(static[:, None, :], np.size(omega), axis=1)
+    else:
+        response = frequency_response(mass, stiffness, damping, matrices.T, omega)
     return TraStatus(
         direction=direction,
         stiffness_residual=stiffness_residual,

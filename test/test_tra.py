@@ -11,7 +11,7 @@ from mount_analysis.analysis import analyse
 from mount_analysis.model import Body, DesignArrays, Mount, MountingSystem, rotation_matrix
 from mount_analysis.modal import complex_modes, mode_alignment, undamped_modes
 from mount_analysis.tra import (coupling_ratio, eigen_residual, nonproportionality,
-                                rayleigh_quotient, tra_direction, tra_status)
+                                rayleigh_quotient, static_response, tra_direction, tra_status)
 import numpy as np
 import pytest
 import scipy.linalg
@@ -94,6 +94,20 @@ def test_tra_direction_is_m_inverse_t(random_system, rng) -> None:
         cosine = momentum[n] @ matrices.T[n] / np.linalg.norm(momentum[n])
         assert cosine == pytest.approx(1.0, abs=1e-14)
         assert direction[n] @ momentum[n] == pytest.approx(1.0, rel=1e-13)
+
+
+def test_static_response_from_the_modes_is_the_solve(random_system, rng) -> None:
+    """sum_r u_r u_r^T f / w_r^2 equals K^-1 f, and the static coupling ratio uses it."""
+    matrices = DesignArrays.from_systems([random_system() for _ in range(5)]).matrices()
+    force = rng.normal(size=(5, 6))
+    expected = np.linalg.solve(matrices.K, force[..., None])[..., 0]
+    actual = static_response(undamped_modes(matrices.M, matrices.K), force)
+    np.testing.assert_allclose(actual, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+    status = tra_status(matrices, 'mount', 0.01, np.zeros(1))
+    direction = tra_direction(matrices.M, matrices.T)
+    static = np.linalg.solve(matrices.K, matrices.T[..., None])[..., 0][:, None, :]
+    np.testing.assert_allclose(status.coupling_ratio,
+                               coupling_ratio(matrices.M, direction, static + 0j), rtol=1e-9)
 
 
 def test_eigen_residual_is_the_sine_of_the_angle(random_system, rng) -> None:
