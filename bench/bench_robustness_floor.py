@@ -65,6 +65,7 @@ def main() -> int:
     chunks = pencils(plan, arguments.samples)
     print(machine())
     print(f'engine: {arguments.params_file}; {arguments.samples} designs in chunks of {CHUNK}')
+
     def floor() -> None:
         for chunk in chunks:
             np.linalg.eigh(chunk)
