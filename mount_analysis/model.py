@@ -196,37 +196,20 @@ def batch_element_matrices(rates: np.ndarray, angles_deg: np.ndarray,
     numpy.ndarray, shape (N, n, 6, 6)
 
     """
-    def same_for_all(array: np.ndarray) -> bool:
-        return bool(np.array_equal(array, np.broadcast_to(array[:1], array.shape)))
-
-    shared = rates.shape[0] > 1 and same_for_all(angles_deg) and same_for_all(position)
-    if not shared:
+    if not _shared_geometry(rates, angles_deg, position):
         return element_matrix(rates, angles_deg, position)
     basis = element_basis(angles_deg[0], position[0])[None]
-    if same_for_all(rates):  # e.g. the dampers of a stiffness study: one design's matrices
+    if _same_for_all(rates):  # e.g. the dampers of a stiffness study: one design's matrices
         return np.broadcast_to(_weighted(rates[:1], basis), rates.shape[:2] + (6, 6))
     return _weighted(rates, basis)
 
 
-def batch_assembled_matrix(rates: np.ndarray, angles_deg: np.ndarray,
-                           position: np.ndarray) -> np.ndarray:
-    """
-    Return the sum over the elements of :func:`batch_element_matrices`, shape (N, 6, 6).
+def _same_for_all(array: np.ndarray) -> bool:
+    return bool(np.array_equal(array, np.broadcast_to(array[:1], array.shape)))
 
-    One contraction over elements and axes, with the geometry done once when shared (a
-    stiffness or damping study); the same operation for one design as for a batch, so a design
-    gets the same matrix, to the bit, alone or in any batch.
-    """
-    count = rates.shape[0]
-    shared = count > 1 and all(
-        np.array_equal(array, np.broadcast_to(array[:1], array.shape))
-        for array in (angles_deg, position))
-    if shared:
-        basis = np.broadcast_to(element_basis(angles_deg[0], position[0]),
-                                (count,) + rates.shape[1:] + (6, 6))
-    else:
-        basis = element_basis(angles_deg, position)
-    return np.einsum('nma,nmaij->nij', np.asarray(rates, dtype=float)[..., [1, 2, 0]], basis)
+
+def _shared_geometry(rates: np.ndarray, angles_deg: np.ndarray, position: np.ndarray) -> bool:
+    return rates.shape[0] > 1 and _same_for_all(angles_deg) and _same_for_all(position)
 
 
 def _symmetric(matrix: np.ndarray) -> np.ndarray:
@@ -494,8 +477,8 @@ class DesignArrays:
                          f'expected one of {", ".join(DAMPING_MODELS)}')
 
     def stiffness_matrix(self) -> np.ndarray:
-        """Return K of Eq. (10a), shape (N, 6, 6): the sum of the mounts' K_i."""
-        return batch_assembled_matrix(self.stiffness, self.orientation_deg, self.position)
+        """Return K of Eq. (10a), shape (N, 6, 6)."""
+        return self.mount_stiffness_matrices().sum(axis=1)
 
     def torque_vector(self) -> np.ndarray:
         """Return T = [0, 0, 0, t] for a unit torque about the torque axis, shape (N, 6)."""
