@@ -41,6 +41,12 @@ from mount_analysis.zoh import modal_zoh, ModalZoh, TransitionCache
 
 DROP_REASONS = ('wrong_frame', 'non_finite', 'zero_stamp', 'not_later')
 NANOSECONDS = 1_000_000_000
+# Modal components that decayed 150 decades below the largest (or below 1e-250) are set to
+# zero, at least every 50 decades of decay of the fastest mode: a mode left to decay alone
+# would otherwise become subnormal, and arithmetic on subnormals is many times slower.
+FLUSH_RELATIVE = 1e-150
+FLUSH_ABSOLUTE = 1e-250
+FLUSH_DECADES = 50.0
 
 
 class StepResult(NamedTuple):
@@ -122,8 +128,12 @@ class Simulation:
         self._modal = modal_zoh(system, inputs) if self._allow_modal else None
         self._modal_limit_ns = 0
         self._growth_ns = 0
+        self._unflushed_ns = 0
         if self._modal is not None:
             self._modal_limit_ns = int(min(self._modal.max_step, 1e3) * NANOSECONDS)
+            fastest_decay = float(np.max(-self._modal.poles.real, initial=0.0))
+            self._flush_ns = int(min(FLUSH_DECADES * math.log(10.0) / fastest_decay, 1e3)
+                                 * NANOSECONDS) if fastest_decay > 0.0 else 10**15
             self._modal_outputs = np.concatenate(
                 [self._modal.vectors, self._mount_map @ self._modal.vectors])
         self._sync_modal_state()
@@ -265,6 +275,11 @@ class Simulation:
         modal_state += deviation
         if self._rigid_force is not None:
             modal_state += (dt_ns / NANOSECONDS) * self._rigid_force
+        self._unflushed_ns += dt_ns
+        if self._unflushed_ns >= self._flush_ns:
+            self._unflushed_ns = 0
+            magnitude = np.abs(modal_state)
+            modal_state[magnitude < max(FLUSH_RELATIVE * magnitude.max(), FLUSH_ABSOLUTE)] = 0.0
         return (self._modal_outputs @ modal_state).real
 
     def _physical_outputs(self, state: np.ndarray) -> np.ndarray:

@@ -211,3 +211,17 @@ def test_expm_stepping_can_be_chosen_and_agrees_with_modal():
     assert relative(positions[:, 0], positions[:, 1]) < 1e-10
     with pytest.raises(ValueError):
         Simulation(design, 'powertrain', stepping='fast')
+
+
+def test_a_free_decay_never_leaves_subnormal_modal_components():
+    """Fast modes left to decay alone are flushed to zero before they become subnormal."""
+    config = load_configuration(CONFIG / 'focalized_hydraulic.yaml')
+    simulation = Simulation(config.system.design(), 'powertrain')
+    stamp = 10**18
+    simulation.accept(stamp, '', [0.0, 0.0, 0.0, 10.0, 0.0, 0.0])
+    for _ in range(40000):
+        stamp += 500_000
+        result = simulation.accept(stamp, '', [0.0] * 6)
+        magnitude = np.abs(simulation._modal_state)
+        assert not np.any((magnitude > 0.0) & (magnitude < 1e-300))
+    assert np.all(np.isfinite(result.position)) and np.abs(result.position).max() < 1e-10
