@@ -254,13 +254,20 @@ def decoded_messages(log: Log, topic: str) -> list[tuple[int, int, Any]]:
 
 
 def relative_deviation(difference: np.ndarray, recorded: np.ndarray) -> float:
-    """Return max |difference| / max |recorded| over each column, the largest over columns."""
+    """
+    Return max |difference| / max |recorded| over each column, the largest over columns.
+
+    A column recorded as all zero (a dof the excitation leaves exactly at rest) is measured
+    against the largest column instead: round-off there is no deviation.
+    """
     if difference.size == 0:
         return 0.0
     scale = np.abs(recorded).max(axis=0)
     error = np.abs(difference).max(axis=0)
     tiny = np.finfo(float).tiny
-    ratios = np.where(scale > tiny, error / np.maximum(scale, tiny), np.where(error > 0, 1, 0))
+    overall = float(scale.max())
+    at_rest = error / overall if overall > tiny else np.where(error > 0, 1, 0)
+    ratios = np.where(scale > tiny, error / np.maximum(scale, tiny), at_rest)
     return float(ratios.max())
 
 

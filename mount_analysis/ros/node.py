@@ -21,6 +21,7 @@ message on; the simulation state is kept.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import signal
 import sys
@@ -40,7 +41,7 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.analysis import analyse, Analysis
@@ -89,6 +90,10 @@ class MountAnalysisNode(Node):
 
     Parameters
     ----------
+    service_threads : list of dict, optional
+        BLAS thread limits (``threadpoolctl`` info) to run the analyses and ``~/decouple``
+        with, when the process limits BLAS to one thread for the stream (see :func:`main`):
+        with the threads the process started with, their documents equal the CLI's.
     **node_options
         Passed to :class:`rclpy.node.Node` (for example ``context``).
 
@@ -99,9 +104,11 @@ class MountAnalysisNode(Node):
 
     """
 
-    def __init__(self, **node_options: Any) -> None:
+    def __init__(self, service_threads: list[dict[str, Any]] | None = None,
+                 **node_options: Any) -> None:
         super().__init__(NODE_NAME, allow_undeclared_parameters=True,
                          automatically_declare_parameters_from_overrides=False, **node_options)
+        self._service_threads = service_threads
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
         self._analysis: Analysis | None = None
@@ -166,8 +173,15 @@ class MountAnalysisNode(Node):
     def analysis(self) -> Analysis:
         """Return the modal and TRA analysis of the running model (cached per model)."""
         if self._analysis is None:
-            self._analysis = analyse(self._config)
+            with self._full_threads():
+                self._analysis = analyse(self._config)
         return self._analysis
+
+    def _full_threads(self) -> Any:
+        """Return a context running BLAS with the service threads (no-op without them)."""
+        if self._service_threads is None:
+            return contextlib.nullcontext()
+        return ThreadpoolController().limit(limits=self._service_threads)
 
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """Accept a change only when the whole would-be set makes a valid model."""
@@ -376,8 +390,9 @@ class MountAnalysisNode(Node):
         """
         def run() -> str:
             config = self._config
-            document = decouple_document(config, list(config.decouple_variables),
-                                         source=f'node {self.get_fully_qualified_name()}')
+            with self._full_threads():
+                document = decouple_document(config, list(config.decouple_variables),
+                                             source=f'node {self.get_fully_qualified_name()}')
             document['applied'] = False
             if config.decouple_apply and document['success']:
                 changes = [Parameter(name, value=value)
@@ -420,7 +435,11 @@ def main(args: list[str] | None = None) -> int:
     Returns 0 after a clean shutdown, 1 when the parameters make no valid model and 2 when
     ROS cannot start (for example an unreadable parameters file).
     """
-    threadpool_limits(limits=1)  # the node's matrices are small: more BLAS threads only spin
+    # The stream's matrices are small: more BLAS threads only spin. The services keep the
+    # threads the process started with (their documents then equal the CLI's).
+    blas = ThreadpoolController()
+    service_threads = blas.info()
+    blas.limit(limits=1)
     # SIGINT and SIGTERM only ask the spin loop below to stop. The callback running then
     # finishes: a step publishes its response and all its mount forces and the recording
     # stays consistent. (rclpy's own handlers shut the context down at once, under a running
@@ -437,7 +456,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     code = 0
     try:
-        node = MountAnalysisNode()
+        node = MountAnalysisNode(service_threads)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while not stop.is_set():
