@@ -78,6 +78,12 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('stream.depth', 'integer', 1000,
                   'Keep-last depth of the torque subscription (messages).', read_only=True,
                   bounds=(1, 100000), node_only=True),
+    ParameterSpec('publish.decimation', 'integer', 1,
+                  'Publish ~/response and the mount forces every Nth simulated step (N >= 1); '
+                  'every torque message is still simulated.', bounds=(1, 1_000_000),
+                  node_only=True),
+    ParameterSpec('publish.mount_forces', 'bool', True,
+                  'Publish ~/mounts/<name>/force (false: ~/response only).', node_only=True),
     ParameterSpec('decouple.variables', 'string_array', [],
                   'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).',
                   max_items=1000, max_chars=1000, node_only=True),

@@ -119,6 +119,16 @@ class Configuration:
         return self.node['torque_qos']
 
     @property
+    def publish_decimation(self) -> int:
+        """Return the node setting ``publish.decimation``."""
+        return int(self.node['publish.decimation'])
+
+    @property
+    def publish_mount_forces(self) -> bool:
+        """Return the node setting ``publish.mount_forces``."""
+        return bool(self.node['publish.mount_forces'])
+
+    @property
     def decouple_variables(self) -> tuple[str, ...]:
         """Return the node setting ``decouple.variables``."""
         return tuple(self.node['decouple.variables'])

@@ -5,8 +5,15 @@ Event-driven exact zero-order-hold simulation of the powertrain; no ROS.
 stamp t_k carrying generalised force f_k (``[force; torque]`` about the CG, body frame):
 
 1. advances the state from the previous stamp t_(k-1) to t_k holding the previous force
-   f_(k-1) (exact for a piecewise-constant input: matrix exponential of the augmented matrix,
-   cached per step size in whole nanoseconds);
+   f_(k-1), exactly for a piecewise-constant input whatever the step (see
+   :mod:`mount_analysis.zoh`): in modal coordinates z = V^-1 x, z+ = e^(lambda h) z +
+   (e^(lambda h) - 1) / lambda V^-1 B f, which costs n complex exponentials for a new step
+   length, so stamps from a real clock (every step a little different) cost about what a
+   regular grid does.
+   When the model's eigenvector matrix V is ill-conditioned (decided once per model,
+   :attr:`Simulation.stepping` says which), and for steps too long for the modal form, the
+   step is the matrix exponential of the augmented matrix instead, cached per step size in
+   whole nanoseconds;
 2. yields the state at t_k, stamped t_k, with the wrench each mount puts into the chassis;
 3. holds f_k from t_k on.
 
@@ -32,7 +39,6 @@ so one rogue future stamp costs one reset, not the rest of the stream.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from enum import Enum
 import math
 from typing import Any, NamedTuple, Sequence
@@ -41,9 +47,15 @@ import numpy as np
 
 from mount_analysis.model import DesignArrays
 from mount_analysis.mount_dynamics import state_space_model
-from mount_analysis.response import zoh_discretise
+from mount_analysis.zoh import modal_zoh, ModalZoh, TransitionCache
 
 NANOSECONDS = 1_000_000_000
+# Modal components that decayed 150 decades below the largest (or below 1e-250) are set to
+# zero, at least every 50 decades of decay of the fastest mode: a mode left to decay alone
+# would otherwise become subnormal, and arithmetic on subnormals is many times slower.
+FLUSH_RELATIVE = 1e-150
+FLUSH_ABSOLUTE = 1e-250
+FLUSH_DECADES = 50.0
 
 
 class DropReason(str, Enum):
@@ -151,6 +163,9 @@ class Simulation:
         The body frame; incoming messages must name it or no frame.
     cache_size : int
         How many distinct step sizes keep their transition matrix.
+    stepping : {'auto', 'expm'}
+        'auto': modal stepping when the model allows it (see :attr:`stepping`); 'expm':
+        always the cached augmented-matrix exponential.
     time_jump_reset_ns : int, optional
         A stamp earlier than the previous one by more than this restarts from rest; None
         (default): every earlier stamp is a ``not_later`` drop.
@@ -158,9 +173,12 @@ class Simulation:
     """
 
     def __init__(self, design: DesignArrays, frame_id: str, cache_size: int = 64,
-                 time_jump_reset_ns: int | None = None) -> None:
+                 stepping: str = 'auto', time_jump_reset_ns: int | None = None) -> None:
+        if stepping not in ('auto', 'expm'):
+            raise ValueError(f'stepping must be auto or expm, got {stepping!r}')
         self._cache_size = cache_size
-        self._state_and_force = np.zeros(18)
+        self._allow_modal = stepping == 'auto'
+        self._state_and_force = np.zeros(0)
         self._previous_ns: int | None = None
         self.time_jump_reset_ns = time_jump_reset_ns
         self.time_jumps = 0
@@ -178,21 +196,61 @@ class Simulation:
         if design.size != 1:
             raise ValueError(f'the simulation runs one design, got a batch of {design.size}')
         model = state_space_model(design)  # [q, dq/dt] plus the mounts' internal states
-        self._system, self._inputs = model.system, model.inputs
+        system, inputs = model.system, model.inputs
         self._mount_count = len(design.mount_names)
-        self._mount_map = model.mount_map
-        if self._state_and_force.size != model.size + 6:  # internal states start at rest
-            resized = np.zeros(model.size + 6)
-            resized[:12], resized[-6:] = self._state_and_force[:12], self._state_and_force[-6:]
-            self._state_and_force = resized
-        self._transitions: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._mount_map = np.ascontiguousarray(model.mount_map)
+        self._states = system.shape[0]
+        previous = self._state_and_force
+        self._state_and_force = np.zeros(system.shape[0] + inputs.shape[1])
+        if previous.size == self._state_and_force.size:
+            self._state_and_force[:] = previous
+        elif previous.size:  # the mounts' internal states changed: they start at rest
+            self._state_and_force[:12] = previous[:12]
+            self._state_and_force[-6:] = previous[-6:]
+        self._transitions = TransitionCache(system, inputs, self._cache_size)
+        self._modal = modal_zoh(system, inputs) if self._allow_modal else None
+        self._modal_limit_ns = 0
+        self._growth_ns = 0
+        self._unflushed_ns = 0
+        if self._modal is not None:
+            self._modal_limit_ns = int(min(self._modal.max_step, 1e3) * NANOSECONDS)
+            fastest_decay = float(np.max(-self._modal.poles.real, initial=0.0))
+            self._flush_ns = int(min(FLUSH_DECADES * math.log(10.0) / fastest_decay, 1e3)
+                                 * NANOSECONDS) if fastest_decay > 0.0 else 10**15
+            self._modal_outputs = np.concatenate(
+                [self._modal.vectors, self._mount_map @ self._modal.vectors])
+        self._sync_modal_state()
         self.frame_id = frame_id
         self.mount_names = tuple(design.mount_names)
+
+    def _sync_modal_state(self) -> None:
+        """Set the modal state V^-1 x and the held force's modal terms from the physical ones."""
+        if self._modal is not None:
+            self._modal_state = self._modal.inverse @ self._state_and_force[:self._states]
+            self._hold_modal_force()
+
+    def _hold_modal_force(self) -> None:
+        """Set the modal terms of the held force f: V^-1 B f / lambda (and V^-1 B f at 0)."""
+        force = self._state_and_force[self._states:]
+        self._modal_offset = self._modal.modal_offsets @ force
+        rigid = self._modal.rigid_inputs
+        self._rigid_force = None if rigid is None else rigid @ force
+
+    @property
+    def stepping(self) -> str:
+        """Return how steps are computed for this model: 'modal' or 'expm' (V ill-conditioned)."""
+        return 'modal' if self._modal is not None else 'expm'
+
+    @property
+    def modal_form(self) -> ModalZoh | None:
+        """Return the model's modal form (None when V is too ill-conditioned for it)."""
+        return self._modal
 
     def reset(self) -> None:
         """Return to rest with no held force and forget the previous stamp."""
         self._state_and_force[:] = 0.0
         self._previous_ns = None
+        self._sync_modal_state()
 
     def restore(self, state: Sequence[float], held_force: Sequence[float],
                 previous_stamp_ns: int) -> None:
@@ -201,19 +259,20 @@ class Simulation:
 
         Used to re-simulate a log whose recording started mid-run.
         """
-        self._state_and_force[:-6] = state
-        self._state_and_force[-6:] = held_force
+        self._state_and_force[:self._states] = state
+        self._state_and_force[self._states:] = held_force
         self._previous_ns = int(previous_stamp_ns)
+        self._sync_modal_state()
 
     @property
     def state(self) -> np.ndarray:
         """Return a copy of the state [q, dq/dt] (12,), then any internal states."""
-        return self._state_and_force[:-6].copy()
+        return self._state_and_force[:self._states].copy()
 
     @property
     def held_force(self) -> np.ndarray:
         """Return a copy of the generalised force being held (6,)."""
-        return self._state_and_force[-6:].copy()
+        return self._state_and_force[self._states:].copy()
 
     @property
     def previous_stamp_ns(self) -> int | None:
@@ -227,14 +286,7 @@ class Simulation:
 
     def transition(self, dt_ns: int) -> np.ndarray:
         """Return [Phi, Gamma] (12, 18) of a step of ``dt_ns`` nanoseconds, cached."""
-        matrix = self._transitions.get(dt_ns)
-        if matrix is None:
-            phi, gamma = zoh_discretise(self._system, self._inputs, dt_ns / NANOSECONDS)
-            matrix = np.ascontiguousarray(np.concatenate([phi, gamma], axis=1))
-            self._transitions[dt_ns] = matrix
-            if len(self._transitions) > self._cache_size:
-                self._transitions.popitem(last=False)
-        return matrix
+        return self._transitions.matrix(dt_ns, dt_ns / NANOSECONDS)
 
     def drop(self, reason: DropReason) -> DropReason:
         """Count a message dropped for ``reason`` (one of :data:`DROP_REASONS`); return it."""
@@ -290,14 +342,49 @@ class Simulation:
             self.last_time_jump_ns = self._previous_ns - stamp_ns
             self.time_jumps += 1
             self.reset()
-        buffer = self._state_and_force
+        buffer, states = self._state_and_force, self._states
         if self._previous_ns is None:
-            state = buffer[:-6].copy()
+            outputs = self._physical_outputs(buffer[:states].copy())
+        elif stamp_ns - self._previous_ns <= self._modal_limit_ns:
+            outputs = self._modal_step(stamp_ns - self._previous_ns)
+            buffer[:states] = outputs[:states]
         else:
             state = self.transition(stamp_ns - self._previous_ns) @ buffer
-            buffer[:-6] = state
-        buffer[-6:] = wrench
+            buffer[:states] = state
+            outputs = self._physical_outputs(state)
+        buffer[states:] = wrench
+        if self._modal is not None:
+            self._hold_modal_force()
         self._previous_ns = stamp_ns
         self.simulated += 1
-        return StepResult(stamp_ns, state[:6], state[6:12], buffer[-6:].copy(),
-                          (self._mount_map @ state).reshape(self._mount_count, 6))
+        return StepResult(stamp_ns, outputs[:6], outputs[6:12], buffer[states:].copy(),
+                          outputs[states:].reshape(self._mount_count, 6))
+
+    def _modal_step(self, dt_ns: int) -> np.ndarray:
+        """
+        Step the modal state by ``dt_ns``; return [x; mount wrenches] after it.
+
+        z+ = e^(lambda h) z + (e^(lambda h) - 1) / lambda V^-1 B f is computed as
+        z + (e^(lambda h) - 1) (z + V^-1 B f / lambda), plus h V^-1 B f for lambda = 0.
+        """
+        if dt_ns != self._growth_ns:  # a regular stream reuses the last step's
+            self._growth = self._modal.growth(dt_ns / NANOSECONDS)
+            self._growth_ns = dt_ns
+        modal_state = self._modal_state
+        deviation = modal_state + self._modal_offset
+        deviation *= self._growth
+        modal_state += deviation
+        if self._rigid_force is not None:
+            modal_state += (dt_ns / NANOSECONDS) * self._rigid_force
+        self._unflushed_ns += dt_ns
+        if self._unflushed_ns >= self._flush_ns:
+            self._unflushed_ns = 0
+            magnitude = np.abs(modal_state)
+            modal_state[magnitude < max(FLUSH_RELATIVE * magnitude.max(), FLUSH_ABSOLUTE)] = 0.0
+        return (self._modal_outputs @ modal_state).real
+
+    def _physical_outputs(self, state: np.ndarray) -> np.ndarray:
+        """Return [x; mount wrenches] of a physical state (and set the modal state from it)."""
+        if self._modal is not None:
+            self._modal_state = self._modal.inverse @ state
+        return np.concatenate([state, self._mount_map @ state])

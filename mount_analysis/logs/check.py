@@ -92,9 +92,15 @@ class _Deviation:
         np.maximum(self.scale, np.abs(recorded), out=self.scale)
 
     def relative(self) -> float:
-        """Return max |difference| / max |recorded| per column, the largest over columns."""
-        ratios = np.where(self.scale > TINY, self.error / np.maximum(self.scale, TINY),
-                          np.where(self.error > 0, 1.0, 0.0))
+        """
+        Return max |difference| / max |recorded| per column, the largest over columns.
+
+        A column recorded as all zero (a dof the excitation leaves exactly at rest) is measured
+        against the largest column instead: round-off there is no deviation.
+        """
+        overall = float(self.scale.max(initial=0.0))
+        at_rest = self.error / overall if overall > TINY else np.where(self.error > 0, 1.0, 0.0)
+        ratios = np.where(self.scale > TINY, self.error / np.maximum(self.scale, TINY), at_rest)
         return float(ratios.max()) if ratios.size else 0.0
 
 

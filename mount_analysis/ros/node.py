@@ -31,6 +31,7 @@ meanwhile.  SIGINT and SIGTERM stop the node within
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import sys
 import threading
@@ -48,6 +49,7 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
+from threadpoolctl import ThreadpoolController
 
 from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.analysis import analyse, Analysis
@@ -85,6 +87,10 @@ class MountAnalysisNode(Node):
 
     Parameters
     ----------
+    service_threads : list of dict, optional
+        BLAS thread limits (``threadpoolctl`` info) to run the analyses and ``~/decouple``
+        with, when the process limits BLAS to one thread for the stream (see :func:`main`):
+        with the threads the process started with, their documents equal the CLI's.
     **node_options
         Passed to :class:`rclpy.node.Node` (for example ``context``).
 
@@ -95,9 +101,11 @@ class MountAnalysisNode(Node):
 
     """
 
-    def __init__(self, **node_options: Any) -> None:
+    def __init__(self, service_threads: list[dict[str, Any]] | None = None,
+                 **node_options: Any) -> None:
         super().__init__(NODE_NAME, allow_undeclared_parameters=True,
                          automatically_declare_parameters_from_overrides=False, **node_options)
+        self._service_threads = service_threads
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
         self._analysis: Analysis | None = None
@@ -109,6 +117,7 @@ class MountAnalysisNode(Node):
         self._response = JointState(name=list(DOF_NAMES))
         self._response.header.frame_id = self._config.frame_id
         self._response_publisher = self.create_publisher(JointState, '~/response', stream_qos())
+        self._steps_to_publication = 0
         self._mount_publishers: dict[str, Any] = {}
         self._refresh_mount_publishers()
         self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos(),
@@ -184,7 +193,8 @@ class MountAnalysisNode(Node):
     def analysis(self) -> Analysis:
         """Return the modal and TRA analysis of the running model (cached per model)."""
         if self._analysis is None:
-            self._analysis = analyse(self._config)
+            with self._full_threads():
+                self._analysis = analyse(self._config)
         return self._analysis
 
     def _prepare_parameters(self, parameters: list[Parameter]) -> list[Parameter]:
@@ -194,6 +204,12 @@ class MountAnalysisNode(Node):
             for reason in range_refusals(parameters):
                 self.get_logger().warning(f'refused a parameter change: {reason}')
         return parameters
+
+    def _full_threads(self) -> Any:
+        """Return a context running BLAS with the service threads (no-op without them)."""
+        if self._service_threads is None:
+            return contextlib.nullcontext()
+        return ThreadpoolController().limit(limits=self._service_threads)
 
     def _validate_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """Accept a change only when the whole would-be set makes a valid model."""
@@ -229,6 +245,7 @@ class MountAnalysisNode(Node):
     def _rebuild(self, config: Configuration) -> None:
         """Switch to the model ``config`` (after a change)."""
         self._config = config
+        self._steps_to_publication = min(self._steps_to_publication, config.publish_decimation - 1)
         self._analysis = None
         self._simulation.rebuild(config.system.design(), config.frame_id)
         self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
@@ -310,22 +327,44 @@ class MountAnalysisNode(Node):
         self._publish_step(stamp, result)
 
     def _publish_step(self, stamp: Any, result: StepResult) -> None:
-        """Publish ``~/response`` and every ``~/mounts/<name>/force`` for one step."""
+        """
+        Publish ``~/response`` and every ``~/mounts/<name>/force`` for one step.
+
+        Only every ``publish.decimation``-th step is published, the mount forces only with
+        ``publish.mount_forces``; a running recording still gets every step and every force.
+        """
+        published = self._publication_due()
+        recording = self._recording.active
+        if not (published or recording):
+            return
         response = self._response
         response.header.stamp = stamp
         response.position = result.position.tolist()
         response.velocity = result.velocity.tolist()
         response.effort = result.effort.tolist()
-        self._response_publisher.publish(response)
+        if published:
+            self._response_publisher.publish(response)
         self._recording.record(self._response_publisher, response)
+        forces = published and self._config.publish_mount_forces
+        if not (forces or recording):
+            return
         for (publisher, output), row in zip(self._mount_outputs, result.mount_wrenches.tolist()):
             output.header.stamp = stamp
             wrench = output.wrench
             wrench.force.x, wrench.force.y, wrench.force.z = row[0], row[1], row[2]
             wrench.torque.x, wrench.torque.y, wrench.torque.z = row[3], row[4], row[5]
-            publisher.publish(output)
+            if forces:
+                publisher.publish(output)
             self._recording.record(publisher, output)
         self._markers.step(stamp, result.position)
+
+    def _publication_due(self) -> bool:
+        """Count one simulated step; return whether it is published (publish.decimation)."""
+        due = self._steps_to_publication == 0
+        if due:
+            self._steps_to_publication = self._config.publish_decimation
+        self._steps_to_publication -= 1
+        return due
 
     # -- outputs --------------------------------------------------------------------------
 
@@ -344,7 +383,8 @@ class MountAnalysisNode(Node):
         """Publish the TRA decoupling status and the message counters on /diagnostics."""
         simulation = self._simulation
         values = {'messages_simulated': simulation.simulated,
-                  'messages_dropped': simulation.dropped_total}
+                  'messages_dropped': simulation.dropped_total,
+                  'simulation_stepping': simulation.stepping}
         values.update({f'messages_dropped_{reason}': simulation.dropped[reason]
                        for reason in DROP_REASONS})
         values['lost_in_transport'] = self._gaps.lost
@@ -441,6 +481,7 @@ class MountAnalysisNode(Node):
         """Return the simulation to rest; the next message starts from rest at its stamp."""
         def reset() -> str:
             self._simulation.reset()
+            self._steps_to_publication = 0
             self._recording.reset()
             self._markers.reset()
             return 'simulation reset to rest'
@@ -472,6 +513,11 @@ def main(args: list[str] | None = None) -> int:
     """
     if print_usage_if_asked(args, node_usage):
         return 0
+    # The stream's matrices are small: more BLAS threads only spin. The services keep the
+    # threads the process started with (their documents then equal the CLI's).
+    blas = ThreadpoolController()
+    service_threads = blas.info()
+    blas.limit(limits=1)
     # SIGINT and SIGTERM only ask the spin loop below to stop. The callback running then
     # finishes: a step publishes its response and all its mount forces and the recording
     # stays consistent. (rclpy's own handlers shut the context down at once, under a running
@@ -488,7 +534,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     code = 0
     try:
-        node = MountAnalysisNode()
+        node = MountAnalysisNode(service_threads)
         for warning in unused_params_file_warnings(sys.argv if args is None else args,
                                                    node.get_fully_qualified_name()):
             node.get_logger().warning(warning)
