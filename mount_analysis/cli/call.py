@@ -38,15 +38,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def print_answer(service: str, node: str, answer: Any) -> None:
     """Print a service's answer the way the offline command for it prints its result."""
-    from mount_analysis.cli.design import decouple_summary
     from mount_analysis.cli.main import print_modes, print_tra
+    from mount_analysis.output.summaries import decouple_text
 
     if service == 'get_modes':
         print_modes(answer)
     elif service == 'get_tra_status':
         print_tra(node, answer)
     elif service == 'decouple':
-        print(decouple_summary(answer))
+        print(decouple_text(answer))
     else:
         print(answer)
 
