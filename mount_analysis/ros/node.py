@@ -35,30 +35,28 @@ import contextlib
 import signal
 import sys
 import threading
-from typing import Any, Callable
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from std_srvs.srv import SetBool, Trigger
 from threadpoolctl import ThreadpoolController
 
-from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.analysis import analyse, Analysis
-from mount_analysis.documents import json_text, modes_document, tra_document
+from mount_analysis.documents import json_text, modes_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.ros.markers import MarkerPublisher
 from mount_analysis.ros.parameters import NodeParameters, normalise, range_refusals
 from mount_analysis.ros.params_file_check import unused_params_file_warnings
-from mount_analysis.ros.qos import latched_qos, QUIET, service_qos, stream_qos
+from mount_analysis.ros.node_services import NodeServices
+from mount_analysis.ros.qos import latched_qos, QUIET, stream_qos
 from mount_analysis.ros.recorder import NodeRecorder
 from mount_analysis.ros.spinning import SHUTDOWN_GRACE_S, spin_until_stopped
 from mount_analysis.ros.transport import SequenceGaps, take_queued
@@ -77,11 +75,7 @@ SIGNAL_POLL_S = 0.1
 STATUS_SUFFIX = ': TRA decoupling'  # after the node's fully qualified name
 
 
-class ServiceError(RuntimeError):
-    """A service request that cannot be carried out (answered with success=false)."""
-
-
-class MountAnalysisNode(Node):
+class MountAnalysisNode(NodeServices, Node):
     """
     Simulate the mounting system for streamed torque and answer analysis requests.
 
@@ -131,15 +125,7 @@ class MountAnalysisNode(Node):
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
         self._markers = MarkerPublisher(self, self._recording.record)
-        self.create_service(Trigger, '~/get_modes', self._on_get_modes, qos_profile=service_qos())
-        self.create_service(Trigger, '~/get_tra_status', self._on_get_tra_status,
-                            qos_profile=service_qos())
-        # Its own callback group: while a decouple is awaited, the default (mutually
-        # exclusive) group stays free for the torque subscription.
-        self.create_service(Trigger, '~/decouple', self._on_decouple, qos_profile=service_qos(),
-                            callback_group=MutuallyExclusiveCallbackGroup())
-        self.create_service(Trigger, '~/reset', self._on_reset, qos_profile=service_qos())
-        self.create_service(SetBool, '~/record', self._on_record, qos_profile=service_qos())
+        self._create_services()
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.add_pre_set_parameters_callback(self._prepare_parameters)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -416,86 +402,6 @@ class MountAnalysisNode(Node):
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_publisher.publish(array)
         self._recording.record(self._diagnostics_publisher, array)
-
-    # -- services -------------------------------------------------------------------------
-
-    def _answer(self, response: Any, produce: Callable[[], Any]) -> Any:
-        """Fill a Trigger/SetBool response from ``produce``; any failure becomes success=false."""
-        try:
-            result = produce()
-        except Exception as error:  # noqa: B902 - the node never dies from a request
-            response.success = False
-            response.message = str(error) or type(error).__name__
-            return response
-        response.success = True
-        response.message = result if isinstance(result, str) else json_text(result)
-        return response
-
-    def _on_get_modes(self, request: Trigger.Request, response: Trigger.Response) -> Any:
-        """Answer ``~/get_modes`` with ``mount_analysis/modes/1``."""
-        return self._answer(response, lambda: modes_document(self.analysis()))
-
-    def _on_get_tra_status(self, request: Trigger.Request,
-                           response: Trigger.Response) -> Any:
-        """Answer ``~/get_tra_status`` with ``mount_analysis/tra/1``."""
-        return self._answer(response, lambda: tra_document(self.analysis()))
-
-    async def _on_decouple(self, request: Trigger.Request, response: Trigger.Response) -> Any:
-        """
-        Answer ``~/decouple`` with ``mount_analysis/decouple/1`` for ``decouple.variables``.
-
-        The design synthesis runs in the analysis worker thread on the model of the moment of
-        the request, and the request is answered when it is done; the stream is simulated
-        meanwhile. With ``decouple.apply`` true, a successful result is applied through the
-        node's own parameters (atomically), so get_parameters, the services, the simulation
-        and the recording all see it; the document's ``applied`` says whether it was.
-        success is false when no design meets the tolerance, with the best residual found.
-        """
-        config = self._config
-        try:
-            document = await self._worker.run(
-                decouple_document, config, list(config.decouple_variables),
-                source=f'node {self.get_fully_qualified_name()}')
-        except Exception as error:  # noqa: B902 - the node never dies from a request
-            response.success = False
-            response.message = str(error) or type(error).__name__
-            return response
-
-        def finish() -> str:
-            document['applied'] = False
-            if config.decouple_apply and document['success']:
-                changes = [Parameter(name, value=value)
-                           for name, value in apply_result(document).items()]
-                result = self.set_parameters_atomically(changes)
-                if not result.successful:
-                    raise ServiceError(f'decouple found a design but applying it was '
-                                       f'rejected: {result.reason}')
-                document['applied'] = True
-            if not document['success']:
-                raise ServiceError(json_text(document))
-            return json_text(document)
-
-        return self._answer(response, finish)
-
-    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
-        """Return the simulation to rest; the next message starts from rest at its stamp."""
-        def reset() -> str:
-            self._simulation.reset()
-            self._steps_to_publication = 0
-            self._recording.reset()
-            self._markers.reset()
-            return 'simulation reset to rest'
-
-        return self._answer(response, reset)
-
-    def _on_record(self, request: SetBool.Request, response: SetBool.Response) -> Any:
-        """Start (true: to ``record.path``) or stop (false) recording; say which file."""
-        def toggle() -> str:
-            if request.data:
-                return f'recording to {self._recording.start()}'
-            return self._recording.stop()
-
-        return self._answer(response, toggle)
 
 
 def jump_threshold_ns(config: Configuration) -> int:
