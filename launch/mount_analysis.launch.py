@@ -2,7 +2,8 @@
 Start the mount_analysis node, optionally with a torque source, from ``ros2 launch``.
 
 ``ros2 launch mount_analysis mount_analysis.launch.py [params_file:=FILE] [namespace:=NS]
-[record_path:=PATH] [torque_source:=none|harmonic|sweep|engine_order] [log_level:=LEVEL]``
+[record_directory:=DIR] [record_path:=PATH] [torque_source:=none|harmonic|sweep|engine_order]
+[log_level:=LEVEL]``
 
 Both nodes run in ``namespace``, so the torque source publishes on the node's ``torque``.
 """
@@ -27,12 +28,14 @@ def default_params_file() -> str:
 def nodes(context: LaunchContext) -> list[Node]:
     """Return the node and, unless ``torque_source:=none``, the torque source."""
     value = {name: LaunchConfiguration(name).perform(context)
-             for name in ('params_file', 'namespace', 'record_path', 'torque_source',
-                          'log_level')}
+             for name in ('params_file', 'namespace', 'record_directory', 'record_path',
+                          'torque_source', 'log_level')}
     if value['torque_source'] not in TORQUE_SOURCES:
         raise ValueError(f"torque_source:={value['torque_source']}: expected one of "
                          f"{', '.join(TORQUE_SOURCES)}")
     parameters: list = [value['params_file']]
+    if value['record_directory']:
+        parameters.append({'record.directory': value['record_directory']})
     if value['record_path']:
         parameters.append({'record.path': value['record_path']})
     log_arguments = ['--log-level', value['log_level']]
@@ -54,6 +57,9 @@ def generate_launch_description() -> LaunchDescription:
                               description='ROS 2 parameters file of the node'),
         DeclareLaunchArgument('namespace', default_value='',
                               description='namespace of both nodes, e.g. left'),
+        DeclareLaunchArgument('record_directory', default_value='',
+                              description='record.directory of the node: every recording goes '
+                              'under it (empty: the node default, ~/.ros/mount_analysis)'),
         DeclareLaunchArgument('record_path', default_value='',
                               description='record.path of the node (empty: no recording)'),
         DeclareLaunchArgument('torque_source', default_value='none',

@@ -186,7 +186,7 @@ def batch_element_matrices(rates: np.ndarray, angles_deg: np.ndarray,
     numpy.ndarray, shape (N, n, 6, 6)
 
     """
-    if not _shared_geometry(rates, angles_deg, position):
+    if not (rates.shape[0] > 1 and _same_for_all(angles_deg) and _same_for_all(position)):
         return element_matrix(rates, angles_deg, position)
     basis = element_basis(angles_deg[0], position[0])[None]
     if _same_for_all(rates):  # e.g. the dampers of a stiffness study: one design's matrices
@@ -196,10 +196,6 @@ def batch_element_matrices(rates: np.ndarray, angles_deg: np.ndarray,
 
 def _same_for_all(array: np.ndarray) -> bool:
     return bool(np.array_equal(array, np.broadcast_to(array[:1], array.shape)))
-
-
-def _shared_geometry(rates: np.ndarray, angles_deg: np.ndarray, position: np.ndarray) -> bool:
-    return rates.shape[0] > 1 and _same_for_all(angles_deg) and _same_for_all(position)
 
 
 def _symmetric(matrix: np.ndarray) -> np.ndarray:

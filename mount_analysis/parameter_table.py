@@ -44,8 +44,9 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'Rayleigh coefficients [alpha (1/s), beta (s)].', 2,
                   bounds=((0.0, 1e4), (0.0, 1.0))),
     ParameterSpec('tra.tolerance', 'double', 0.01,
-                  'Largest decoupling residual (sine of an angle) counted as decoupled.',
-                  bounds=(1e-9, 1.0)),
+                  'Largest decoupling residual (sine of an angle) counted as decoupled; at '
+                  'most 0.5 (30 deg: beyond that nothing is decoupled in any useful sense).',
+                  bounds=(1e-9, 0.5)),
     ParameterSpec('analysis.band_hz', 'double_array', [1.0, 50.0],
                   'Frequency band of the FRF-based figures [low, high] (Hz).', 2, unit='Hz',
                   bounds=(1e-3, 1e5)),

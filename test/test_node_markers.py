@@ -133,6 +133,7 @@ def viewer(tmp_path_factory):
     directory = tmp_path_factory.mktemp('marker_records')
     domain = domain_id(57)
     process = start_node(domain, PARAMS_FILE, ['-p', f'visualization.scale:={SCALE}',
+                                               '-p', f'record.directory:={directory}',
                                                '-p', f'record.path:={directory}'])
     client = TestClient(domain, 'marker_tester')
     try:

@@ -98,7 +98,7 @@ def test_bad_decimation_is_rejected(harness, model, value):
     result = harness.set_atomically({'publish.decimation': value})
     assert not result.successful
     if isinstance(value, int):
-        assert result.reason.startswith('publish.decimation'), result.reason
+        assert 'publish.decimation' in result.reason, result.reason
 
 
 def test_diagnostics_report_the_stepping(harness, model):
@@ -111,7 +111,8 @@ def test_diagnostics_report_the_stepping(harness, model):
 def test_recording_keeps_every_step_when_publishing_is_decimated(tmp_path, capsys):
     domain = domain_id(offset=47)
     target = tmp_path / 'decimated.mcap'
-    process = start_node(domain, PARAMS_FILE, ['-p', f'record.path:={target}',
+    process = start_node(domain, PARAMS_FILE, ['-p', f'record.directory:={tmp_path}',
+                                               '-p', f'record.path:={target}',
                                                '-p', 'publish.decimation:=5',
                                                '-p', 'publish.mount_forces:=false'])
     client = TestClient(domain, 'decimated_tester')

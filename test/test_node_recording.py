@@ -30,7 +30,7 @@ from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.logs.format import INFO_RECORD, MODEL_RECORD
 from mount_analysis.logs.reader import read_log
 from mount_analysis.model import DOF_NAMES
-from mount_analysis.params import load_configuration, parameters_from_configuration
+from mount_analysis.params import load_configuration, NodeSettings, parameters_from_configuration
 from mount_analysis.logs.writer import McapRecorder
 from mount_analysis.logs.schemas import message_definition
 from mount_analysis.ros.republish import message_class
@@ -415,8 +415,9 @@ def fake_recorder(directory):
     from mount_analysis.ros.recorder import NodeRecorder
     from mount_analysis.simulation import Simulation
 
-    config = dataclasses.replace(load_configuration(PARAMS_FILE),
-                                 record_directory=str(directory))
+    base = load_configuration(PARAMS_FILE)
+    node_settings = NodeSettings({**base.node.values, 'record.directory': str(directory)})
+    config = dataclasses.replace(base, node=node_settings)
     node = FakeNode()
     simulation = Simulation(config.system.design(), config.frame_id)
     return NodeRecorder(node, simulation, lambda: config, lambda: analyse(config), {}), node

@@ -30,6 +30,7 @@ ROSDEP_KEYS = {
     'sensor_msgs': 'sensor_msgs',
     'std_msgs': 'std_msgs',
     'std_srvs': 'std_srvs',
+    'threadpoolctl': 'python3-threadpoolctl',
     'tqdm': 'python3-tqdm',
     'visualization_msgs': 'visualization_msgs',
     'yaml': 'python3-yaml',

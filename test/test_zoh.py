@@ -75,7 +75,7 @@ def simulation_of(mass, stiffness, damping):
     """Return a Simulation of plain matrices: a stand-in design with one mount holding K, C."""
     matrices = SimpleNamespace(M=mass, K=stiffness, C=damping)
     design = SimpleNamespace(
-        size=1, mount_names=('all',),
+        size=1, mount_names=('all',), branch_counts=(), track_mounts=(),
         matrices=lambda: SimpleNamespace(single=lambda: matrices),
         mount_stiffness_matrices=lambda: stiffness[None, None],
         mount_damping_matrices=lambda: damping[None, None])
@@ -118,6 +118,8 @@ def test_shipped_engines_step_modally_and_exactly():
         simulation = Simulation(config.system.design(), config.frame_id)
         assert simulation.stepping == 'modal', path
         design = config.system.design()
+        if design.has_internal_states:  # augmented by mount branches: test_mount_dynamics.py
+            continue
         m = design.matrices().single()
         mounts = (design.mount_stiffness_matrices()[0], design.mount_damping_matrices()[0])
         check_steps(simulation, *state_space(m.M, m.K, m.C), mounts, rng, count=20)
