@@ -24,12 +24,13 @@ Every refusal is a :class:`~mount_analysis.logs.writer.RecordingError` that says
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import errno
 import fcntl
 import os
 import stat
-from typing import BinaryIO
+from typing import BinaryIO, Iterator
 
 from mount_analysis.logs.writer import RecordingError
 
@@ -208,34 +209,45 @@ def create_recording_file(path: str, directory: str) -> tuple[str, BinaryIO]:
     parts, trailing = relative_parts(path, root)
     folder = parts if trailing else parts[:-1]
     name = None if trailing else parts[-1]
-    try:
+    with _as_recording_error(path):
         descriptor = _open_directories(root, folder)
-    except RecordingError:
-        raise
-    except OSError as error:
-        raise RecordingError(error.errno, f'cannot create the recording {path}: '
-                             f'{error.strerror or error}', path) from error
     try:
-        if name is not None and _is_directory(name, descriptor):
-            inner = os.open(name, _DIRECTORY_FLAGS, dir_fd=descriptor)
-            os.close(descriptor)
-            descriptor, folder, name = inner, folder + [name], None
-        for candidate in _candidates(name):
-            shown = os.path.join(root, *folder, candidate)
-            created = _create(candidate, descriptor, shown)
-            if created is not None:
-                try:
-                    _lock(created, shown)
-                except BaseException:
-                    os.close(created)
-                    raise
-                return shown, os.fdopen(created, 'wb')
-        raise _refused(os.path.join(root, *folder), f'no free name for {_candidates(name)[0]}',
-                       errno.EEXIST)
-    except RecordingError:
-        raise
-    except OSError as error:
-        raise RecordingError(error.errno, f'cannot create the recording {path}: '
-                             f'{error.strerror or error}', path) from error
+        with _as_recording_error(path):
+            return _create_in(descriptor, root, folder, name)
     finally:
         os.close(descriptor)
+
+
+def _create_in(descriptor: int, root: str, folder: list[str],
+               name: str | None) -> tuple[str, BinaryIO]:
+    """Create the first free candidate file under the open directory ``descriptor``."""
+    if name is not None and _is_directory(name, descriptor):
+        inner = os.open(name, _DIRECTORY_FLAGS, dir_fd=descriptor)
+        try:
+            return _create_in(inner, root, folder + [name], None)
+        finally:
+            os.close(inner)
+    for candidate in _candidates(name):
+        shown = os.path.join(root, *folder, candidate)
+        created = _create(candidate, descriptor, shown)
+        if created is not None:
+            try:
+                _lock(created, shown)
+            except BaseException:
+                os.close(created)
+                raise
+            return shown, os.fdopen(created, 'wb')
+    raise _refused(os.path.join(root, *folder), f'no free name for {_candidates(name)[0]}',
+                   errno.EEXIST)
+
+
+@contextlib.contextmanager
+def _as_recording_error(path: str) -> Iterator[None]:
+    """Turn an OSError of creating the recording ``path`` into a RecordingError."""
+    try:
+        yield
+    except RecordingError:
+        raise
+    except OSError as error:
+        raise RecordingError(error.errno, f'cannot create the recording {path}: '
+                             f'{error.strerror or error}', path) from error

@@ -58,7 +58,7 @@ from mount_analysis.ros.params_file_check import unused_params_file_warnings
 from mount_analysis.ros.node_services import NodeServices
 from mount_analysis.ros.qos import latched_qos, QUIET, stream_qos
 from mount_analysis.ros.recorder import NodeRecorder
-from mount_analysis.ros.spinning import SHUTDOWN_GRACE_S, spin_until_stopped
+from mount_analysis.ros.spinning import shut_down, SHUTDOWN_GRACE_S, spin_until_stopped
 from mount_analysis.ros.transport import SequenceGaps, take_queued
 from mount_analysis.ros.usage import node_usage, print_usage_if_asked
 from mount_analysis.ros.worker import AnalysisWorker
@@ -457,9 +457,7 @@ def main(args: list[str] | None = None) -> int:
             raise
         # SIGINT or SIGTERM shut ROS down while the node was being made: a clean stop too.
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shut_down(node)
     return code
 
 

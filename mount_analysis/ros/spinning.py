@@ -14,7 +14,9 @@ import sys
 import threading
 from typing import Callable
 
+import rclpy
 from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.node import Node
 
 SHUTDOWN_GRACE_S = 2.0
 
@@ -73,3 +75,10 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
         os._exit(0)
     if failures:
         raise failures[0]
+
+
+def shut_down(node: Node | None) -> None:
+    """Destroy ``node`` (when it was made) and shut ROS down, whatever stopped the spin."""
+    if node is not None:
+        node.destroy_node()
+    rclpy.try_shutdown()

@@ -29,6 +29,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from mount_analysis import torque_signals
+from mount_analysis.ros.spinning import shut_down
 from mount_analysis.ros.usage import print_usage_if_asked, torque_source_usage
 
 PARAMETERS: tuple[tuple[str, Any, str], ...] = (
@@ -170,9 +171,7 @@ def main(args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shut_down(node)
     return code
 
 
