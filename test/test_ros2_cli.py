@@ -28,7 +28,6 @@ if find_ros2() is None:
 LEFT = '/left/mount_analysis'
 CONFIGS = ('focalized.yaml', 'focalized_decoupled.yaml', 'focalized_hydraulic.yaml',
            'v6_diesel.yaml')
-RUNTIME_PARAMETERS = 'needs runtime parameter rework'
 NOT_APPLIED = 'nothing in it applies to this node'
 
 
@@ -125,7 +124,6 @@ def test_topic_pub_with_stamps_drives_the_node_and_diagnostics_name_it(left) -> 
     assert {s.hardware_id for s in statuses} == {'mount_analysis'}
 
 
-@pytest.mark.xfail(strict=False, reason=RUNTIME_PARAMETERS)
 def test_param_set_removes_and_readds_a_mount(left) -> None:
     """``ros2 param set`` of mount_names without m4, then with it again, both succeed."""
     shell, _ = left
@@ -224,7 +222,6 @@ def test_help_of_every_executable_exits_0_without_a_node(workspace) -> None:
     assert torque == []
 
 
-@pytest.mark.xfail(strict=False, reason=RUNTIME_PARAMETERS)
 def test_torque_source_accepts_an_integer_rate(workspace) -> None:
     """``-p rate_hz:=100`` (an integer for a double) is accepted."""
     shell = Ros2Shell(workspace[1], domain_id(58), workspace[0])
