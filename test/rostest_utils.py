@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from contextlib import contextmanager
 import signal
 import subprocess
 import sys
 import tempfile
 import time
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -177,3 +178,24 @@ def wait_for_service_process(client: TestClient, name: str, process: RosProcess,
         assert probe.service_is_ready(), f'{name} not available:\n{process.stderr()}'
     finally:
         client.node.destroy_client(probe)
+
+
+@contextmanager
+def node_and_client(domain: int, params_file: str | Path | None = None,
+                    name: str = 'tester') -> Iterator[tuple[RosProcess, TestClient]]:
+    """
+    Start the node and a test client on ``domain``; stop the node with SIGINT at the end.
+
+    The node must exit 0 and print no traceback; the client and the process are closed
+    whatever happens.
+    """
+    process = start_node(domain, params_file)
+    client = TestClient(domain, name)
+    try:
+        wait_for_service_process(client, '/mount_analysis/get_modes', process)
+        yield process, client
+        assert process.stop(signal.SIGINT) == 0, process.stderr()
+        assert 'Traceback' not in process.stderr()
+    finally:
+        client.close()
+        process.close()

@@ -26,7 +26,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rostest_utils import CONFIG_DIR, domain_id, RosProcess, start_node, TestClient
-from rostest_utils import wait_for_service_process
+from rostest_utils import node_and_client, wait_for_service_process
 from scipy.linalg import expm
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -130,17 +130,8 @@ class Harness:
 @pytest.fixture(scope='module')
 def harness():
     """Start the node once for the module and connect the test node to it."""
-    domain = domain_id()
-    process = start_node(domain, PARAMS_FILE)
-    client = TestClient(domain)
-    try:
-        wait_for_service_process(client, f'{NODE}/get_modes', process)
+    with node_and_client(domain_id(), PARAMS_FILE) as (process, client):
         yield Harness(client, process)
-        assert process.stop(signal.SIGINT) == 0, process.stderr()
-        assert 'Traceback' not in process.stderr()
-    finally:
-        client.close()
-        process.close()
 
 
 @pytest.fixture

@@ -29,7 +29,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, ListParameters, SetParameters
 from rclpy.parameter import Parameter
 from rostest_utils import CONFIG_DIR, domain_id, start_node, TestClient
-from rostest_utils import wait_for_service_process
+from rostest_utils import node_and_client, wait_for_service_process
 import yaml
 
 pytestmark = pytest.mark.ros
@@ -135,17 +135,9 @@ class Running:
 @pytest.fixture(scope='module')
 def running() -> Iterator[Running]:
     """Start one node with the focalized engine for the module."""
-    domain = domain_id(offset=57)
-    process = start_node(domain, PARAMS_FILE)
-    client = TestClient(domain, name='param_tools_tester')
-    try:
-        wait_for_service_process(client, f'{NODE}/get_modes', process)
+    with node_and_client(domain_id(offset=57), PARAMS_FILE,
+                         name='param_tools_tester') as (process, client):
         yield Running(process, client)
-        assert process.stop(signal.SIGINT) == 0, process.stderr()
-        assert 'Traceback' not in process.stderr()
-    finally:
-        client.close()
-        process.close()
 
 
 @pytest.fixture

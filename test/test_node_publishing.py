@@ -13,7 +13,8 @@ from mount_analysis.cli import replay
 from mount_analysis.params import configuration_from_parameters, load_parameters_file
 import numpy as np
 import pytest
-from rostest_utils import domain_id, start_node, TestClient, wait_for_service_process
+from rostest_utils import domain_id, node_and_client, start_node, TestClient
+from rostest_utils import wait_for_service_process
 from test_node import assert_close_relative, check_against, expected_states, Harness
 from test_node import MOUNTS, NODE, PARAMS_FILE
 
@@ -23,17 +24,8 @@ pytestmark = pytest.mark.ros
 @pytest.fixture(scope='module')
 def harness():
     """Start a node for this module and connect the test node to it."""
-    domain = domain_id(offset=41)
-    process = start_node(domain, PARAMS_FILE)
-    client = TestClient(domain)
-    try:
-        wait_for_service_process(client, f'{NODE}/get_modes', process)
+    with node_and_client(domain_id(offset=41), PARAMS_FILE) as (process, client):
         yield Harness(client, process)
-        assert process.stop(signal.SIGINT) == 0, process.stderr()
-        assert 'Traceback' not in process.stderr()
-    finally:
-        client.close()
-        process.close()
 
 
 @pytest.fixture
