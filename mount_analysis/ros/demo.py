@@ -42,10 +42,23 @@ from mount_analysis.simulation import header_stamp_ns
 TARGET = '/mount_analysis'
 STARTUP_TIMEOUT_S = 20.0
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+# The largest domain id for which Fast DDS's port numbers stay valid.
+MAX_DOMAIN_ID = 232
 
 
 class DemoError(RuntimeError):
     """The demo cannot go on; the text says why."""
+
+
+def ros_domain_id(text: str) -> int:
+    """Parse a ROS_DOMAIN_ID (an ``argparse`` type): Fast DDS derives its ports from it."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not an integer: {text!r}') from None
+    if not 0 <= value <= MAX_DOMAIN_ID:
+        raise argparse.ArgumentTypeError(f'must be 0 to {MAX_DOMAIN_ID}, got {value}')
+    return value
 
 
 def child_environment(domain: int) -> dict[str, str]:
@@ -209,8 +222,9 @@ def main(args: list[str] | None = None) -> int:
                         help='firing-torque amplitude (N m)')
     parser.add_argument('--rate', type=float, default=1000.0, help='torque sample rate (Hz)')
     parser.add_argument('--out', default='out', help='output directory')
-    parser.add_argument('--domain-id', type=int, metavar='N',
-                        help='ROS_DOMAIN_ID of the demo (default: one from the process id)')
+    parser.add_argument('--domain-id', type=ros_domain_id, metavar='N',
+                        help=f'ROS_DOMAIN_ID of the demo, 0 to {MAX_DOMAIN_ID} (default: one '
+                             'from the process id)')
     arguments = parser.parse_args(args)
     try:
         run(arguments)
