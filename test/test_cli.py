@@ -14,10 +14,11 @@ import sys
 from typing import Any
 
 from mount_analysis.cli import main as cli
-from mount_analysis.model import DOF_NAMES, rotation_matrix
+from mount_analysis.model import DOF_NAMES
 from mount_analysis.params import load_parameters_file
 import numpy as np
 import pytest
+from reference_model import reference_matrices
 import scipy.linalg
 import yaml
 
@@ -78,36 +79,6 @@ def write_config(tmp_path: Path, change: Any, name: str = 'bad.yaml') -> str:
     path = tmp_path / name
     path.write_text(yaml.safe_dump(tree))
     return str(path)
-
-
-def reference_matrices(config_path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Assemble M, K, C from the file's parameters by strain energy (independent assembly)."""
-    params = load_parameters_file(config_path)
-    ixx, iyy, izz, ixy, ixz, iyz = params['body.inertia']
-    mass = np.zeros((6, 6))
-    mass[:3, :3] = params['body.mass'] * np.eye(3)
-    mass[3:, 3:] = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
-    stiffness = np.zeros((6, 6))
-    damping = np.zeros((6, 6))
-    for name in params['mount_names']:
-        position = np.array(params[f'mounts.{name}.position'])
-        angles = np.array(params.get(f'mounts.{name}.orientation_deg', [0.0, 0.0, 0.0]))
-        damper = np.array(params.get(f'mounts.{name}.damper_position') or position)
-        damper_angles = np.array(params.get(f'mounts.{name}.damper_orientation_deg') or angles)
-        stiffness += element(params[f'mounts.{name}.stiffness'], angles, position)
-        damping += element(params[f'mounts.{name}.damping'], damper_angles, damper)
-    return mass, stiffness, damping
-
-
-def element(rates: list[float], angles: np.ndarray, position: np.ndarray) -> np.ndarray:
-    """Return a tri-axial element's 6x6 matrix: sum_j k_j g_j g_j^T, g_j = [e_j; r x e_j]."""
-    theta = rotation_matrix(angles)
-    k_a, k_b, k_c = rates
-    matrix = np.zeros((6, 6))
-    for rate, axis in zip((k_b, k_c, k_a), theta.T):
-        g = np.concatenate([axis, np.cross(position, axis)])
-        matrix += rate * np.outer(g, g)
-    return matrix
 
 
 # -- JSON documents ------------------------------------------------------------------------

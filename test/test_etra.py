@@ -6,7 +6,6 @@ import json
 from pathlib import Path
 
 from mount_analysis.cli import main as cli
-from mount_analysis.model import rotation_matrix
 from mount_analysis.params import load_parameters_file
 from mount_analysis.params import load_configuration
 from mount_analysis.studies.statistics import robustness_document
@@ -14,22 +13,9 @@ from mount_analysis.studies.tolerance import make_plan, run_study
 from mount_analysis.studies.tolerance import Tolerances
 import numpy as np
 import pytest
+from reference_model import reference_matrices
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
-
-
-def stiffness_from_file(path: Path) -> np.ndarray:
-    """Assemble K by strain energy from the file's parameters (independent of the package)."""
-    params = load_parameters_file(path)
-    stiffness = np.zeros((6, 6))
-    for name in params['mount_names']:
-        position = np.array(params[f'mounts.{name}.position'])
-        theta = rotation_matrix(params[f'mounts.{name}.orientation_deg'])
-        k_a, k_b, k_c = params[f'mounts.{name}.stiffness']
-        for rate, axis in zip((k_b, k_c, k_a), theta.T):
-            g = np.concatenate([axis, np.cross(position, axis)])
-            stiffness += rate * np.outer(g, g)
-    return stiffness
 
 
 def inertia_from_file(path: Path) -> np.ndarray:
@@ -57,7 +43,7 @@ def test_etra_is_the_rotation_of_the_static_twist(capsys: pytest.CaptureFixture,
     path = CONFIG_DIR / f'{stem}.yaml'
     document = tra_json(capsys, path)
     torque = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0])
-    deflection = np.linalg.solve(stiffness_from_file(path), torque)
+    deflection = np.linalg.solve(reference_matrices(path)[1], torque)
     np.testing.assert_allclose(document['static_deflection'], deflection, rtol=1e-9,
                                atol=1e-12 * np.abs(deflection).max())
     etra = deflection[3:] / np.linalg.norm(deflection[3:])
@@ -86,7 +72,7 @@ def test_angle_follows_a_spring_height_error(capsys: pytest.CaptureFixture,
     path = tmp_path / 'low.yaml'
     path.write_text(text)
     document = tra_json(capsys, path)
-    deflection = np.linalg.solve(stiffness_from_file(path), [0.0, 0.0, 0.0, 1.0, 0.0, 0.0])
+    deflection = np.linalg.solve(reference_matrices(path)[1], [0.0, 0.0, 0.0, 1.0, 0.0, 0.0])
     assert document['tra_etra_angle_deg'] == pytest.approx(
         angle_deg(deflection[3:], np.array([1.0, 0.0, 0.0])), rel=1e-9)
     assert document['tra_etra_angle_deg'] > 0.5

@@ -98,7 +98,9 @@ def test_readme_layout_lists_the_modules_on_disk() -> None:
     assert sorted(listed ^ on_disk) == [], 'README layout differs from the tree on disk'
 
 
-@pytest.mark.parametrize('name', ['SPEC.md', '/work/shared', '../shared', 'shared/reference'])
+# The needles are split so that this file does not name them itself.
+@pytest.mark.parametrize('name', ['SPEC' '.md', '/work/' 'shared', '../' 'shared',
+                                  'shared/' 'reference'])
 def test_nothing_refers_outside_the_repository(name: str) -> None:
     """No source, test, bench script or document names files outside the repository."""
     found = [str(p.relative_to(REPO_ROOT)) for p in text_files()

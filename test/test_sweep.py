@@ -6,24 +6,13 @@ import json
 from pathlib import Path
 
 from mount_analysis.cli import main as cli
-from mount_analysis.model import rotation_matrix
 from mount_analysis.params import load_parameters_file
 import numpy as np
 import pytest
+from reference_model import element
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 FOCALIZED = str(CONFIG_DIR / 'focalized.yaml')
-
-
-def element(rates, angles, position) -> np.ndarray:
-    """Return a tri-axial element's 6x6 matrix: sum_j k_j g_j g_j^T, g_j = [e_j; r x e_j]."""
-    theta = rotation_matrix(angles)
-    k_a, k_b, k_c = rates
-    matrix = np.zeros((6, 6))
-    for rate, axis in zip((k_b, k_c, k_a), theta.T):
-        g = np.concatenate([axis, np.cross(position, axis)])
-        matrix += rate * np.outer(g, g)
-    return matrix
 
 
 def sigma_of_file(path: str, scaled_mount: str, factor: float) -> float:

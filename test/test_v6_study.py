@@ -6,11 +6,10 @@ import json
 from pathlib import Path
 
 from mount_analysis.cli import main as cli
-from mount_analysis.model import rotation_matrix
 from mount_analysis.output.tables import table3_entries
-from mount_analysis.params import load_parameters_file
 import numpy as np
 import pytest
+from reference_model import reference_matrices
 import scipy.linalg
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
@@ -27,24 +26,6 @@ def json_of(capsys: pytest.CaptureFixture, *argv: str) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
-def mass_and_stiffness(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Assemble M and K from the file by strain energy (independent of the package)."""
-    params = load_parameters_file(path)
-    ixx, iyy, izz, ixy, ixz, iyz = params['body.inertia']
-    mass = np.zeros((6, 6))
-    mass[:3, :3] = params['body.mass'] * np.eye(3)
-    mass[3:, 3:] = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
-    stiffness = np.zeros((6, 6))
-    for name in params['mount_names']:
-        position = np.array(params[f'mounts.{name}.position'])
-        theta = rotation_matrix(params[f'mounts.{name}.orientation_deg'])
-        k_a, k_b, k_c = params[f'mounts.{name}.stiffness']
-        for rate, axis in zip((k_b, k_c, k_a), theta.T):
-            g = np.concatenate([axis, np.cross(position, axis)])
-            stiffness += rate * np.outer(g, g)
-    return mass, stiffness
-
-
 @pytest.mark.parametrize('stem, decoupled', sorted(VERDICTS.items()))
 def test_v6_configs_give_their_readme_verdicts(capsys: pytest.CaptureFixture, stem: str,
                                                decoupled: bool) -> None:
@@ -58,7 +39,7 @@ def test_v6_configs_give_their_readme_verdicts(capsys: pytest.CaptureFixture, st
 def test_reconstructed_body_reproduces_table_2(capsys: pytest.CaptureFixture) -> None:
     """Undamped column within 1 % (independent eigen-solve); damped Im(lambda)/2pi within 1 %."""
     path = CONFIG_DIR / 'v6_diesel.yaml'
-    mass, stiffness = mass_and_stiffness(path)
+    mass, stiffness, _ = reference_matrices(path)
     undamped_hz = np.sqrt(scipy.linalg.eigh(stiffness, mass, eigvals_only=True)) / (2 * np.pi)
     np.testing.assert_allclose(undamped_hz, TABLE2_UNDAMPED_HZ, rtol=0.01)
     modes = json_of(capsys, 'modes', str(path))

@@ -1,0 +1,45 @@
+"""
+An independent assembly of M, K and C from a parameters file, for the tests to compare with.
+
+It shares no code with the package's assembly except the rotation matrix of Eq. (4): each
+mount element is summed from its strain energy, sum_j k_j g_j g_j^T with g_j = [e_j; r x e_j]
+and e_j the mount's p, q, r axes (k_b, k_c, k_a).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mount_analysis.model import rotation_matrix
+from mount_analysis.params import load_parameters_file
+import numpy as np
+
+
+def element(rates, angles, position) -> np.ndarray:
+    """Return a tri-axial element's 6x6 matrix: sum_j k_j g_j g_j^T, g_j = [e_j; r x e_j]."""
+    theta = rotation_matrix(angles)
+    k_a, k_b, k_c = rates
+    matrix = np.zeros((6, 6))
+    for rate, axis in zip((k_b, k_c, k_a), theta.T):
+        g = np.concatenate([axis, np.cross(position, axis)])
+        matrix += rate * np.outer(g, g)
+    return matrix
+
+
+def reference_matrices(config_path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Assemble M, K, C from the file's parameters by strain energy (independent assembly)."""
+    params = load_parameters_file(config_path)
+    ixx, iyy, izz, ixy, ixz, iyz = params['body.inertia']
+    mass = np.zeros((6, 6))
+    mass[:3, :3] = params['body.mass'] * np.eye(3)
+    mass[3:, 3:] = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]
+    stiffness = np.zeros((6, 6))
+    damping = np.zeros((6, 6))
+    for name in params['mount_names']:
+        position = np.array(params[f'mounts.{name}.position'])
+        angles = np.array(params.get(f'mounts.{name}.orientation_deg', [0.0, 0.0, 0.0]))
+        damper = np.array(params.get(f'mounts.{name}.damper_position') or position)
+        damper_angles = np.array(params.get(f'mounts.{name}.damper_orientation_deg') or angles)
+        stiffness += element(params[f'mounts.{name}.stiffness'], angles, position)
+        damping += element(params[f'mounts.{name}.damping'], damper_angles, damper)
+    return mass, stiffness, damping
