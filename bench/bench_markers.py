@@ -20,19 +20,14 @@ core at the given rate against the callback's share at 2,000 messages/s.
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 import sys
 import time
 
 import numpy as np
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO_ROOT))
-
-from geometry_msgs.msg import WrenchStamped  # noqa: E402
-from mount_analysis.params import default_config_path  # noqa: E402
-import rclpy  # noqa: E402
+from mount_analysis.params import default_config_path
+from node_in_process import in_process_node
 
 MESSAGE_RATE_HZ = 2000.0
 
@@ -52,40 +47,22 @@ def per_call_us(function, repeats: int) -> float:
 def measure(path: Path) -> dict[str, float]:
     """Time the callback, the hook and a frame on one in-process node."""
     from mount_analysis.ros.markers import scene_markers
-    from mount_analysis.ros.node import MountAnalysisNode
 
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=1 + (os.getpid() + 60) % 100,
-               args=['--ros-args', '--params-file', str(path), '--log-level', 'warn'])
-    node = MountAnalysisNode(context=context)
-    markers = node._markers
-    message = WrenchStamped()
-    message.header.frame_id = 'powertrain'
-    message.wrench.torque.x = 10.0
-    stamp = {'ns': 1}
+    with in_process_node(path, domain_offset=60) as (node, feed):
+        markers = node._markers
+        position = np.linspace(1e-4, 6e-4, 6)
+        now = node.get_clock().now().to_msg()
 
-    def callback():
-        stamp['ns'] += 1_000_000
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp['ns'], 10**9)
-        node._on_torque(message)
+        def frame():
+            markers.publisher.publish(scene_markers(markers._scene, 20.0 * position, now,
+                                                    static=markers._static))
 
-    position = np.linspace(1e-4, 6e-4, 6)
-    now = node.get_clock().now().to_msg()
-
-    def frame():
-        markers.publisher.publish(scene_markers(markers._scene, 20.0 * position, now,
-                                                static=markers._static))
-
-    try:
-        return {'callback_us': per_call_us(callback, 5000),
+        return {'callback_us': per_call_us(feed, 5000),
                 'hook_us': per_call_us(lambda: markers.step(now, position), 20000),
                 'frame_us': per_call_us(frame, 300),
                 'uncached_frame_us': per_call_us(lambda: markers.publisher.publish(
                     scene_markers(markers._scene, 20.0 * position, now)), 300),
                 'markers': len(scene_markers(markers._scene, position, now).markers)}
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def main() -> int:

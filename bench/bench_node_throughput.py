@@ -30,6 +30,7 @@ from geometry_msgs.msg import WrenchStamped
 from mount_analysis.params import default_config_path, load_configuration
 from mount_analysis.response import state_space, zoh_discretise
 from mount_analysis.simulation import Simulation
+from node_in_process import in_process_node
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -87,27 +88,8 @@ def compute_figures(path: Path) -> dict[str, float]:
 
 def callback_us(path: Path) -> float:
     """Time the node's torque callback in-process (publishing to no subscriber)."""
-    from mount_analysis.ros.node import MountAnalysisNode
-
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=1 + (os.getpid() + 50) % 100,
-               args=['--ros-args', '--params-file', str(path), '--log-level', 'warn'])
-    node = MountAnalysisNode(context=context)
-    message = WrenchStamped()
-    message.header.frame_id = 'powertrain'
-    message.wrench.torque.x = 10.0
-    stamp = {'ns': 1}
-
-    def callback():
-        stamp['ns'] += 1_000_000
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp['ns'], 10**9)
-        node._on_torque(message)
-
-    try:
-        return per_call_us(callback, 5000)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
+    with in_process_node(path, domain_offset=50) as (_, feed):
+        return per_call_us(feed, 5000)
 
 
 def cpu_seconds(pid: int) -> float:

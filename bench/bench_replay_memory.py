@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 import subprocess
 import sys
@@ -24,7 +23,6 @@ import time
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO_ROOT / 'test'))
-sys.path.insert(0, str(REPO_ROOT))
 
 from synthetic_log import write_node_log  # noqa: E402
 
@@ -42,8 +40,7 @@ def check_peak_mb(path: Path) -> tuple[float, float, dict]:
                'sys.exit(code)\n',
                str(path), '--check', '--json', '--no-progress']
     started = time.monotonic()
-    done = subprocess.run(command, capture_output=True, text=True,
-                          env=dict(os.environ, PYTHONPATH=str(REPO_ROOT)))
+    done = subprocess.run(command, capture_output=True, text=True)
     seconds = time.monotonic() - started
     if done.returncode != 0:
         raise SystemExit(f'replay --check failed ({done.returncode}): {done.stderr[-2000:]}')

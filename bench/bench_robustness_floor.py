@@ -26,14 +26,12 @@ import time
 
 import numpy as np
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO_ROOT))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchtools import compare, format_time, machine
+from mount_analysis.params import load_configuration
+from mount_analysis.studies.statistics import robustness_document
+from mount_analysis.studies.tolerance import make_plan, run_study, Tolerances
 
-from benchtools import compare, format_time, machine  # noqa: E402
-from mount_analysis.params import load_configuration  # noqa: E402
-from mount_analysis.studies.tolerance import make_plan, robustness_document  # noqa: E402
-from mount_analysis.studies.tolerance import run_study, Tolerances  # noqa: E402
+REPO_ROOT = Path(__file__).resolve().parent.parent
 
 DEFAULT_ENGINE = REPO_ROOT / 'config' / 'focalized_hydraulic.yaml'
 CHUNK = 10000

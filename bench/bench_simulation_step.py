@@ -25,11 +25,10 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO_ROOT))
+from mount_analysis.params import load_configuration
+from mount_analysis.simulation import Simulation
 
-from mount_analysis.params import load_configuration  # noqa: E402
-from mount_analysis.simulation import Simulation  # noqa: E402
+REPO_ROOT = Path(__file__).resolve().parents[1]
 
 DEFAULT_ENGINE = REPO_ROOT / 'config' / 'focalized_hydraulic.yaml'
 STEP_NS = 10_000_000

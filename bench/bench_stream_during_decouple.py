@@ -21,7 +21,6 @@ import time
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO_ROOT / 'test'))
-sys.path.insert(0, str(REPO_ROOT))
 
 from fault_utils import drive, NODE, ResponseCounter, StreamProcess  # noqa: E402
 from fault_utils import stream_arguments  # noqa: E402
