@@ -14,6 +14,8 @@ import numpy as np
 from mount_analysis.response import state_space
 
 TWO_PI = 2.0 * np.pi
+# An undamped eigenvalue w^2 below this fraction of the largest is a rigid-body (zero) mode.
+RIGID_FRACTION = 1e-9
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from mount_analysis.modal import complex_modes, undamped_modes
+from mount_analysis.modal import complex_modes, RIGID_FRACTION, undamped_modes
 from mount_analysis.model import Body, Mount, MountingSystem
 from mount_analysis.parameter_files import default_config_path, load_parameters_file
 from mount_analysis.parameter_files import NODE_NAME, parameters_from_yaml, parameters_to_yaml
@@ -274,7 +274,7 @@ def check_model(system: MountingSystem, allow_rigid: bool) -> None:
     if not (np.all(np.isfinite(eigenvalues)) and np.all(np.isfinite(damped.poles))):
         raise ParameterError('mounts', 'the model\'s modes are not finite')
     scale = max(float(np.max(np.abs(eigenvalues))), 1e-300)
-    zero = eigenvalues <= 1e-9 * scale
+    zero = eigenvalues <= RIGID_FRACTION * scale
     if np.any(zero) and not allow_rigid:
         raise ParameterError(
             'mounts', f'the mounts leave {int(zero.sum())} rigid-body (zero-frequency) '

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from mount_analysis.modal import (inverse_mass_cholesky, mass_inverse, mass_normalised,
-                                  mode_alignment, undamped_modes, UndampedModes,
-                                  vector_forms)
+                                  mode_alignment, RIGID_FRACTION, undamped_modes,
+                                  UndampedModes, vector_forms)
 from mount_analysis.model import SystemMatrices
 from mount_analysis.response import frequency_response
 
@@ -133,7 +133,8 @@ def _static_deflection(stiffness: np.ndarray, torque: np.ndarray) -> np.ndarray:
         return np.array(rows)
 
 
-def elastic_axis(matrices: SystemMatrices) -> ElasticAxis:
+def elastic_axis(matrices: SystemMatrices, direction: np.ndarray | None = None,
+                 deflection: np.ndarray | None = None) -> ElasticAxis:
     """
     Return the eTRA (rotation part of K^-1 T) and its angle with the TRA (batched).
 
@@ -141,15 +142,22 @@ def elastic_axis(matrices: SystemMatrices) -> ElasticAxis:
     ----------
     matrices : SystemMatrices
         Batched M, K (N, 6, 6) and T (N, 6).
+    direction : numpy.ndarray, shape (N, 6), optional
+        q_TRA of :func:`tra_direction`, when already computed.
+    deflection : numpy.ndarray, shape (N, 6), optional
+        K^-1 T, when already computed.
 
     Returns
     -------
     ElasticAxis
 
     """
-    deflection = _static_deflection(matrices.K, matrices.T)
+    if deflection is None:
+        deflection = _static_deflection(matrices.K, matrices.T)
+    if direction is None:
+        direction = tra_direction(matrices.M, matrices.T)
     axis = _unit_rows(deflection[:, 3:])
-    tra_axis = _unit_rows(tra_direction(matrices.M, matrices.T)[:, 3:])
+    tra_axis = _unit_rows(direction[:, 3:])
     cosine = np.clip(np.einsum('ni,ni->n', axis, tra_axis), -1.0, 1.0)
     sine = np.linalg.norm(np.cross(axis, tra_axis), axis=-1)
     return ElasticAxis(deflection, axis, tra_axis, np.degrees(np.arctan2(sine, cosine)))
@@ -284,12 +292,19 @@ class TraStatus:
     elastic: ElasticAxis | None = None
 
 
-def _torque_response(matrices: SystemMatrices, modes: UndampedModes,
+def _static_deflection_by_modes(matrices: SystemMatrices, modes: UndampedModes) -> np.ndarray:
+    """Return K^-1 T from the modes when K is positive definite, else by a guarded solve."""
+    eigenvalues = modes.eigenvalues
+    if np.all(eigenvalues.min(axis=-1) > RIGID_FRACTION * eigenvalues.max(axis=-1)):
+        return static_response(modes, matrices.T)
+    return _static_deflection(matrices.K, matrices.T)
+
+
+def _torque_response(matrices: SystemMatrices, deflection: np.ndarray,
                      omega: np.ndarray) -> np.ndarray:
-    """Return the torque FRF at ``omega``; at omega = 0 alone, the static response by modes."""
+    """Return the torque FRF at ``omega``; at omega = 0 alone, the static ``deflection``."""
     if np.size(omega) and not np.any(omega):
-        static = static_response(modes, matrices.T)
-        return np.repeat(static[:, None, :], np.size(omega), axis=1)
+        return np.repeat(deflection[:, None, :], np.size(omega), axis=1)
     return frequency_response(matrices.M, matrices.K, matrices.C, matrices.T, omega)
 
 
@@ -333,8 +348,9 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
         modes = undamped_modes(mass, stiffness)
     alignment = mode_alignment(mass, modes.shapes, direction)
     best = np.argmax(alignment, axis=-1)
+    deflection = _static_deflection_by_modes(matrices, modes)
     if response is None:
-        response = _torque_response(matrices, modes, omega)
+        response = _torque_response(matrices, deflection, omega)
     return TraStatus(
         direction=direction,
         stiffness_residual=stiffness_residual,
@@ -345,5 +361,5 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
         mode_alignment=np.take_along_axis(alignment, best[:, None], axis=-1)[:, 0],
         coupling_ratio=coupling_ratio(mass, direction, response),
         decoupled=(stiffness_residual < tolerance) & (damping_residual < tolerance),
-        elastic=elastic_axis(matrices),
+        elastic=elastic_axis(matrices, direction, deflection),
     )
