@@ -66,7 +66,8 @@ from mount_analysis.params import Configuration, NODE_NAME
 from mount_analysis.params import ParameterError
 from mount_analysis.logs.target import check_record_path
 from mount_analysis.logs.writer import RecordingError
-from mount_analysis.simulation import DROP_REASONS, NANOSECONDS, Simulation, StepResult
+from mount_analysis.simulation import DROP_REASONS, DropReason, NANOSECONDS, Simulation
+from mount_analysis.simulation import StepResult
 from mount_analysis.simulation import stamp_drop_reason
 
 DRAIN_LIMIT = 100
@@ -284,7 +285,7 @@ class MountAnalysisNode(NodeServices, Node):
                     f'{self._gaps.lost} in all)', throttle_duration_sec=5.0)
             self._simulate(message)
         except Exception as error:  # noqa: B902 - a bad message must never stop the node
-            self._simulation.drop('failed')
+            self._simulation.drop(DropReason.FAILED)
             self.get_logger().error(f'dropped a torque message (failed: '
                                     f'{type(error).__name__}: {error})',
                                     throttle_duration_sec=5.0)
