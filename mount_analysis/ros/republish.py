@@ -24,6 +24,7 @@ from mount_analysis.logs.reader import Log
 NODE_NAME = 'mount_analysis_replay'
 DEFAULT_DEPTH = 1000
 ACK_TIMEOUT_S = 2.0
+DISCOVERY_SETTLE_S = 0.5
 
 
 class RepublishError(ValueError):
@@ -153,6 +154,11 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
         end = time.monotonic() + max(delay, 0.0)
         while time.monotonic() < end and not all(
                 publisher.get_subscription_count() > 0 for publisher in publishers.values()):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        # The publisher sees a subscriber before that subscriber has matched the publisher:
+        # messages sent in between arrive later in one burst, which breaks the timing.
+        settle = time.monotonic() + min(DISCOVERY_SETTLE_S, max(end - time.monotonic(), 0.0))
+        while time.monotonic() < settle:
             rclpy.spin_once(node, timeout_sec=0.05)
         sent = _send(log, publishers, rate)
         for publisher in publishers.values():
