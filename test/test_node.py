@@ -9,12 +9,14 @@ non-proportional); the shutdown tests start their own.
 import json
 import math
 import signal
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import modes_document, tra_document
+from mount_analysis.logs.reader import read_log
 from mount_analysis.params import configuration_from_parameters, default_config_path
 from mount_analysis.params import load_configuration, load_parameters_file
 import numpy as np
@@ -384,6 +386,42 @@ def test_signals_end_the_node_cleanly(signum):
     finally:
         client.close()
         process.close()
+
+
+@pytest.mark.parametrize('gap_s', [0.002, 0.02, 0.1])
+def test_a_second_sigint_during_shutdown_is_ignored(tmp_path, gap_s):
+    """
+    A second SIGINT a few ms after the first ends neither executable abnormally.
+
+    Ctrl-C in a launch terminal reaches each node twice (from the terminal, then forwarded by
+    launch): the node and the torque source still exit with 0 and no traceback, and the
+    recording keeps its footer. (Before, the second SIGINT hit Python's finalisation and
+    ended both with -2, the torque source with a KeyboardInterrupt.)
+    """
+    domain = domain_id(offset=37)
+    node = start_node(domain, PARAMS_FILE, ['-p', f'record.directory:={tmp_path}',
+                                            '-p', 'record.path:=run.mcap'])
+    source = RosProcess('mount_analysis.ros.torque_source',
+                        ['--ros-args', '-p', 'duration:=60.0'], domain)
+    client = TestClient(domain, name='double_sigint_tester')
+    try:
+        wait_for_service_process(client, f'{NODE}/get_modes', node)
+        assert client.spin_until(lambda: 'waiting for a subscriber' in source.stderr(), 10.0)
+        client.spin_for(1.0)  # streaming
+        for signals in range(2):
+            for process in (node, source):
+                process.process.send_signal(signal.SIGINT)
+            time.sleep(gap_s)
+        assert node.wait() == 0, node.stderr()
+        assert source.wait() == 0, source.stderr()
+        assert 'Traceback' not in node.stderr() + source.stderr()
+    finally:
+        client.close()
+        node.close()
+        source.close()
+    log = read_log(tmp_path / 'run.mcap')
+    assert not log.truncated
+    assert log.channels['/torque'].count > 100
 
 
 @pytest.mark.parametrize('replace, expected', [

@@ -8,7 +8,6 @@ file, the ``--help`` texts and the start-up warning get their own ROS domains.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 import signal
 import time
@@ -247,7 +246,7 @@ def test_the_tool_runs_after_a_colcon_build(workspace, tmp_path: Path) -> None:
     assert (tmp_path / 'f.png').stat().st_size > 10_000
 
 
-def readme_block(marker: str = '<!-- ros-quickstart -->') -> str:
+def readme_block(marker: str) -> str:
     """Return the fenced bash block that follows ``marker`` in the README."""
     text = (Path(__file__).resolve().parents[1] / 'README.md').read_text()
     after = text[text.index(marker) + len(marker):]
@@ -257,42 +256,45 @@ def readme_block(marker: str = '<!-- ros-quickstart -->') -> str:
 
 def test_readme_quick_start_runs_as_written_and_launch_starts_both_nodes(workspace) -> None:
     """
-    The README's ROS block, run by bash in the sourced workspace, works as it says.
+    The README's ROS blocks, run by bash in the sourced workspace, work as they say.
 
-    It launches the node and the harmonic torque source under namespace left, prints the TRA
-    table with ``mount-analysis call``, gets body.mass and calls get_modes; meanwhile both
-    nodes must appear in /left and the node must stream responses.
+    The first terminal launches the node and the harmonic torque source under namespace left;
+    the second prints the TRA table with ``mount-analysis call``, gets body.mass and calls
+    get_modes. Meanwhile both nodes must appear in /left and the node must stream responses.
+    Ctrl-C (SIGINT to the launch's process group) must stop everything cleanly, leaving a
+    complete recording that ``replay --check`` re-simulates.
     """
     shell = Ros2Shell(workspace[1], domain_id(61), workspace[0])
     arguments = shell.ros2('launch', PACKAGE, 'mount_analysis.launch.py', '--show-args').stdout
     for name in ('params_file', 'namespace', 'record_path', 'torque_source', 'log_level'):
         assert f"'{name}'" in arguments, arguments
-    block = readme_block()
-    assert 'ros2 launch' in block and 'mount-analysis call' in block
+    launch_block = readme_block('<!-- ros-quickstart-launch -->')
+    assert 'ros2 launch' in launch_block
     client = TestClient(domain_id(61))
     responses: list[JointState] = []
     client.node.create_subscription(JointState, f'{LEFT}/response', responses.append, 1000)
     seen = set()
     try:
-        script = shell.start('bash', '-e', '-c', block)
+        launch = shell.start('bash', '-e', '-c', launch_block)
+        queries = shell.start('bash', '-e', '-c', readme_block('<!-- ros-quickstart -->'))
         end = time.monotonic() + 180.0
-        while script.process.poll() is None and time.monotonic() < end:
+        while ((queries.process.poll() is None or len(responses) < 100)
+               and launch.process.poll() is None and time.monotonic() < end):
             client.spin_for(0.1)
             seen.update(client.node.get_node_names_and_namespaces())
-        output = script.output()
+        output = queries.output()
+        assert queries.process.returncode == 0, output
+        assert launch.stop(signal.SIGINT) == 0, launch.output()  # Ctrl-C in its terminal
+        replay = shell.run('bash', '-e', '-c', readme_block('<!-- ros-quickstart-replay -->'))
     finally:
         client.close()
         shell.close()
-        try:
-            os.killpg(script.process.pid, signal.SIGKILL)  # anything the block left behind
-        except ProcessLookupError:
-            pass
-    assert script.process.returncode == 0, output
     assert {('mount_analysis', '/left'), ('torque_source', '/left')} <= seen
-    assert len(responses) >= 100
+    assert len(responses) >= 100, launch.output()
     assert f'{LEFT}: DECOUPLED' in output and 'stiffness residual' in output
     assert 'Double value is: 50.5' in output  # the launch file's default params_file
     assert 'mount_analysis/modes/1' in output
-    assert 'Traceback' not in output
-    assert (workspace[0] / 'left.mcap').is_file()  # record_path of the launch file
-    assert 'OK, the log re-simulates to round-off' in output  # replay --check of it
+    assert 'Traceback' not in output + launch.output() + replay.stderr
+    assert 'process has died' not in launch.output(), launch.output()
+    assert 'ros2 profile, complete' in replay.stdout, replay.stdout  # closed by the Ctrl-C
+    assert 'OK, the log re-simulates to round-off' in replay.stdout, replay.stdout

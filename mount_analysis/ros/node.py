@@ -32,9 +32,7 @@ meanwhile.  SIGINT and SIGTERM stop the node within
 from __future__ import annotations
 
 import contextlib
-import signal
 import sys
-import threading
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -58,7 +56,8 @@ from mount_analysis.ros.params_file_check import unused_params_file_warnings
 from mount_analysis.ros.node_services import NodeServices
 from mount_analysis.ros.qos import latched_qos, QUIET, stream_qos
 from mount_analysis.ros.recorder import NodeRecorder
-from mount_analysis.ros.spinning import shut_down, SHUTDOWN_GRACE_S, spin_until_stopped
+from mount_analysis.ros.spinning import (shut_down, SHUTDOWN_GRACE_S, spin_until_stopped,
+                                         stop_on_signals)
 from mount_analysis.ros.transport import SequenceGaps, take_queued
 from mount_analysis.ros.usage import node_usage, print_usage_if_asked
 from mount_analysis.ros.worker import AnalysisWorker
@@ -427,12 +426,8 @@ def main(args: list[str] | None = None) -> int:
     blas.limit(limits=1)
     # SIGINT and SIGTERM only ask the spin loop below to stop. The callback running then
     # finishes: a step publishes its response and all its mount forces and the recording
-    # stays consistent. (rclpy's own handlers shut the context down at once, under a running
-    # callback, whose next publish then fails; Python's SIGINT handler would raise
-    # KeyboardInterrupt anywhere, e.g. inside the MCAP writer.)
-    stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda signum, frame: stop.set())
-    signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
+    # stays consistent.
+    stop = stop_on_signals()
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as error:  # noqa: B902 - rcl reports a bad --ros-args as RCLError

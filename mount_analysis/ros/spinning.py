@@ -5,11 +5,18 @@ The executor spins in its own thread while the main thread (where Python runs si
 waits for the stop request.  A callback running at the request gets a grace period to finish
 (so a step publishes all its outputs and the recording stays consistent); after that the
 process is ended without waiting for it, whatever the callback is doing.
+
+A signal only asks for the stop (:func:`stop_on_signals`); once shutting down, further
+SIGINT and SIGTERM are ignored (:func:`shut_down`).  Ctrl-C in the terminal of ``ros2 launch``
+reaches the nodes twice, from the terminal and forwarded by launch, a few milliseconds apart:
+the second one must not end the process halfway through its shutdown (with exit code -2, or a
+KeyboardInterrupt traceback, and a recording without its footer).
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
 from typing import Callable
@@ -19,6 +26,21 @@ from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 
 SHUTDOWN_GRACE_S = 2.0
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def stop_on_signals() -> threading.Event:
+    """
+    Make SIGINT and SIGTERM set the returned event, and do nothing else (main thread only).
+
+    Python's SIGINT handler would raise KeyboardInterrupt anywhere (e.g. inside the MCAP
+    writer), and rclpy's shuts the context down at once, under a running callback; so the
+    executables install these instead and pass ``SignalHandlerOptions.NO`` to ``rclpy.init``.
+    """
+    stop = threading.Event()
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, lambda number, frame: stop.set())
+    return stop
 
 
 def _spin(executor: Executor, stop: threading.Event, poll_s: float,
@@ -78,7 +100,15 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
 
 
 def shut_down(node: Node | None) -> None:
-    """Destroy ``node`` (when it was made) and shut ROS down, whatever stopped the spin."""
+    """
+    Destroy ``node`` (when it was made) and shut ROS down, whatever stopped the spin.
+
+    SIGINT and SIGTERM are ignored from here on (call from the main thread): Python would
+    otherwise restore their default action at its finalisation, still under way when a
+    second Ctrl-C arrives.
+    """
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
     if node is not None:
         node.destroy_node()
     rclpy.try_shutdown()

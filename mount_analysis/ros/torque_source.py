@@ -29,7 +29,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from mount_analysis import torque_signals
-from mount_analysis.ros.spinning import shut_down
+from mount_analysis.ros.spinning import shut_down, stop_on_signals
 from mount_analysis.ros.usage import print_usage_if_asked, torque_source_usage
 
 PARAMETERS: tuple[tuple[str, Any, str], ...] = (
@@ -52,6 +52,7 @@ PARAMETERS: tuple[tuple[str, Any, str], ...] = (
 )
 MAX_TIMER_HZ = 500.0
 ACK_TIMEOUT_S = 5.0
+SPIN_POLL_S = 0.1
 
 
 def _as_declared(name: str, default: Any, value: Any) -> Any:
@@ -158,13 +159,14 @@ def main(args: list[str] | None = None) -> int:
     """Publish the configured signal and exit (0 when done or interrupted, 1 on bad input)."""
     if print_usage_if_asked(args, lambda: torque_source_usage(PARAMETERS)):
         return 0
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
+    stop = stop_on_signals()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0
     try:
         node = TorqueSource()
-        while not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
+        while not (node.done or stop.is_set()):
+            rclpy.spin_once(node, timeout_sec=SPIN_POLL_S)
     except (ValueError, ParameterException) as error:
         rclpy.logging.get_logger('torque_source').error(f'invalid parameters: {error}')
         code = 1
