@@ -58,7 +58,7 @@ def measure(path: Path) -> dict[str, float]:
                                                     static=markers._static))
 
         return {'callback_us': per_call_us(feed, 5000),
-                'hook_us': per_call_us(lambda: markers.step(now, position), 20000),
+                'hook_us': per_call_us(lambda: markers.step(1, position), 20000),
                 'frame_us': per_call_us(frame, 300),
                 'uncached_frame_us': per_call_us(lambda: markers.publisher.publish(
                     scene_markers(markers._scene, 20.0 * position, now)), 300),

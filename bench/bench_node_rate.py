@@ -2,26 +2,29 @@
 Sustained input rate of the node through DDS with real-clock stamps, 0 messages lost.
 
 Run: ``python bench/bench_node_rate.py [--duration 60] [--rates 2000,5000,10000,15000,20000]
-[--cases all,no_mount_forces,decimation_10] [--params-file FILE]``.
+[--cases all,no_mount_forces,decimation_10,best_effort] [--no-receiver] [--params-file FILE]``.
 
 For every case the node runs as its own process (own ROS_DOMAIN_ID, localhost only):
 
 - ``all``: everything published (``~/response`` and every ``~/mounts/<name>/force``);
 - ``no_mount_forces``: ``publish.mount_forces:=false``;
-- ``decimation_10``: ``publish.decimation:=10`` (every message simulated, every 10th published).
+- ``decimation_10``: ``publish.decimation:=10`` (every message simulated, every 10th published);
+- ``best_effort``: ``publish.reliability:=best_effort`` (everything published, best effort; the
+  subscriber is best effort too).
 
-This process publishes torque (reliable, keep-last 1000) at each rate for ``--duration``
-seconds, every message stamped with its clock's ``now()`` (so every step differs by some
-microseconds, like a real publisher's), in bursts paced by the wall clock. A second process
-subscribes to everything the node publishes and counts it. A rate is sustained when the node
-simulated every message sent (its ``/diagnostics`` ``messages_simulated``, none dropped: no
-input lost). Whether that Python subscriber received every published response and mount force
-is reported too: when it falls behind, DDS drops the oldest of its samples (keep-last 1000),
-which measures the subscriber more than the node. Reported per case and rate: sent,
-simulated, received, the rate achieved and the node's CPU time per message (user + system,
-from /proc). The machine's load average is printed too: the figures depend on it. First, per
-case, the node's torque path in this process (wall and CPU per message, no subscriber;
-``--profile``: where its time goes).
+This process publishes torque (reliable, keep-last 1000) at each rate for ``--duration`` seconds,
+every message stamped with its clock's ``now()`` (so every step differs by some microseconds, like
+a real publisher's), in bursts paced by the wall clock. A second process subscribes to everything
+the node publishes and counts it (raw subscriptions: it does not convert the messages to Python
+objects, so that it takes less of the two cores from the node); with ``--no-receiver`` nothing
+subscribes, which measures the node alone. A rate is sustained when the node simulated every
+message sent (its ``/diagnostics`` ``messages_simulated``, none dropped: no input lost). Whether
+that Python subscriber received every published response and mount force is reported too: when it
+falls behind, DDS drops the oldest of its samples (keep-last 1000), which measures the subscriber
+more than the node. Reported per case and rate: sent, simulated, received, the rate achieved and
+the node's CPU time per message (user + system, from /proc). The machine's load average is printed
+too: the figures depend on it. First, per case, the node's torque path in this process (wall and
+CPU per message, no subscriber; ``--profile``: where its time goes).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.params import load_configuration
+import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -50,9 +54,12 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 DEFAULT_ENGINE = REPO_ROOT / 'config' / 'focalized_hydraulic.yaml'
 CASES = {'all': [], 'no_mount_forces': ['-p', 'publish.mount_forces:=false'],
-         'decimation_10': ['-p', 'publish.decimation:=10']}
+         'decimation_10': ['-p', 'publish.decimation:=10'],
+         'best_effort': ['-p', 'publish.reliability:=best_effort']}
+RECEIVER_QOS = {'best_effort': ReliabilityPolicy.BEST_EFFORT}  # else reliable
 BURST_PERIOD_S = 0.001
 SETTLE_TIMEOUT_S = 20.0
+STATUS_NAME = '/mount_analysis: TRA decoupling'  # the node's /diagnostics status
 
 
 def environment(domain: int) -> dict[str, str]:
@@ -74,8 +81,9 @@ def node_process_id(pid: int) -> int:
         else pid
 
 
-def receive(mounts: list[str]) -> int:
+def receive(mounts: list[str], reliability: str) -> int:
     """Receiver mode: count responses and mount forces until SIGINT, then print JSON."""
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy[reliability])
     rclpy.init()
     node = rclpy.create_node(f'bench_receiver_{os.getpid()}')
     counts = {'response': 0, 'mount_forces': 0}
@@ -86,10 +94,10 @@ def receive(mounts: list[str]) -> int:
         return callback
 
     subscriptions = [node.create_subscription(JointState, '/mount_analysis/response',
-                                              count('response'), QOS)]
+                                              count('response'), qos, raw=True)]
     subscriptions += [node.create_subscription(WrenchStamped,
                                                f'/mount_analysis/mounts/{name}/force',
-                                               count('mount_forces'), QOS)
+                                               count('mount_forces'), qos, raw=True)
                       for name in mounts]
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(True))
@@ -119,7 +127,7 @@ class Publisher:
 
     def _on_diagnostics(self, message: DiagnosticArray) -> None:
         for status in message.status:
-            if status.name.startswith('mount_analysis'):
+            if status.name == STATUS_NAME:
                 self.counters = {item.key: item.value for item in status.values}
 
     def simulated(self) -> int:
@@ -157,9 +165,12 @@ class Publisher:
 
 
 def run_case(case: str, rate: float, duration: float, path: Path, mounts: list[str],
-             profile_prefix: str | None = None) -> dict[str, float]:
+             profile_prefix: str | None = None, with_receiver: bool = True
+             ) -> dict[str, float]:
     """
     Run one node with one case's parameters at one rate; return the counts.
+
+    Without ``with_receiver`` nothing subscribes to the node's outputs (the node alone).
 
     With ``profile_prefix`` the node runs under ``py-spy record --native`` (raw collapsed
     stacks to PREFIX-CASE-RATE.txt; py-spy must be installed).
@@ -172,15 +183,21 @@ def run_case(case: str, rate: float, duration: float, path: Path, mounts: list[s
         command = ['py-spy', 'record', '--native', '--format', 'raw', '--output',
                    f'{profile_prefix}-{case}-{rate:.0f}.txt', '--'] + command
     node = subprocess.Popen(command, env=env, start_new_session=True)
-    receiver = subprocess.Popen([sys.executable, __file__, '--receive', ','.join(mounts)],
-                                env=env, start_new_session=True, stdout=subprocess.PIPE,
-                                text=True)
+    receiver = None
+    if with_receiver:
+        reliability = RECEIVER_QOS.get(case, ReliabilityPolicy.RELIABLE).name
+        receiver = subprocess.Popen([sys.executable, __file__, '--receive', ','.join(mounts),
+                                     '--receiver-reliability', reliability],
+                                    env=env, start_new_session=True, stdout=subprocess.PIPE,
+                                    text=True)
     publisher = Publisher(domain)
     try:
-        receiver.stdout.readline()
+        if receiver is not None:
+            receiver.stdout.readline()
         deadline = time.monotonic() + 30.0
         while (publisher.torque.get_subscription_count() < 1 or not publisher.counters
-               or publisher.node.count_subscribers('/mount_analysis/response') < 1):
+               or publisher.node.count_subscribers('/mount_analysis/response')
+               < with_receiver):
             publisher.spin(0.1)
             if time.monotonic() > deadline or node.poll() is not None:
                 raise RuntimeError('the node or the receiver did not come up')
@@ -196,8 +213,11 @@ def run_case(case: str, rate: float, duration: float, path: Path, mounts: list[s
         counters = dict(publisher.counters)
     finally:
         publisher.close()
-        receiver.send_signal(signal.SIGINT)
-        received = json.loads(receiver.communicate(timeout=30.0)[0].strip().splitlines()[-1])
+        received = {'response': 0, 'mount_forces': 0}
+        if receiver is not None:
+            receiver.send_signal(signal.SIGINT)
+            output = receiver.communicate(timeout=30.0)[0]
+            received = json.loads(output.strip().splitlines()[-1])
         node.send_signal(signal.SIGINT)
         node.wait(timeout=30.0)
     decimation = 10 if case == 'decimation_10' else 1
@@ -210,8 +230,8 @@ def run_case(case: str, rate: float, duration: float, path: Path, mounts: list[s
             'forces': received['mount_forces'], 'expected_forces': forces,
             'node_cpu_us': node_cpu / max(simulated, 1) * 1e6,
             'ok': simulated == sent and not int(counters.get('messages_dropped', 0)),
-            'received_all': received['response'] == published
-            and received['mount_forces'] == forces}
+            'received_all': not with_receiver or (received['response'] == published
+                                                  and received['mount_forces'] == forces)}
 
 
 def callback_costs(path: Path, count: int, profile: bool) -> None:
@@ -222,6 +242,7 @@ def callback_costs(path: Path, count: int, profile: bool) -> None:
     (record check, simulate, fill and publish the outputs). With ``profile``, a cProfile of
     the 'all' case: where the time of a message goes.
     """
+    from mount_analysis.ros.cdr import wrench_stamped_encoder
     from mount_analysis.ros.node import MountAnalysisNode
     from threadpoolctl import threadpool_limits
 
@@ -231,14 +252,12 @@ def callback_costs(path: Path, count: int, profile: bool) -> None:
                    args=['--ros-args', '--params-file', str(path), '--log-level', 'warn']
                    + extra)
         node = MountAnalysisNode(context=context)
-        message = WrenchStamped()
-        message.header.frame_id = 'powertrain'
-        message.wrench.torque.x = 10.0
+        encoder = wrench_stamped_encoder('powertrain')
+        wrench = np.array([0.0, 0.0, 0.0, 10.0, 0.0, 0.0])
         clock = node.get_clock()
 
         def callback() -> None:
-            message.header.stamp = clock.now().to_msg()
-            node._simulate(message)
+            node._simulate(encoder.encode(*divmod(clock.now().nanoseconds, 10**9), wrench))
 
         with threadpool_limits(limits=1):
             for _ in range(count // 10):
@@ -270,13 +289,18 @@ def main() -> int:
                         help='cProfile the in-process torque path')
     parser.add_argument('--node-profile', metavar='PREFIX',
                         help='run the node under py-spy, stacks to PREFIX-CASE-RATE.txt')
+    parser.add_argument('--no-receiver', action='store_true',
+                        help='nothing subscribes to the outputs: the node alone')
     parser.add_argument('--receive', help=argparse.SUPPRESS)
+    parser.add_argument('--receiver-reliability', default='RELIABLE', help=argparse.SUPPRESS)
     arguments = parser.parse_args()
     if arguments.receive is not None:
-        return receive([name for name in arguments.receive.split(',') if name])
+        return receive([name for name in arguments.receive.split(',') if name],
+                       arguments.receiver_reliability)
     path = Path(arguments.params_file)
     mounts = list(load_configuration(path).system.mount_names)
-    print(f'engine: {path}; {arguments.duration:g} s per rate; load average '
+    receiver = 'no subscriber' if arguments.no_receiver else 'a subscriber of every output'
+    print(f'engine: {path}; {arguments.duration:g} s per rate; {receiver}; load average '
           f'{" ".join(f"{v:.2f}" for v in os.getloadavg())} on {os.cpu_count()} CPUs')
     if arguments.callbacks:
         callback_costs(path, arguments.callbacks, arguments.profile)
@@ -284,7 +308,7 @@ def main() -> int:
         best = 0.0
         for rate in [float(r) for r in arguments.rates.split(',')]:
             result = run_case(case, rate, arguments.duration, path, mounts,
-                              arguments.node_profile)
+                              arguments.node_profile, not arguments.no_receiver)
             print(f'{case:>16} @ {rate:7.0f}/s: sent {result["sent"]}, simulated '
                   f'{result["simulated"]} (dropped {result["dropped"]}), responses '
                   f'{result["responses"]}/{result["expected_responses"]}, forces '

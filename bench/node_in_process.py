@@ -4,7 +4,8 @@ The node in this process, fed torque messages directly: for the benches of its c
 :func:`in_process_node` makes one :class:`~mount_analysis.ros.node.MountAnalysisNode` on its own
 context (publishing to no subscriber) and yields it with a function that sends it the next
 torque message, 1 ms after the previous one, through the torque callback exactly as rclpy
-would (with the message info of a single publisher).
+would (its CDR bytes, as the raw subscription takes them, with the message info of a single
+publisher).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import os
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from geometry_msgs.msg import WrenchStamped
+import numpy as np
 import rclpy
 
 STEP_NS = 1_000_000
@@ -29,15 +30,16 @@ def in_process_node(path: Path, domain_offset: int) -> Iterator[tuple[Any, Calla
     rclpy.init(context=context, domain_id=1 + (os.getpid() + domain_offset) % 100,
                args=['--ros-args', '--params-file', str(path), '--log-level', 'warn'])
     node = MountAnalysisNode(context=context)
-    message = WrenchStamped()
-    message.header.frame_id = 'powertrain'
-    message.wrench.torque.x = 10.0
+    from mount_analysis.ros.cdr import wrench_stamped_encoder
+
+    encoder = wrench_stamped_encoder('powertrain')
+    wrench = np.array([0.0, 0.0, 0.0, 10.0, 0.0, 0.0])
     sent = {'count': 0}
 
     def feed() -> None:
         sent['count'] += 1
         stamp_ns = 1 + sent['count'] * STEP_NS
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 10**9)
+        message = encoder.encode(*divmod(stamp_ns, 10**9), wrench)
         node._on_torque(message, {'publication_sequence_number': sent['count']})
 
     try:

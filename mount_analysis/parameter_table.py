@@ -85,6 +85,11 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   node_only=True),
     ParameterSpec('publish.mount_forces', 'bool', True,
                   'Publish ~/mounts/<name>/force (false: ~/response only).', node_only=True),
+    ParameterSpec('publish.reliability', 'string', 'reliable',
+                  'QoS reliability of ~/response and the mount forces: reliable or '
+                  'best_effort (sensor-style, cheaper at kHz rates; needs best-effort '
+                  'subscribers).', read_only=True, choices=('reliable', 'best_effort'),
+                  node_only=True),
     ParameterSpec('decouple.variables', 'string_array', [],
                   'Design variables of ~/decouple, NAME=LOW:HIGH or NAME=EXPR (tie).',
                   max_items=1000, max_chars=1000, node_only=True),

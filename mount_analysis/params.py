@@ -149,6 +149,11 @@ class Configuration:
         return self.node['stream.time_jump_reset_s']
 
     @property
+    def publish_reliability(self) -> str:
+        """Return the node setting ``publish.reliability``."""
+        return self.node['publish.reliability']
+
+    @property
     def stream_depth(self) -> int:
         """Return the node setting ``stream.depth``."""
         return self.node['stream.depth']

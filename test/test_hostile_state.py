@@ -31,6 +31,7 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from std_srvs.srv import SetBool, Trigger
 
 pytestmark = pytest.mark.ros
@@ -105,7 +106,8 @@ class NodeModel(RuleBasedStateMachine):
         simulation = self.node._simulation
         before = simulation.simulated + simulation.dropped_total
         self.sequence += 1
-        self.node._take(message, {'publication_sequence_number': self.sequence})
+        self.node._take(serialize_message(message),  # the raw subscription's bytes
+                        {'publication_sequence_number': self.sequence})
         assert simulation.simulated + simulation.dropped_total == before + 1
         assert simulation.dropped['failed'] == 0
 
@@ -167,11 +169,11 @@ def test_a_message_whose_processing_fails_is_dropped_and_counted(monkeypatch):
             raise RuntimeError('broken on purpose')
 
         monkeypatch.setattr(node._simulation, 'accept', broken)
-        node._take(message, {'publication_sequence_number': 1})
+        node._take(serialize_message(message), {'publication_sequence_number': 1})
         assert node._simulation.dropped['failed'] == 1
         monkeypatch.undo()
         message.header.stamp.sec = 2
-        node._take(message, {'publication_sequence_number': 2})
+        node._take(serialize_message(message), {'publication_sequence_number': 2})
         assert node._simulation.simulated == 1
         node.destroy_node()
     finally:

@@ -193,7 +193,7 @@ class MarkerPublisher:
         self._motion: Optional[ModeMotion] = None
         self._start_ns = 0
         self._q = np.zeros(6)
-        self._stamp: Any = None
+        self._stamp_ns = 0
         self._pending = False
 
     def model_changed(self, analysis: Callable[[], Analysis]) -> None:
@@ -232,15 +232,15 @@ class MarkerPublisher:
         self._publish(scene_markers(self._scene, displacement, now.to_msg(), clear=True,
                                     static=self._static))
 
-    def step(self, stamp: Any, position: np.ndarray) -> None:
-        """Keep the state of a simulated step: it is published at the next timer tick."""
+    def step(self, stamp_ns: int, position: np.ndarray) -> None:
+        """Keep the state of a simulated step, stamp in ns: it is published at the next tick."""
         self._q = np.array(position, dtype=float)
-        self._stamp = stamp
+        self._stamp_ns = stamp_ns
         self._pending = True
 
     def reset(self) -> None:
         """Show the body at rest again (after ``~/reset``)."""
-        self.step(self._node.get_clock().now().to_msg(), np.zeros(6))
+        self.step(self._node.get_clock().now().nanoseconds, np.zeros(6))
 
     def _on_timer(self) -> None:
         if self._scene is None:
@@ -252,7 +252,8 @@ class MarkerPublisher:
                                         now.to_msg(), static=self._static))
         elif self._pending:
             self._pending = False
-            self._publish(scene_markers(self._scene, self._scale * self._q, self._stamp,
+            stamp = Time(nanoseconds=self._stamp_ns).to_msg()
+            self._publish(scene_markers(self._scene, self._scale * self._q, stamp,
                                         static=self._static))
 
     def _publish(self, message: MarkerArray) -> None:

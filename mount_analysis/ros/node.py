@@ -9,9 +9,10 @@ built-in default engine. Interface (the README's "The ROS 2 node" section):
   frame; reliable or best-effort per ``torque_qos``, keep-last ``stream.depth``, default 1000);
 - publishes ``~/response`` (sensor_msgs/JointState: q, dq/dt and the applied generalised force
   as effort), ``~/mounts/<name>/force`` (WrenchStamped: what mount <name> puts into the chassis,
-  body frame), ``~/modes`` (std_msgs/String, the modes JSON, transient-local) and
-  ``/diagnostics`` at 1 Hz, and ``~/markers`` (visualization_msgs/MarkerArray, the 3-D scene
-  of :mod:`mount_analysis.ros.markers`, transient-local);
+  body frame; both reliable or best-effort per ``publish.reliability``), ``~/modes``
+  (std_msgs/String, the modes JSON, transient-local) and ``/diagnostics`` at 1 Hz, and
+  ``~/markers`` (visualization_msgs/MarkerArray, the 3-D scene of
+  :mod:`mount_analysis.ros.markers`, transient-local);
 - services ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset`` (std_srvs/Trigger)
   and ``~/record`` (std_srvs/SetBool), each with a request queue of 100 (a burst of requests
   from one client is answered in full).
@@ -37,6 +38,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
+import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -50,6 +52,8 @@ from threadpoolctl import ThreadpoolController
 from mount_analysis.analysis import analyse, Analysis
 from mount_analysis.documents import json_text, modes_document
 from mount_analysis.model import DOF_NAMES
+from mount_analysis.ros.cdr import (decode_wrench_stamped, joint_state_encoder,
+                                    wrench_stamped_encoder)
 from mount_analysis.ros.markers import MarkerPublisher
 from mount_analysis.ros.parameters import NodeParameters, normalise, range_refusals
 from mount_analysis.ros.params_file_check import unused_params_file_warnings
@@ -58,6 +62,7 @@ from mount_analysis.ros.qos import latched_qos, QUIET, stream_qos
 from mount_analysis.ros.recorder import NodeRecorder
 from mount_analysis.ros.spinning import (shut_down, SHUTDOWN_GRACE_S, spin_until_stopped,
                                          stop_on_signals)
+from mount_analysis.ros.throttle import Throttle
 from mount_analysis.ros.transport import SequenceGaps, take_queued
 from mount_analysis.ros.usage import node_usage, print_usage_if_asked
 from mount_analysis.ros.worker import AnalysisWorker
@@ -106,11 +111,12 @@ class MountAnalysisNode(NodeServices, Node):
         self._simulation = Simulation(self._config.system.design(), self._config.frame_id,
                                       time_jump_reset_ns=jump_threshold_ns(self._config))
         self._gaps = SequenceGaps()
+        self._throttle = Throttle()
         self._torque_publishers = 1
         self._worker = AnalysisWorker(self)
-        self._response = JointState(name=list(DOF_NAMES))
-        self._response.header.frame_id = self._config.frame_id
-        self._response_publisher = self.create_publisher(JointState, '~/response', stream_qos())
+        self._response_encoder = joint_state_encoder(self._config.frame_id, DOF_NAMES)
+        self._response_publisher = self.create_publisher(
+            JointState, '~/response', stream_qos(self._config.publish_reliability))
         self._steps_to_publication = 0
         self._mount_publishers: dict[str, Any] = {}
         self._refresh_mount_publishers()
@@ -120,7 +126,7 @@ class MountAnalysisNode(NodeServices, Node):
                                                             event_callbacks=QUIET)
         self._torque_subscription = self.create_subscription(
             WrenchStamped, 'torque', self._on_torque,
-            stream_qos(self._config.torque_qos, self._config.stream_depth))
+            stream_qos(self._config.torque_qos, self._config.stream_depth), raw=True)
         self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
@@ -236,7 +242,7 @@ class MountAnalysisNode(NodeServices, Node):
         self._simulation.rebuild(config.system.design(), config.frame_id)
         self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
         self._recording.model_changed()
-        self._response.header.frame_id = config.frame_id
+        self._response_encoder = joint_state_encoder(config.frame_id, DOF_NAMES)
         self._refresh_mount_publishers()
         for warning in config.warnings:
             self.get_logger().warning(warning)
@@ -248,24 +254,26 @@ class MountAnalysisNode(NodeServices, Node):
         names = self._config.system.mount_names
         for name in list(self._mount_publishers):
             if name not in names:
-                self.destroy_publisher(self._mount_publishers.pop(name)[0])
+                self.destroy_publisher(self._mount_publishers.pop(name))
         for name in names:
             if name not in self._mount_publishers:
-                publisher = self.create_publisher(WrenchStamped, f'~/mounts/{name}/force',
-                                                  stream_qos(), event_callbacks=QUIET)
-                self._mount_publishers[name] = (publisher, WrenchStamped())
+                publisher = self.create_publisher(
+                    WrenchStamped, f'~/mounts/{name}/force',
+                    stream_qos(self._config.publish_reliability), event_callbacks=QUIET)
+                self._mount_publishers[name] = publisher
         self._mount_outputs = [self._mount_publishers[name] for name in names]
-        for _, message in self._mount_outputs:
-            message.header.frame_id = self._config.frame_id
+        self._mount_force_encoder = wrench_stamped_encoder(self._config.frame_id)
 
     # -- streaming ------------------------------------------------------------------------
 
-    def _on_torque(self, message: WrenchStamped, info: dict[str, Any]) -> None:
+    def _on_torque(self, message: bytes, info: dict[str, Any]) -> None:
         """
         Simulate a torque message, then the ones already queued behind it (up to a limit).
 
-        Taking the queued messages here, instead of one per executor wake-up, saves the
-        executor's wait-set rebuild per message; the limit keeps services and timers served.
+        The subscription is raw: a message arrives as its CDR bytes, decoded here (rclpy's
+        conversion to a message object would cost more than the simulation step) and recorded
+        as it came. Taking the queued messages here, instead of one per executor wake-up, saves
+        the executor's wait-set rebuild per message; the limit keeps services and timers served.
         """
         self._take(message, info)
         for _ in range(DRAIN_LIMIT):
@@ -274,75 +282,68 @@ class MountAnalysisNode(NodeServices, Node):
                 return
             self._take(*taken)
 
-    def _take(self, message: WrenchStamped, info: dict[str, Any]) -> None:
+    def _take(self, message: bytes, info: dict[str, Any]) -> None:
         """Count transport losses, then simulate one message; an error drops only it."""
         try:
             lost = self._gaps.observe(info, self._torque_publishers)
-            if lost:
+            if lost and self._throttle.due('lost'):
                 self.get_logger().warning(
                     f'{lost} torque message(s) lost in transport (publication sequence gap; '
-                    f'{self._gaps.lost} in all)', throttle_duration_sec=5.0)
+                    f'{self._gaps.lost} in all)')
             self._simulate(message)
         except Exception as error:  # noqa: B902 - a bad message must never stop the node
             self._simulation.drop(DropReason.FAILED)
-            self.get_logger().error(f'dropped a torque message (failed: '
-                                    f'{type(error).__name__}: {error})',
-                                    throttle_duration_sec=5.0)
+            if self._throttle.due('failed'):
+                self.get_logger().error(f'dropped a torque message (failed: '
+                                        f'{type(error).__name__}: {error})')
 
-    def _simulate(self, message: WrenchStamped) -> None:
+    def _simulate(self, message: bytes) -> None:
         """Check, record and simulate one torque message; publish the state at its stamp."""
-        force, torque = message.wrench.force, message.wrench.torque
-        stamp = message.header.stamp
-        wrench = (force.x, force.y, force.z, torque.x, torque.y, torque.z)
+        sec, nanosec, frame_id, wrench = decode_wrench_stamped(message)
         simulation = self._simulation
-        stamp_ns = stamp.sec * NANOSECONDS + stamp.nanosec
-        reason = stamp_drop_reason(stamp.sec, stamp.nanosec) or simulation.check(
-            stamp_ns, message.header.frame_id, wrench)
+        stamp_ns = sec * NANOSECONDS + nanosec
+        reason = stamp_drop_reason(sec, nanosec) or simulation.check(stamp_ns, frame_id, wrench)
         if reason is not None:
             simulation.drop(reason)
-            self.get_logger().warning(f'dropped a torque message ({reason})',
-                                      throttle_duration_sec=5.0)
+            if self._throttle.due(str(reason)):
+                self.get_logger().warning(f'dropped a torque message ({reason})')
             return
-        self._recording.record(self._torque_subscription, message)
+        self._recording.record_serialized(self._torque_subscription, message, stamp_ns)
         jumps = simulation.time_jumps
-        result = simulation.accept(stamp_ns, message.header.frame_id, wrench)
+        result = simulation.accept(stamp_ns, frame_id, wrench)
         if simulation.time_jumps != jumps:
             self.get_logger().warning(
                 f'jump back in time by {simulation.last_time_jump_ns / NANOSECONDS:.9g} s: '
                 'simulation reset')
-        self._publish_step(stamp, result)
+        self._publish_step(sec, nanosec, result)
 
-    def _publish_step(self, stamp: Any, result: StepResult) -> None:
+    def _publish_step(self, sec: int, nanosec: int, result: StepResult) -> None:
         """
         Publish ``~/response`` and every ``~/mounts/<name>/force`` for one step.
 
         Only every ``publish.decimation``-th step is published, the mount forces only with
         ``publish.mount_forces``; a running recording still gets every step and every force.
+        The messages go out as CDR bytes (:mod:`mount_analysis.ros.cdr`).
         """
         published = self._publication_due()
-        recording = self._recording.active
-        if not (published or recording):
+        recording = self._recording
+        if not (published or recording.active):
             return
-        response = self._response
-        response.header.stamp = stamp
-        response.position = result.position.tolist()
-        response.velocity = result.velocity.tolist()
-        response.effort = result.effort.tolist()
+        stamp_ns = result.stamp_ns
+        response = self._response_encoder.encode(
+            sec, nanosec, np.concatenate((result.position, result.velocity, result.effort)))
         if published:
             self._response_publisher.publish(response)
-        self._recording.record(self._response_publisher, response)
+        recording.record_serialized(self._response_publisher, response, stamp_ns)
         forces = published and self._config.publish_mount_forces
-        if not (forces or recording):
-            return
-        for (publisher, output), row in zip(self._mount_outputs, result.mount_wrenches.tolist()):
-            output.header.stamp = stamp
-            wrench = output.wrench
-            wrench.force.x, wrench.force.y, wrench.force.z = row[0], row[1], row[2]
-            wrench.torque.x, wrench.torque.y, wrench.torque.z = row[3], row[4], row[5]
-            if forces:
-                publisher.publish(output)
-            self._recording.record(publisher, output)
-        self._markers.step(stamp, result.position)
+        if forces or recording.active:
+            encode = self._mount_force_encoder.encode
+            for publisher, wrench in zip(self._mount_outputs, result.mount_wrenches):
+                output = encode(sec, nanosec, wrench)
+                if forces:
+                    publisher.publish(output)
+                recording.record_serialized(publisher, output, stamp_ns)
+        self._markers.step(stamp_ns, result.position)
 
     def _publication_due(self) -> bool:
         """Count one simulated step; return whether it is published (publish.decimation)."""

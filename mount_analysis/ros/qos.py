@@ -2,8 +2,9 @@
 The QoS profiles of the node's topics and services.
 
 Every stream (torque in, ``~/response`` and the mount forces out) is keep-last with a depth
-(``stream.depth`` for the torque, default 1000) and the reliability of ``torque_qos``; the
-services hold a burst of 100 requests (rclpy's default of 10 loses the rest).
+(``stream.depth`` for the torque, 1000 for the outputs) and a reliability: ``torque_qos`` for
+the torque, ``publish.reliability`` for the outputs (both reliable by default); the services
+hold a burst of 100 requests (rclpy's default of 10 loses the rest).
 """
 
 from __future__ import annotations

@@ -257,7 +257,31 @@ class NodeRecorder:
         except RecordingError as error:
             self._fail(error)
 
+    def record_serialized(self, entity: Any, data: bytes, stamp_ns: int) -> None:
+        """
+        Record one message already in CDR bytes (the torque path's messages).
+
+        Parameters
+        ----------
+        entity : rclpy.publisher.Publisher or rclpy.subscription.Subscription
+            As for :meth:`record` (not a latched publisher).
+        data : bytes
+            The serialized message.
+        stamp_ns : int
+            Its header stamp (ns): the MCAP publish time.
+
+        """
+        if self._recorder is None:
+            return
+        try:
+            self._write_bytes(entity, data, stamp_ns)
+        except RecordingError as error:
+            self._fail(error)
+
     def _write(self, entity: Any, message: Any) -> None:
+        self._write_bytes(entity, serialize_message(message), _header_stamp_ns(message))
+
+    def _write_bytes(self, entity: Any, data: bytes, stamp_ns: Optional[int]) -> None:
         recorder = self._recorder
         topic = entity.topic_name
         channel = self._channels.get(topic)
@@ -267,9 +291,7 @@ class NodeRecorder:
                 offered_qos_profiles_yaml=offered_qos_profiles_yaml([entity.qos_profile]))
             self._channels[topic] = channel
         log_time = self._now_ns()
-        stamp = _header_stamp_ns(message)
-        recorder.write(channel, serialize_message(message), log_time,
-                       log_time if stamp is None else stamp)
+        recorder.write(channel, data, log_time, log_time if stamp_ns is None else stamp_ns)
 
     def model_changed(self) -> None:
         """Record the model after an accepted parameter change (no-op when not recording)."""
