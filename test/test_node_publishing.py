@@ -124,3 +124,62 @@ def test_recording_keeps_every_step_when_publishing_is_decimated(tmp_path, capsy
     check = json.loads(capsys.readouterr().out)['check']
     assert check['compared'] == check['accepted'] == check['messages'] == 50
     assert check['max_relative_deviation'] <= 1e-12
+
+
+def test_best_effort_outputs_reach_best_effort_subscribers_only():
+    """
+    publish.reliability:=best_effort: every output is best effort (read-only at run time).
+
+    A best-effort subscriber gets the responses and mount forces of every step; a reliable one
+    cannot match the best-effort publishers (DDS's QoS rule) and gets none.
+    """
+    from geometry_msgs.msg import WrenchStamped
+    from rcl_interfaces.srv import SetParametersAtomically
+    from rclpy.parameter import Parameter
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    domain = domain_id(offset=48)
+    process = start_node(domain, PARAMS_FILE, ['-p', 'publish.reliability:=best_effort'])
+    client = TestClient(domain, 'best_effort_tester')
+    try:
+        wait_for_service_process(client, f'{NODE}/get_modes', process)
+        best_effort = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
+        reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        heard = {'best_effort': [], 'reliable': [], 'forces': []}
+        node = client.node
+        torque = node.create_publisher(WrenchStamped, '/torque', reliable)
+        subscriptions = [
+            node.create_subscription(JointState, f'{NODE}/response', heard['best_effort'].append,
+                                     best_effort),
+            node.create_subscription(WrenchStamped, f'{NODE}/mounts/{MOUNTS[0]}/force',
+                                     heard['forces'].append, best_effort),
+            node.create_subscription(JointState, f'{NODE}/response', heard['reliable'].append,
+                                     reliable)]
+        assert client.spin_until(lambda: torque.get_subscription_count() == 1 and all(
+            s.get_publisher_count() == 1 for s in subscriptions[:2]), 20.0)
+        assert subscriptions[2].get_publisher_count() == 0  # incompatible: never matched
+        stamps = []
+        message = WrenchStamped()
+        message.header.frame_id = 'powertrain'
+        for k in range(40):
+            time.sleep(1e-3)
+            stamps.append(node.get_clock().now().nanoseconds)
+            message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamps[-1], 10**9)
+            message.wrench.torque.x = float(k)
+            torque.publish(message)
+        assert client.spin_until(lambda: len(heard['best_effort']) >= 40
+                                 and len(heard['forces']) >= 40, 15.0), heard
+        client.spin_for(0.3)
+        assert [r.header.stamp.sec * 10**9 + r.header.stamp.nanosec
+                for r in heard['best_effort']] == stamps  # loopback: nothing lost
+        assert heard['reliable'] == []
+        request = SetParametersAtomically.Request(parameters=[
+            Parameter('publish.reliability', value='reliable').to_parameter_msg()])
+        change = client.call(SetParametersAtomically, f'{NODE}/set_parameters_atomically',
+                             request).result
+        assert not change.successful and 'publish.reliability' in change.reason, change.reason
+        assert process.stop(signal.SIGINT) == 0, process.stderr()
+    finally:
+        client.close()
+        process.close()
