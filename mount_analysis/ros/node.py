@@ -114,12 +114,11 @@ class MountAnalysisNode(NodeServices, Node):
         self._throttle = Throttle()
         self._torque_publishers = 1
         self._worker = AnalysisWorker(self)
-        self._response_encoder = joint_state_encoder(self._config.frame_id, DOF_NAMES)
         self._response_publisher = self.create_publisher(
             JointState, '~/response', stream_qos(self._config.publish_reliability))
         self._steps_to_publication = 0
         self._mount_publishers: dict[str, Any] = {}
-        self._refresh_mount_publishers()
+        self._refresh_outputs()
         self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos(),
                                                       event_callbacks=QUIET)
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
@@ -242,15 +241,18 @@ class MountAnalysisNode(NodeServices, Node):
         self._simulation.rebuild(config.system.design(), config.frame_id)
         self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
         self._recording.model_changed()
-        self._response_encoder = joint_state_encoder(config.frame_id, DOF_NAMES)
-        self._refresh_mount_publishers()
+        self._refresh_outputs()
         for warning in config.warnings:
             self.get_logger().warning(warning)
         self._publish_modes()
         self._markers.model_changed(self.analysis)
 
-    def _refresh_mount_publishers(self) -> None:
-        """Create ``~/mounts/<name>/force`` for new mounts and drop those of removed ones."""
+    def _refresh_outputs(self) -> None:
+        """
+        Fit the outputs to the model: the encoders of its frame id, and the mount publishers.
+
+        ``~/mounts/<name>/force`` is created for new mounts and dropped for removed ones.
+        """
         names = self._config.system.mount_names
         for name in list(self._mount_publishers):
             if name not in names:
@@ -262,6 +264,7 @@ class MountAnalysisNode(NodeServices, Node):
                     stream_qos(self._config.publish_reliability), event_callbacks=QUIET)
                 self._mount_publishers[name] = publisher
         self._mount_outputs = [self._mount_publishers[name] for name in names]
+        self._response_encoder = joint_state_encoder(self._config.frame_id, DOF_NAMES)
         self._mount_force_encoder = wrench_stamped_encoder(self._config.frame_id)
 
     # -- streaming ------------------------------------------------------------------------
