@@ -51,7 +51,7 @@ def test_rotation_matrix_is_eq4(rng: np.random.Generator) -> None:
 
 def test_compression_axis_convention() -> None:
     """
-    The README's check: theta = +30 deg at y < 0, z < 0 tilts the compression axis towards +y.
+    docs/conventions.md's check: theta = +30 deg at y, z < 0 tilts the compression axis to +y.
 
     That is towards the crank (x) axis above the mount: the compression axis r turns from
     +z by 30 deg towards the vector from the mount to the axis.

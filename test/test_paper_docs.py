@@ -12,8 +12,8 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_paper_is_cited_by_its_journal_reference() -> None:
-    """README and paper_data.md cite J. Sound Vib. 313(3-5):841-857, 2008."""
-    for name in ('README.md', 'docs/paper_data.md'):
+    """README and the paper's pages cite J. Sound Vib. 313(3-5):841-857, 2008."""
+    for name in ('README.md', 'docs/paper_data.md', 'docs/paper_reproduction.md'):
         text = ' '.join((REPO_ROOT / name).read_text().split())
         assert 'J. Sound Vib. 313(3-5):841-857, 2008' in text
 

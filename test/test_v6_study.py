@@ -1,4 +1,4 @@
-"""The paper's V6 study configs: verdicts as the README states them, Table 2 reproduced."""
+"""The paper's V6 study configs: verdicts as docs/paper_reproduction.md states them; Table 2."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import scipy.linalg
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 TABLE2_UNDAMPED_HZ = [4.47, 5.97, 7.48, 9.87, 12.27, 16.45]
 TABLE2_DAMPED_HZ = [4.43, 5.83, 7.13, 9.00, 10.79, 12.49]
-# README, "Example configurations": file -> decoupled?
+# docs/paper_reproduction.md, "Example configurations": file -> decoupled?
 VERDICTS = {'v6_diesel': False, 'v6_decoupled': False, 'v6_decoupled_hydraulic': False,
             'v6_decoupled_cn': False}
 
@@ -29,7 +29,7 @@ def json_of(capsys: pytest.CaptureFixture, *argv: str) -> dict:
 @pytest.mark.parametrize('stem, decoupled', sorted(VERDICTS.items()))
 def test_v6_configs_give_their_readme_verdicts(capsys: pytest.CaptureFixture, stem: str,
                                                decoupled: bool) -> None:
-    """Each V6 config's TRA verdict is the one its README row states."""
+    """Each V6 config's TRA verdict is the one its row in docs/paper_reproduction.md states."""
     path = CONFIG_DIR / f'{stem}.yaml'
     assert json_of(capsys, 'tra', str(path))['decoupled'] is decoupled
     assert cli.main(['tra', str(path), '--check']) == (0 if decoupled else 1)

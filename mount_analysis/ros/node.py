@@ -3,7 +3,7 @@ The ``mount_analysis`` ROS 2 node: torque in, simulated response and mount force
 
 Run it as ``ros2 run mount_analysis node [--ros-args --params-file FILE]`` or
 ``python -m mount_analysis.ros.node [--ros-args ...]``. Without a parameters file it runs the
-built-in default engine. Interface (the README's "The ROS 2 node" section):
+built-in default engine. Interface (docs/ros_interface.md):
 
 - subscribes ``torque`` (geometry_msgs/WrenchStamped, [force; torque] about the CG in the body
   frame; reliable or best-effort per ``torque_qos``, keep-last ``stream.depth``, default 1000);
