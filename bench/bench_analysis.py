@@ -14,7 +14,7 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
-from benchtools import compare, machine
+from benchtools import BenchRun, compare, machine
 from mount_analysis.modal import complex_modes, undamped_modes
 from mount_analysis.params import load_configuration
 from mount_analysis.tra import tra_status
@@ -41,6 +41,7 @@ def main() -> None:
     parser.add_argument('--batch', type=int, default=1000)
     parser.add_argument('--repeat', type=int, default=5)
     args = parser.parse_args()
+    run = BenchRun(__file__)
     config = load_configuration(args.config)
     tolerance = config.settings.tolerance
     one = config.system.design()
@@ -68,10 +69,12 @@ def main() -> None:
         for design in references:
             scipy_reference.full_analysis(design, tolerance)
 
-    single = compare(lambda: scipy_reference.full_analysis(reference_one, tolerance), 1,
-                     lambda: package_analysis(one, tolerance), 1, args.repeat)
-    batched = compare(scipy_loop, args.batch, lambda: package_analysis(batch, tolerance),
-                      args.batch, args.repeat)
+    single = run.compared('one_design_scipy_vs_package', compare(
+        lambda: scipy_reference.full_analysis(reference_one, tolerance), 1,
+        lambda: package_analysis(one, tolerance), 1, args.repeat))
+    batched = run.compared('batch_scipy_loop_vs_package', compare(
+        scipy_loop, args.batch, lambda: package_analysis(batch, tolerance), args.batch,
+        args.repeat))
     print(f'# bench_analysis ({machine()})')
     print(f'baseline: straightforward per-design scipy (eigh(K, M), eig(A)); config '
           f'{Path(args.config).name}; median of {args.repeat} alternating rounds')
@@ -83,6 +86,8 @@ def main() -> None:
           f'{batched.baseline_s * 1e6:.0f} us/design: ratio {batched.ratio:.1f}x')
     print(f'agreement with scipy (200 designs): frequencies {worst["frequency"]:.1e} rel, '
           f'poles {worst["pole"]:.1e} rel, residuals {worst["residual"]:.1e} abs')
+    run.figures.update(batch=args.batch, config=Path(args.config).name, agreement=worst)
+    run.write()
 
 
 if __name__ == '__main__':

@@ -18,7 +18,7 @@ import subprocess
 import sys
 import tempfile
 
-from benchtools import elapsed, format_time, machine
+from benchtools import BenchRun, elapsed, format_time, machine
 from mount_analysis.parameter_files import LOADER, MAX_FILE_BYTES, parameters_from_yaml
 import yaml
 
@@ -63,6 +63,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--repeat', type=int, default=3)
     args = parser.parse_args()
+    run = BenchRun(__file__)
     print(machine())
     text = large_config(MAX_FILE_BYTES - 1024)
     with tempfile.TemporaryDirectory() as directory:
@@ -83,6 +84,9 @@ def main() -> None:
     print(f'reading the {megabytes:.1f} MB file in-process: package reader '
           f'(one pass over the {LOADER.__name__} events) {format_time(reader)}, pure-Python '
           f'yaml.safe_load {format_time(pure)}: {pure / reader:.1f}x faster')
+    run.figures.update(config_mb=megabytes, cli_large_s=median(large), cli_shipped_s=median(small),
+                       reader_s=reader, pure_python_safe_load_s=pure)
+    run.write()
 
 
 if __name__ == '__main__':

@@ -14,7 +14,7 @@ Usage: ``python bench/bench_corners.py [--repeat R]``
 
 import argparse
 
-from benchtools import compare, format_time, machine
+from benchtools import BenchRun, compare, format_time, machine
 from mount_analysis.model import Body, Mount, MountingSystem
 from mount_analysis.params import AnalysisSettings, Configuration
 from mount_analysis.studies.tolerance import analyse_designs, make_plan, run_study, Tolerances
@@ -41,6 +41,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--repeat', type=int, default=5)
     args = parser.parse_args()
+    run = BenchRun(__file__)
     plan = make_plan(three_mount_config(), Tolerances(0.1), 'corners')
     assert plan.samples == 512
     corners = [plan.designs(i, i + 1) for i in range(plan.samples)]
@@ -62,8 +63,10 @@ def main() -> None:
     results = run_study(plan)
     worst = max(float(np.max(np.abs(results.frequency_hz[i] / scipy_reference.study_analysis(
         references[i], tolerance)['frequency_hz'] - 1.0))) for i in range(plan.samples))
-    versus_package = compare(package_loop, 1, batched, 1, args.repeat)
-    versus_scipy = compare(scipy_loop, 1, batched, 1, args.repeat)
+    versus_package = run.compared('package_loop_vs_batched',
+                                  compare(package_loop, 1, batched, 1, args.repeat))
+    versus_scipy = run.compared('scipy_loop_vs_batched',
+                                compare(scipy_loop, 1, batched, 1, args.repeat))
     print(f'# bench_corners ({machine()})')
     print(f'512-corner study (3 mounts x 3 rates, +-10 %); median of {args.repeat} '
           'alternating rounds')
@@ -73,6 +76,8 @@ def main() -> None:
               f'{format_time(result.baseline_s)} for all 512 corners: {result.ratio:.1f}x')
     print(f'agreement with scipy: frequencies {worst:.1e} rel; decoupled corners: '
           f'{int(results.decoupled.sum())} of 512')
+    run.figures.update(agreement=worst, decoupled_corners=int(results.decoupled.sum()))
+    run.write()
 
 
 if __name__ == '__main__':

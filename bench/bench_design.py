@@ -25,6 +25,7 @@ from pathlib import Path
 import time
 from typing import Callable
 
+from benchtools import BenchRun
 from mount_analysis.design.decouple import solve
 from mount_analysis.design.identify import identify_document
 from mount_analysis.design.measurements import modal_data
@@ -115,6 +116,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--repeat', type=int, default=5, help='rounds per example (best)')
     args = parser.parse_args()
+    bench_run = BenchRun(__file__)
     print(f'{"example":<48} {"result":<32} {"batched":>16} {"scipy 2-point":>18} '
           f'{"speed-up":>8}')
     for name, run in examples().items():
@@ -122,7 +124,10 @@ def main() -> None:
         slow, (_, slow_points, slow_calls) = best_time(run, False, args.repeat)
         print(f'{name:<48} {verdict:<32} {1e3 * fast:7.1f} ms {points:4d}/{calls:<3d} '
               f'{1e3 * slow:7.1f} ms {slow_points:4d}/{slow_calls:<4d} {slow / fast:7.1f}x')
+        bench_run.figures[name] = {'result': verdict, 'batched_s': fast, 'scipy_2_point_s': slow,
+                                   'designs': points, 'model_calls': calls}
     print('times: best of', args.repeat, 'rounds; n/m: designs evaluated / model calls')
+    bench_run.write()
 
 
 if __name__ == '__main__':

@@ -17,7 +17,7 @@ Usage: ``python bench/bench_dynamic_mounts.py [--frequencies N] [--steps S] [--r
 import argparse
 from pathlib import Path
 
-from benchtools import compare, format_time, machine
+from benchtools import BenchRun, compare, format_time, machine
 from mount_analysis.mount_dynamics import dynamic_frequency_response
 from mount_analysis.params import load_configuration
 from mount_analysis.response import frequency_response
@@ -47,6 +47,7 @@ def main() -> None:
     parser.add_argument('--steps', type=int, default=20000)
     parser.add_argument('--repeat', type=int, default=5)
     args = parser.parse_args()
+    run = BenchRun(__file__)
     dynamic = load_configuration(REPO_ROOT / 'config' / 'focalized_hydraulic_dynamic.yaml')
     constant = load_configuration(REPO_ROOT / 'config' / 'focalized_hydraulic.yaml')
     omega = 2 * np.pi * np.geomspace(1.0, 200.0, args.frequencies)
@@ -61,6 +62,9 @@ def main() -> None:
           f'{format_time(frf.candidate_s)} (dynamic costs {1 / frf.ratio:.2f}x)')
     print(f'ZOH step per message: 12 states {format_time(step.baseline_s)}, 16 states '
           f'{format_time(step.candidate_s)} (dynamic costs {1 / step.ratio:.2f}x)')
+    run.compared('frf_constant_vs_dynamic', frf)
+    run.compared('zoh_step_constant_vs_dynamic', step)
+    run.write()
 
 
 if __name__ == '__main__':

@@ -20,7 +20,7 @@ Usage: ``python bench/bench_frf.py [--frequencies N] [--repeat R]``
 import argparse
 from pathlib import Path
 
-from benchtools import compare, format_time, machine
+from benchtools import BenchRun, compare, format_time, machine
 from mount_analysis.params import load_configuration
 from mount_analysis.response import frequency_response
 import numpy as np
@@ -37,6 +37,7 @@ def main() -> None:
     parser.add_argument('--frequencies', type=int, default=10000)
     parser.add_argument('--repeat', type=int, default=5)
     args = parser.parse_args()
+    run = BenchRun(__file__)
     matrices = load_configuration(args.config).system.design().matrices()
     m, k, c, t = matrices.M[0], matrices.K[0], matrices.C[0], matrices.T[0]
     omega = 2.0 * np.pi * np.geomspace(1.0, 200.0, args.frequencies)
@@ -74,6 +75,11 @@ def main() -> None:
     print(f'batched LU solve {format_time(solve_route.candidate_s)}/frequency vs loop of '
           f'numpy.linalg.solve {format_time(solve_route.baseline_s)}/frequency: '
           f'{solve_route.ratio:.1f}x; its error {solve_error:.1e}')
+    run.compared('numpy_loop_vs_batched', versus_numpy)
+    run.compared('scipy_loop_vs_batched', versus_scipy)
+    run.compared('numpy_loop_vs_batched_solve', solve_route)
+    run.figures.update(frequencies=count, error=error, solve_error=solve_error)
+    run.write()
 
 
 if __name__ == '__main__':

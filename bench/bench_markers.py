@@ -24,6 +24,7 @@ from pathlib import Path
 import sys
 import time
 
+from benchtools import BenchRun
 import numpy as np
 
 from mount_analysis.params import default_config_path
@@ -72,6 +73,7 @@ def main() -> int:
     parser.add_argument('--rate-hz', type=float, default=30.0, help='marker rate (Hz)')
     arguments = parser.parse_args()
     path = Path(arguments.params_file) if arguments.params_file else default_config_path()
+    run = BenchRun(__file__)
     figures = measure(path)
     callback, hook, frame = figures['callback_us'], figures['hook_us'], figures['frame_us']
     print(f'engine: {path.name}; one frame has {figures["markers"]} markers')
@@ -85,6 +87,8 @@ def main() -> int:
     print(f'at {arguments.rate_hz:g} Hz: {100 * frames_share:.2g} % of a core, against '
           f'{100 * messages_share:.2g} % for {MESSAGE_RATE_HZ:g} torque messages/s '
           f'(ratio {frames_share / messages_share:.2g})')
+    run.figures.update(figures, engine=path.name)
+    run.write()
     return 0
 
 

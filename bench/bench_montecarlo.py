@@ -19,7 +19,7 @@ Usage: ``python bench/bench_montecarlo.py [--samples N] [--loop-designs N] [--re
 import argparse
 from pathlib import Path
 
-from benchtools import compare, machine
+from benchtools import BenchRun, compare, machine
 from mount_analysis.params import load_configuration
 from mount_analysis.studies.tolerance import analyse_designs, make_plan, run_study, Tolerances
 import numpy as np
@@ -37,6 +37,7 @@ def main() -> None:
     parser.add_argument('--loop-designs', type=int, default=2000)
     parser.add_argument('--repeat', type=int, default=5)
     args = parser.parse_args()
+    run = BenchRun(__file__)
     config = load_configuration(args.config)
     plan = make_plan(config, Tolerances(0.1), 'monte_carlo', args.samples, seed=1)
     loop_count = min(args.loop_designs, args.samples)
@@ -77,6 +78,10 @@ def main() -> None:
               f'{1.0 / result.baseline_s:,.0f} designs/s: {result.ratio:.1f}x '
               f'(target {TARGET:.0f}x: {met})')
     print(f'agreement with scipy: {worst:.1e} (frequencies rel, residuals abs)')
+    run.compared('package_loop_vs_batched', versus_package)
+    run.compared('scipy_loop_vs_batched', versus_scipy)
+    run.figures.update(samples=args.samples, agreement=worst)
+    run.write()
 
 
 if __name__ == '__main__':

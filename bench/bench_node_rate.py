@@ -40,6 +40,7 @@ import subprocess
 import sys
 import time
 
+from benchtools import BenchRun
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.params import load_configuration
@@ -234,14 +235,15 @@ def run_case(case: str, rate: float, duration: float, path: Path, mounts: list[s
                                                   and received['mount_forces'] == forces)}
 
 
-def callback_costs(path: Path, count: int, profile: bool) -> None:
+def callback_costs(path: Path, count: int, profile: bool) -> dict[str, dict[str, float]]:
     """
-    Print the node's per-message wall and CPU time in this process, per case (no subscriber).
+    Print and return the node's per-message wall and CPU time (s) in-process, per case.
 
     Each message is stamped with the clock and goes through the node's whole torque path
     (record check, simulate, fill and publish the outputs). With ``profile``, a cProfile of
-    the 'all' case: where the time of a message goes.
+    the 'all' case: where the time of a message goes. Nothing subscribes to the outputs.
     """
+    costs = {}
     from mount_analysis.ros.cdr import wrench_stamped_encoder
     from mount_analysis.ros.node import MountAnalysisNode
     from threadpoolctl import threadpool_limits
@@ -268,12 +270,14 @@ def callback_costs(path: Path, count: int, profile: bool) -> None:
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
             print(f'{case:>16}: node torque path in-process {wall / count * 1e6:.1f} us wall, '
                   f'{cpu / count * 1e6:.1f} us CPU per message (publishing to no subscriber)')
+            costs[case] = {'wall_s': wall / count, 'cpu_s': cpu / count}
             if profile and case == 'all':
                 profiler = cProfile.Profile()
                 profiler.runcall(lambda: [callback() for _ in range(count)])
                 pstats.Stats(profiler).sort_stats('tottime').print_stats(12)
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+    return costs
 
 
 def main() -> int:
@@ -297,15 +301,17 @@ def main() -> int:
     if arguments.receive is not None:
         return receive([name for name in arguments.receive.split(',') if name],
                        arguments.receiver_reliability)
+    run = BenchRun(__file__)
     path = Path(arguments.params_file)
     mounts = list(load_configuration(path).system.mount_names)
     receiver = 'no subscriber' if arguments.no_receiver else 'a subscriber of every output'
     print(f'engine: {path}; {arguments.duration:g} s per rate; {receiver}; load average '
           f'{" ".join(f"{v:.2f}" for v in os.getloadavg())} on {os.cpu_count()} CPUs')
     if arguments.callbacks:
-        callback_costs(path, arguments.callbacks, arguments.profile)
+        run.figures['in_process'] = callback_costs(path, arguments.callbacks, arguments.profile)
     for case in arguments.cases.split(','):
         best = 0.0
+        rates = run.figures.setdefault(case, {'rates': {}})
         for rate in [float(r) for r in arguments.rates.split(',')]:
             result = run_case(case, rate, arguments.duration, path, mounts,
                               arguments.node_profile, not arguments.no_receiver)
@@ -318,11 +324,16 @@ def main() -> int:
                   f'{"0 lost" if result["ok"] else "LOST"}'
                   f'{"" if result["received_all"] else " (the subscriber fell behind)"}',
                   flush=True)
+            rates['rates'][f'{rate:.0f}'] = result
             if not result['ok']:
                 break
             best = rate
         print(f'{case:>16}: largest sustained rate {best:.0f} messages/s '
               f'(load average now {os.getloadavg()[0]:.2f})', flush=True)
+        rates['largest_sustained_per_s'] = best
+    run.figures.update(engine=str(path), duration_s=arguments.duration,
+                       receiver=not arguments.no_receiver)
+    run.write()
     return 0
 
 

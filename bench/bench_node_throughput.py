@@ -24,6 +24,7 @@ import subprocess
 import sys
 import time
 
+from benchtools import BenchRun
 import numpy as np
 
 from geometry_msgs.msg import WrenchStamped
@@ -162,6 +163,7 @@ def main() -> int:
     parser.add_argument('--window', type=int, default=200)
     parser.add_argument('--params-file')
     arguments = parser.parse_args()
+    run = BenchRun(__file__)
     path = params_file(arguments.params_file)
     print(f'engine: {path}')
     figures = compute_figures(path)
@@ -178,6 +180,8 @@ def main() -> int:
           f'{result["messages_per_s"]:.0f} msgs/s; every stamp back once and in order: '
           f'{result["in_order_none_lost"]}; node CPU {result["node_cpu_us_per_message"]:.0f} us '
           'per message')
+    run.figures.update(figures, dds=result, engine=str(path))
+    run.write()
     return 0 if result['in_order_none_lost'] else 1
 
 

@@ -25,6 +25,7 @@ import tempfile
 import time
 from typing import Callable
 
+from benchtools import BenchRun
 from mcap.writer import Writer
 from mount_analysis.logs.reader import read_log
 from mount_analysis.logs.writer import McapRecorder
@@ -97,6 +98,7 @@ def main() -> None:
     parser.add_argument('--dir', default=None, help='directory for the files (default: temp)')
     args = parser.parse_args()
 
+    run = BenchRun(__file__)
     payloads = [joint_state_cdr(i) for i in range(args.messages)]
     payload = sum(map(len, payloads)) / len(payloads)
     t0 = time.time_ns()
@@ -125,6 +127,10 @@ def main() -> None:
           f'bytes per message {size_ours / size_base:.2f}x')
     print(f'read_log of the recorder file (no decoding): {n / t_read:,.0f} msg/s; '
           f'decoding with mcap_ros2: {len(sample) / t_decode:,.0f} msg/s')
+    run.figures.update(messages=n, recorder_s=t_ours, baseline_s=t_base, recorder_bytes=size_ours,
+                       baseline_bytes=size_base, read_s=t_read, decoded=len(sample),
+                       decode_s=t_decode)
+    run.write()
 
 
 if __name__ == '__main__':

@@ -24,6 +24,7 @@ import time
 REPO_ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO_ROOT / 'test'))
 
+from benchtools import BenchRun  # noqa: E402
 from synthetic_log import write_node_log  # noqa: E402
 
 MESSAGES_PER_STEP = 6
@@ -54,6 +55,7 @@ def main() -> None:
     parser.add_argument('--messages', type=int, nargs='+', default=[10000, 100000, 1000000])
     parser.add_argument('--quick', action='store_true', help='10k and 100k messages only')
     options = parser.parse_args()
+    run = BenchRun(__file__)
     counts = [10000, 100000] if options.quick else sorted(options.messages)
     print(f'replay --check peak RSS vs log length (baseline: the {counts[0]:,}-message log, '
           f'same run); limit {LIMIT_MB:.0f} MB')
@@ -70,7 +72,10 @@ def main() -> None:
                   f'{size_mb:.1f} MB file): peak {peak:.1f} MB, {peak / baseline:.2f}x the '
                   f'baseline, {seconds:.1f} s, check ok={result["ok"]} '
                   f'compared={result["compared"]:,}; < {LIMIT_MB:.0f} MB: {verdict}')
+            run.figures[f'{count}_messages'] = {'peak_mb': peak, 'seconds': seconds,
+                                                'file_mb': size_mb, 'check': result}
             path.unlink()
+    run.write()
 
 
 if __name__ == '__main__':

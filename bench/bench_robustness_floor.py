@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from benchtools import compare, format_time, machine
+from benchtools import BenchRun, compare, format_time, machine
 from mount_analysis.params import load_configuration
 from mount_analysis.studies.statistics import robustness_document
 from mount_analysis.studies.tolerance import make_plan, run_study, Tolerances
@@ -57,6 +57,7 @@ def main() -> int:
     parser.add_argument('--params-file', default=str(DEFAULT_ENGINE))
     parser.add_argument('--profile', action='store_true')
     arguments = parser.parse_args()
+    run = BenchRun(__file__)
     config = load_configuration(arguments.params_file)
     plan = make_plan(config, Tolerances(stiffness=0.1), 'monte_carlo',
                      samples=arguments.samples, seed=1)
@@ -72,8 +73,9 @@ def main() -> int:
         robustness_document(plan, run_study(plan, chunk_size=CHUNK))
 
     for clock, name in ((time.perf_counter, 'wall'), (time.process_time, 'CPU')):
-        result = compare(floor, arguments.samples, study, arguments.samples,
-                         repeat=arguments.rounds, clock=clock)
+        result = run.compared(f'{name.lower()}_eigh_floor_vs_study', compare(
+            floor, arguments.samples, study, arguments.samples, repeat=arguments.rounds,
+            clock=clock))
         print(f'{name} time: robustness study {format_time(result.candidate_s)}/design, numpy '
               f'batched eigh of the same pencils {format_time(result.baseline_s)}/design: the '
               f'study costs {1.0 / result.ratio:.2f}x its floor (median of per-round ratios)')
@@ -81,6 +83,8 @@ def main() -> int:
         profile = cProfile.Profile()
         profile.runcall(run_study, plan, CHUNK)
         pstats.Stats(profile).sort_stats('tottime').print_stats(15)
+    run.figures['samples'] = arguments.samples
+    run.write()
     return 0
 
 

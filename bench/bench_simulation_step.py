@@ -22,6 +22,7 @@ import statistics
 import sys
 import time
 
+from benchtools import BenchRun
 import numpy as np
 from threadpoolctl import threadpool_limits
 
@@ -81,6 +82,7 @@ def main() -> int:
     parser.add_argument('--rounds', type=int, default=5)
     parser.add_argument('--params-file', default=str(DEFAULT_ENGINE))
     arguments = parser.parse_args()
+    run = BenchRun(__file__)
     config = load_configuration(arguments.params_file)
     stepping = Simulation(config.system.design(), config.frame_id).stepping
     print(f'engine: {arguments.params_file} (stepping {stepping}); {arguments.messages} '
@@ -92,9 +94,13 @@ def main() -> int:
         print(f'{name:>22}: regular {wall_regular * 1e6:6.2f} us wall / {cpu_regular * 1e6:6.2f}'
               f' us CPU, jittered {wall_jitter * 1e6:6.2f} us wall / {cpu_jitter * 1e6:6.2f} us '
               f'CPU per message; jittered / regular {wall_jitter / wall_regular:.2f}x')
+        run.figures[name] = {'regular_wall_s': wall_regular, 'regular_cpu_s': cpu_regular,
+                             'jittered_wall_s': wall_jitter, 'jittered_cpu_s': cpu_jitter}
     old = figures[('expm cache, BLAS free', 'jittered')][0]
     new = figures[('modal', 'jittered')][0]
     print(f'jittered stamps: modal {old / new:.1f}x faster than the expm cache (BLAS free)')
+    run.figures.update(stepping=stepping, messages=arguments.messages)
+    run.write()
     return 0
 
 

@@ -24,6 +24,8 @@ import sys
 import tempfile
 import time
 
+from benchtools import BenchRun
+
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'focalized.yaml'
 # The console script's code, so that the module is imported under its own name.
 CLI = 'import sys; from mount_analysis.cli.main import main; sys.exit(main())'
@@ -78,6 +80,7 @@ def main() -> int:
     parser.add_argument('--against', metavar='DIR',
                         help='also time the package sources in DIR (a checkout) in each round')
     args = parser.parse_args()
+    run = BenchRun(__file__)
     sources = {'installed': None} | ({f'from {args.against}': args.against}
                                      if args.against else {})
     runs = {('baseline', None): ([sys.executable, '-c', 'import numpy'], None)}
@@ -103,6 +106,9 @@ def main() -> int:
               f'{median / baseline:.2f}x the numpy baseline; -X importtime of '
               f'mount_analysis.cli.main {seconds * 1e3:.0f} ms; optional modules loaded: '
               f'{", ".join(loaded) or "none"}')
+        run.figures[f'{what} ({label})'] = {'wall_s': median, 'numpy_baseline_s': baseline,
+                                            'import_s': seconds, 'optional_loaded': loaded}
+    run.write()
     return 0
 
 

@@ -22,6 +22,7 @@ import time
 REPO_ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO_ROOT / 'test'))
 
+from benchtools import BenchRun  # noqa: E402
 from fault_utils import drive, NODE, ResponseCounter, StreamProcess  # noqa: E402
 from fault_utils import stream_arguments  # noqa: E402
 from hostile_utils import decouple_variables, HostileRig  # noqa: E402
@@ -80,6 +81,7 @@ def main() -> None:
     parser.add_argument('--rate', type=float, default=2000.0)
     parser.add_argument('--quick', action='store_true', help='positions only (12 variables)')
     options = parser.parse_args()
+    run = BenchRun(__file__)
     fields = ('position',) if options.quick else FIELDS
     variables = decouple_variables(fields)
     argument = '[' + ','.join(f'"{v}"' for v in variables) + ']'
@@ -97,6 +99,9 @@ def main() -> None:
         print(f'  {name:>22}: sent {row["sent"]:,}, simulated {row["messages_simulated"]:,}, '
               f'dropped {row["messages_dropped"]}, lost_in_transport '
               f'{row["lost_in_transport"]}, not simulated {lost}')
+    run.figures.update(rate_hz=options.rate, variables=len(variables), during=during,
+                       baseline=baseline)
+    run.write()
 
 
 if __name__ == '__main__':

@@ -22,7 +22,7 @@ import argparse
 from pathlib import Path
 import statistics
 
-from benchtools import elapsed, format_time, machine
+from benchtools import BenchRun, elapsed, format_time, machine
 from mount_analysis.params import load_configuration
 from mount_analysis.response import impulse_response, state_space
 import numpy as np
@@ -41,6 +41,7 @@ def main() -> None:
     parser.add_argument('--dt', type=float, default=1e-4)
     parser.add_argument('--repeat', type=int, default=5)
     args = parser.parse_args()
+    bench_run = BenchRun(__file__)
     matrices = load_configuration(args.config).system.matrices()
     system, _ = state_space(matrices.M, matrices.K, matrices.C)
     steps = int(round(args.duration / args.dt))
@@ -84,6 +85,10 @@ def main() -> None:
         mark = '  <- closest accuracy' if i == closest else ''
         print(f'solve_ivp {method} rtol {rtol:.0e}: {format_time(time_i)}, error '
               f'{errors[i]:.1e}: time ratio solve_ivp/ZOH {time_i / zoh_time:.1f}x{mark}')
+        key = f'solve_ivp {method} rtol {rtol:.0e}'
+        bench_run.figures[key] = {'seconds': time_i, 'error': errors[i]}
+    bench_run.figures['zoh'] = {'seconds': zoh_time, 'error': zoh_error, 'samples': steps}
+    bench_run.write()
 
 
 if __name__ == '__main__':

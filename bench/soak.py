@@ -30,6 +30,7 @@ import time
 import types
 from typing import Any
 
+from benchtools import BenchRun
 from sensor_msgs.msg import JointState
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -202,7 +203,10 @@ def print_report(report: dict[str, Any]) -> None:
 def main(arguments: list[str] | None = None) -> int:
     """Run the soak, print the report; 0 when nothing was lost and the node ended cleanly."""
     options = parse(arguments)
+    run = BenchRun(__file__)
     report = soak(options)
+    run.figures.update(report)
+    run.write()
     if options.json:
         print(json.dumps(report, indent=2))
     else:
