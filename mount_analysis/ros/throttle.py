@@ -2,10 +2,10 @@
 Warnings of the torque path at most once per period, decided before rclpy's logger is called.
 
 rclpy checks ``throttle_duration_sec`` only after its logger has found the caller (an
-``inspect`` walk with file-system calls): about 1.7 ms per call on a 2-core machine even when
-the message is then suppressed, so a stream of bad torque messages at 1 kHz would take more
-than all of the node's time. :class:`Throttle` answers "log this now?" in well under a
-microsecond.
+``inspect`` walk with file-system calls): most of a millisecond per call even when the message
+is then suppressed, so a stream of bad torque messages at 1 kHz would take most of the node's
+time. :class:`Throttle` answers "log this now?" in under a microsecond
+(``python bench/bench_codec.py`` measures both).
 """
 
 from __future__ import annotations
