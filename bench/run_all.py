@@ -3,9 +3,10 @@ Run every bench script (bench/bench_*.py) one after the other and print all thei
 
 Usage: ``python bench/run_all.py [--quick]`` with the package installed (the project venv:
 ``bash scripts/setup_venv.sh`` then ``.venv/bin/python bench/run_all.py``).
-Each script runs in its own process with this interpreter; a failing script is reported and
-the others still run. ``--quick`` passes smaller sizes to the longer scripts (a smoke run: the
-figures are then less reliable).
+Each script runs in its own process with this interpreter and records its run as JSON in
+bench/results/ (``benchtools.BenchRun``); a failing script is reported and the others still
+run. ``--quick`` passes smaller sizes to the longer scripts (a smoke run: the figures are then
+less reliable).
 """
 
 import argparse
@@ -27,6 +28,7 @@ QUICK_ARGUMENTS = {
     'bench_simulation_step.py': ['--messages', '5000', '--rounds', '3'],
     'bench_node_rate.py': ['--duration', '5', '--rates', '1000,2000'],
     'bench_robustness_floor.py': ['--samples', '50000', '--rounds', '3'],
+    'bench_codec.py': ['--messages', '2000', '--rounds', '3', '--calls', '200'],
 }
 TIMEOUT_S = 1800
 
