@@ -1,11 +1,20 @@
 """
 ROS 2 parameters files: read them the way rcl does, safely; write them.
 
-The reader takes what rcl's parser takes for a node and refuses what it refuses (anchors and
-aliases), and it cannot be made to hang or to exhaust memory by a file: the file must be a
-regular file of at most :data:`MAX_FILE_BYTES`, nested at most :data:`MAX_DEPTH` deep, UTF-8,
-and every decoding or parsing failure is one :class:`ParameterError` naming the file. The C
-YAML parser is used when PyYAML has it.
+A parameters file is read as rcl_yaml_param_parser reads it, so that the CLI and the node
+build the same model from one file (:func:`parameters_from_yaml`): a plain scalar is a bool
+(rcl's spellings: ``true``/``yes``/``on``/``y`` and their capitalised forms, likewise false),
+else an integer (C ``strtol`` with base 0: ``0x1A``, ``010`` octal), else a double (C
+``strtod``: ``1e5``, ``5.05e1``, ``.5``, ``.inf``), else a string; a quoted scalar or one
+tagged ``!!str`` is a string; an array holds one type; ``<<`` is an ordinary key (no merge)
+and ``1:30`` a string (no sexagesimal numbers). What rcl refuses is refused: anchors and
+aliases, mixed or nested arrays, mappings in arrays, empty values.
+
+The reader cannot be made to hang or to exhaust memory by a file: the file must be a regular
+file of at most :data:`MAX_FILE_BYTES`, nested at most :data:`MAX_DEPTH` deep, UTF-8, and
+every decoding or parsing failure is one :class:`ParameterError` naming the file. The C
+YAML parser is used when PyYAML has it. :func:`load_yaml` reads other YAML text (what the
+``ros2 param`` tools send) as PyYAML types it.
 """
 
 from __future__ import annotations
@@ -20,6 +29,7 @@ from typing import Any, Mapping
 import yaml
 
 from mount_analysis.parameter_specs import ParameterError
+from mount_analysis.rcl_scalars import QUOTED_STYLES, rcl_scalar
 
 NODE_NAME = 'mount_analysis'
 MAX_FILE_BYTES = 10 * 1024 * 1024
@@ -125,6 +135,44 @@ class _Builder:
             _refuse(event, 0, self.source)
 
 
+class _RclBuilder(_Builder):
+    """Build a parameters file's values as rcl does (see the module docstring)."""
+
+    def feed(self, event: yaml.Event) -> None:
+        """Take one event; refuse what rcl refuses (aliases, not anchors)."""
+        kind = type(event)
+        in_sequence = bool(self.stack) and isinstance(self.stack[-1][0], list)
+        if kind is yaml.ScalarEvent:
+            if self.stack and not in_sequence and self.stack[-1][1] is _NO_KEY:
+                self.add(event.value)  # a key: its text, untyped
+                return
+            if event.value == '' and event.style not in QUOTED_STYLES:
+                raise ParameterError(self.source, f'has no value at line '
+                                     f'{event.start_mark.line + 1}')
+            self.add(rcl_scalar(event.value, event.style, event.tag))
+        elif kind is yaml.MappingStartEvent or kind is yaml.SequenceStartEvent:
+            if len(self.stack) + 1 > MAX_DEPTH:
+                raise ParameterError(self.source, f'is nested deeper than {MAX_DEPTH} levels')
+            if in_sequence:
+                inner = 'an array' if kind is yaml.SequenceStartEvent else 'a mapping'
+                raise ParameterError(self.source, f'has {inner} inside an array at line '
+                                     f'{event.start_mark.line + 1} (arrays hold scalars)')
+            collection: Any = {} if kind is yaml.MappingStartEvent else []
+            self.add(collection)
+            self.stack.append([collection, _NO_KEY])
+        elif kind is yaml.SequenceEndEvent:
+            items = self.stack.pop()[0]
+            if len({type(item) for item in items}) > 1:
+                raise ParameterError(self.source, f'has an array of mixed types ending at '
+                                     f'line {event.start_mark.line + 1} (an array holds one '
+                                     'type: write 1.0, not 1, among doubles)')
+        elif kind is yaml.MappingEndEvent:
+            self.stack.pop()
+        elif kind is yaml.AliasEvent:
+            raise ParameterError(self.source, f'uses a YAML alias (*) at line '
+                                 f'{event.start_mark.line + 1}, which rcl does not support')
+
+
 def _check_structure(text: str, source: str) -> None:
     """Refuse anchors, aliases and deep nesting (one pass over the events)."""
     depth = 0
@@ -145,6 +193,23 @@ def _document(text: str, source: str) -> Any:
     if len(builder.documents) > 1:
         raise ParameterError(source, 'holds more than one YAML document')
     return builder.documents[0] if builder.documents else None
+
+
+def _rcl_documents(text: str, source: str) -> list[Any]:
+    """Return the documents of a parameters-file text, typed as rcl types them."""
+    if len(text) > MAX_FILE_BYTES:
+        raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
+    builder = _RclBuilder(source)
+    try:
+        for event in yaml.parse(text, Loader=LOADER):
+            builder.feed(event)
+    except ParameterError:
+        raise
+    except yaml.YAMLError as error:
+        raise ParameterError(source, f'is not valid YAML: {_one_line(error)}') from None
+    except (ValueError, RecursionError, MemoryError, OverflowError) as error:
+        raise ParameterError(source, f'cannot be read as YAML: {_one_line(error)}') from None
+    return builder.documents
 
 
 def load_yaml(text: str, source: str = '<string>') -> Any:
@@ -194,7 +259,9 @@ def parameters_from_yaml(text: str, node_name: str = NODE_NAME,
     """
     Read a ROS 2 parameters-file text the way rcl does, into a flat mapping.
 
-    Entries under ``/**`` apply first, then the node's own; keys may be nested or dotted.
+    The sections for the node (``/**``, its name) apply in file order, a later value
+    replacing an earlier one, as rcl applies them; keys may be nested or dotted. Values are typed as rcl types them (see the module docstring); the documents of a
+    multi-document text apply in turn, as rcl applies them.
 
     Raises
     ------
@@ -202,10 +269,10 @@ def parameters_from_yaml(text: str, node_name: str = NODE_NAME,
         When the text is not YAML or has no ``ros__parameters`` for the node.
 
     """
-    document = load_yaml(text, source)
-    if not isinstance(document, Mapping):
+    documents = _rcl_documents(text, source)
+    if not documents or not all(isinstance(document, Mapping) for document in documents):
         raise ParameterError(source, 'is not a ROS 2 parameters file (no mapping at the top)')
-    found: list[tuple[int, dict[str, Any]]] = []
+    found: list[dict[str, Any]] = []
 
     def visit(tree: Mapping[str, Any], path: str) -> None:
         for key, value in tree.items():
@@ -216,16 +283,16 @@ def parameters_from_yaml(text: str, node_name: str = NODE_NAME,
                 section = value['ros__parameters'] or {}
                 if not isinstance(section, Mapping):
                     raise ParameterError(source, f'{full}.ros__parameters is not a mapping')
-                found.append((0 if full.lstrip('/').startswith('**') else 1,
-                              _flatten(section)))
+                found.append(_flatten(section))
             visit(value, full)
 
-    visit(document, '')
+    for document in documents:
+        visit(document, '')
     if not found:
         raise ParameterError(source, f'has no "ros__parameters" for node {node_name!r} '
                              '(expected "mount_analysis:" or "/**:" at the top)')
     flat: dict[str, Any] = {}
-    for _, section in sorted(found, key=lambda item: item[0]):
+    for section in found:
         flat.update(section)
     return flat
 

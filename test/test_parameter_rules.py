@@ -181,7 +181,6 @@ HOSTILE_FILES = {
         f'{chr(98 + i)}: &{chr(98 + i)} [*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},'
         f'*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)},*{chr(97 + i)}]\n'
         for i in range(12)),
-    'anchor': 'mount_analysis:\n  ros__parameters: &p\n    body.mass: 50.0\n',
     'deep brackets': 'mount_analysis:\n  ros__parameters:\n    x: ' + '[' * 20000 +
                      ']' * 20000 + '\n',
     'deep mapping': 'a:\n' + ''.join('  ' * (i + 1) + f'k{i}:\n' for i in range(MAX_DEPTH + 5)),

@@ -118,17 +118,17 @@ def test_node_key_forms(key: str) -> None:
     assert parameters_from_yaml(text) == base()
 
 
-def test_wildcard_values_are_overridden_by_the_node_own() -> None:
-    """/** applies first (whatever its place in the file); the node's own entries win."""
+def test_wildcard_and_node_sections_apply_in_file_order() -> None:
+    """/** and the node's own section apply in file order, the later winning (as rcl does)."""
     wildcard = """
 /**:
   ros__parameters:
     body.mass: 99.0
     frame_id: engine
 """
-    for text in (NESTED + wildcard, wildcard + NESTED):
+    for text, mass in ((wildcard + NESTED, 60.5), (NESTED + wildcard, 99.0)):
         flat = parameters_from_yaml(text)
-        assert flat['body.mass'] == 60.5
+        assert flat['body.mass'] == mass
         assert flat['frame_id'] == 'engine'
     other_node = NESTED.replace('mount_analysis:', 'some_other_node:', 1)
     with pytest.raises(ParameterError, match='ros__parameters'):
