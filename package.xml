@@ -28,9 +28,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- mcap and mcap-ros2-support are on PyPI only: pip keys. -->
+  <!-- Keys upstream rosdep lacks (python3-mcap-pip, python3-threadpoolctl) are defined in
+       rosdep/mount_analysis.yaml; mcap-ros2-support is upstream's pip key. -->
+  <exec_depend>mcap-ros2-support</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
-  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
   <exec_depend>python3-threadpoolctl</exec_depend>
 
   <test_depend>ament_flake8</test_depend>

@@ -91,10 +91,13 @@ setup(
             'flake8>=7,<8',
             'pydocstyle>=6.3',
             'colcon-common-extensions',
+            'rosdep',  # test_rosdep.py: rosdep install --simulate against the upstream keys
             # The chunked tolerance study is tested on an in-process dask cluster.
             'dask[distributed]>=2024.1',
         ],
         'dask': ['dask[distributed]>=2024.1'],
+        # colcon test runs pytest (not unittest) when pytest is a test extra.
+        'test': ['pytest'],
     },
     zip_safe=True,
     maintainer='mount_analysis maintainers',

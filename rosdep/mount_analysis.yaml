@@ -1,7 +1,8 @@
-# rosdep keys of the run-time dependencies that are on PyPI only (pip keys, named as in
-# ros/rosdistro's rosdep/python.yaml).  Register this file once, then `rosdep install` works:
+# rosdep keys of the run-time dependencies that the upstream rosdep database (ros/rosdistro)
+# does not define.  Register this file once, then `rosdep install` works:
 #   echo "yaml file://$PWD/rosdep/mount_analysis.yaml" \
 #     | sudo tee /etc/ros/rosdep/sources.list.d/50-mount-analysis.list && rosdep update
+# mcap is on PyPI only: a pip key, named as ros/rosdistro names pip keys.
 python3-mcap-pip:
   debian:
     pip:
@@ -15,16 +16,11 @@ python3-mcap-pip:
   ubuntu:
     pip:
       packages: [mcap]
-python3-mcap-ros2-support-pip:
-  debian:
-    pip:
-      packages: [mcap-ros2-support]
-  fedora:
-    pip:
-      packages: [mcap-ros2-support]
+# threadpoolctl is packaged by Debian, Ubuntu and Fedora (python3-threadpoolctl).
+python3-threadpoolctl:
+  debian: [python3-threadpoolctl]
+  fedora: [python3-threadpoolctl]
   osx:
     pip:
-      packages: [mcap-ros2-support]
-  ubuntu:
-    pip:
-      packages: [mcap-ros2-support]
+      packages: [threadpoolctl]
+  ubuntu: [python3-threadpoolctl]

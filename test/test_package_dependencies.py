@@ -10,8 +10,8 @@ import yaml
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 # What `rosdep install` needs to make each imported top-level module available.  The keys are
-# those of ros/rosdistro (rosdep/base.yaml, python.yaml, the ROS packages of the distribution);
-# mcap and mcap-ros2-support are on PyPI only, hence pip keys.
+# those of ros/rosdistro (rosdep/base.yaml, python.yaml, the ROS packages of the distribution;
+# mcap-ros2-support is its pip key) or of rosdep/mount_analysis.yaml (mcap, threadpoolctl).
 ROSDEP_KEYS = {
     'ament_index_python': 'ament_index_python',
     'diagnostic_msgs': 'diagnostic_msgs',
@@ -21,7 +21,7 @@ ROSDEP_KEYS = {
     'matplotlib': 'python3-matplotlib',
     'mpl_toolkits': 'python3-matplotlib',  # mplot3d ships with matplotlib
     'mcap': 'python3-mcap-pip',
-    'mcap_ros2': 'python3-mcap-ros2-support-pip',
+    'mcap_ros2': 'mcap-ros2-support',
     'numpy': 'python3-numpy',
     'rcl_interfaces': 'rcl_interfaces',
     'rclpy': 'rclpy',
@@ -109,11 +109,11 @@ def install_requires() -> set[str]:
     raise AssertionError('setup.py has no install_requires')
 
 
-def test_every_pip_key_is_defined_in_the_shipped_rosdep_file() -> None:
-    """The pip keys of package.xml resolve, via rosdep/mount_analysis.yaml, to setup.py's."""
+def test_every_pip_key_installs_a_requirement_of_setup_py():
+    """The repository's pip keys install, on Debian and Ubuntu, what setup.py requires."""
     definitions = yaml.safe_load((REPO_ROOT / 'rosdep' / 'mount_analysis.yaml').read_text())
     pip_keys = {key for key in exec_depends() if key.endswith('-pip')}
-    assert pip_keys == set(definitions)
+    assert pip_keys <= set(definitions)
     for key in pip_keys:
         for platform in ('debian', 'ubuntu'):
             (package,) = definitions[key][platform]['pip']['packages']
