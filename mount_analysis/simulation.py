@@ -293,6 +293,17 @@ class Simulation:
         self.dropped[reason] += 1
         return reason
 
+    def drop_description(self, reason: DropReason, frame_id: str) -> str:
+        """
+        Return what a log says of a message dropped for ``reason``.
+
+        For ``wrong_frame`` it names the expected and the received frame.
+        """
+        if reason is DropReason.WRONG_FRAME:
+            return (f'{reason}: expected frame_id {self.frame_id!r} or empty, '
+                    f'received {frame_id!r}')
+        return str(reason)
+
     def _jumps_back(self, stamp_ns: int) -> bool:
         """Whether ``stamp_ns`` is a jump back in time beyond the reset threshold."""
         return (self.time_jump_reset_ns is not None and self._previous_ns is not None

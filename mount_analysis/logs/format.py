@@ -39,6 +39,7 @@ SUMMARY_SCHEMA = 'mount_analysis/replay/1'
 RECORDING_SCHEMA = 'mount_analysis/recording/1'
 INFO_RECORD = 'mount_analysis/info'
 MODEL_RECORD = 'mount_analysis/model'
+MODEL_PARAMETERS_KEY = 'parameters'  # the model record's entry that holds the parameters
 RESET_RECORD = 'mount_analysis/reset'
 WRENCH_TYPE = 'geometry_msgs/msg/WrenchStamped'
 JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
@@ -86,6 +87,11 @@ def info_metadata(version: str, node: str, started_ns: int,
     return record
 
 
+def model_parameters(config: Configuration) -> str:
+    """Return the ``parameters`` entry of a model record: the model's parameters as JSON."""
+    return json.dumps(parameters_from_configuration(config))
+
+
 def model_metadata(config: Configuration, documents: Mapping[str, Any], time_ns: int,
                    reason: str, version: str,
                    simulation: Optional[Simulation] = None) -> dict[str, str]:
@@ -114,7 +120,7 @@ def model_metadata(config: Configuration, documents: Mapping[str, Any], time_ns:
 
     """
     record = {'time_ns': str(int(time_ns)), 'reason': reason, 'version': version,
-              'parameters': json.dumps(parameters_from_configuration(config))}
+              MODEL_PARAMETERS_KEY: model_parameters(config)}
     record.update({key: json.dumps(value) for key, value in documents.items()})
     if simulation is not None:
         record['simulation_state'] = json.dumps(state_document(simulation))
@@ -169,7 +175,7 @@ def recorded_models(log: Log) -> tuple[list[ModelRecord], list[str]]:
     records, problems = [], []
     for index, data in enumerate(log.metadata_records(MODEL_RECORD), start=1):
         try:
-            parameters = json.loads(data['parameters'])
+            parameters = json.loads(data[MODEL_PARAMETERS_KEY])
             config = configuration_from_parameters(parameters)
             documents = {key: json.loads(data[key]) for key in ('modes', 'tra') if key in data}
             state = json.loads(data['simulation_state']) if 'simulation_state' in data else None

@@ -24,7 +24,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Any
+from typing import Any, Mapping
 
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.srv import GetParameters
@@ -59,6 +59,27 @@ def ros_domain_id(text: str) -> int:
     if not 0 <= value <= MAX_DOMAIN_ID:
         raise argparse.ArgumentTypeError(f'must be 0 to {MAX_DOMAIN_ID}, got {value}')
     return value
+
+
+def demo_domain(requested: int | None, environment: Mapping[str, str]) -> int:
+    """
+    Return the demo's ROS_DOMAIN_ID: ``--domain-id``, else ``ROS_DOMAIN_ID``, else a free one.
+
+    Raises
+    ------
+    DemoError
+        When ``ROS_DOMAIN_ID`` is set to something that is not a usable domain id.
+
+    """
+    if requested is not None:
+        return requested
+    text = environment.get('ROS_DOMAIN_ID', '').strip()
+    if text:
+        try:
+            return ros_domain_id(text)
+        except argparse.ArgumentTypeError as error:
+            raise DemoError(f'ROS_DOMAIN_ID={text!r}: {error}') from None
+    return 1 + os.getpid() % 100
 
 
 def child_environment(domain: int) -> dict[str, str]:
@@ -127,7 +148,7 @@ def run(arguments: argparse.Namespace) -> None:
     """Run the demo (raises DemoError when a step fails)."""
     out = Path(arguments.out)
     out.mkdir(parents=True, exist_ok=True)
-    domain = arguments.domain_id if arguments.domain_id is not None else 1 + os.getpid() % 100
+    domain = demo_domain(arguments.domain_id, os.environ)
     env = child_environment(domain)
     node_command = [sys.executable, '-m', 'mount_analysis.ros.node', '--ros-args']
     if arguments.params_file:
@@ -223,8 +244,8 @@ def main(args: list[str] | None = None) -> int:
     parser.add_argument('--rate', type=float, default=1000.0, help='torque sample rate (Hz)')
     parser.add_argument('--out', default='out', help='output directory')
     parser.add_argument('--domain-id', type=ros_domain_id, metavar='N',
-                        help=f'ROS_DOMAIN_ID of the demo, 0 to {MAX_DOMAIN_ID} (default: one '
-                             'from the process id)')
+                        help=f'ROS_DOMAIN_ID of the demo, 0 to {MAX_DOMAIN_ID} (default: '
+                             '$ROS_DOMAIN_ID when set, else one from the process id)')
     arguments = parser.parse_args(args)
     try:
         run(arguments)

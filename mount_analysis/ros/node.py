@@ -309,7 +309,8 @@ class MountAnalysisNode(NodeServices, Node):
         if reason is not None:
             simulation.drop(reason)
             if self._throttle.due(str(reason)):
-                self.get_logger().warning(f'dropped a torque message ({reason})')
+                self.get_logger().warning(
+                    f'dropped a torque message ({simulation.drop_description(reason, frame_id)})')
             return
         self._recording.record_serialized(self._torque_subscription, message, stamp_ns)
         jumps = simulation.time_jumps

@@ -141,8 +141,14 @@ def normalise(parameters: list[Parameter]) -> list[Parameter]:
 
 
 def _number(value: Any) -> float | None:
-    """Return a number, or a number written as text (``'1e3'``), as a float; else None."""
-    if isinstance(value, str) and NUMBER_TEXT.match(value):
+    """
+    Return a number, or a number ``ros2 param`` sent as text (``'1e3'``), as a float; else None.
+
+    ``ros2 param set`` and ``load`` read values as YAML 1.1, which makes text of ``1e3`` and
+    ``5.05e1``; text that YAML 1.1 reads as a number (``'50'``) was quoted, a string on
+    purpose, and stays one (to be refused for a number, as the CLI refuses it).
+    """
+    if isinstance(value, str) and NUMBER_TEXT.match(value) and _yaml11_text(value):
         return float(value)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
@@ -167,6 +173,14 @@ def _number_list(text: str) -> list[float] | None:
         return None
     numbers = [_number(item) for item in value]
     return None if any(number is None for number in numbers) else numbers
+
+
+def _yaml11_text(text: str) -> bool:
+    """Tell whether YAML 1.1 (PyYAML, as ``ros2 param`` uses it) reads ``text`` as a string."""
+    try:
+        return isinstance(load_yaml(text), str)
+    except ParameterError:
+        return False
 
 
 def range_refusals(parameters: Iterable[Parameter]) -> list[str]:

@@ -40,7 +40,8 @@ from mount_analysis import __version__
 from mount_analysis.analysis import Analysis
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.logs.format import INFO_RECORD, info_metadata, MODEL_RECORD
-from mount_analysis.logs.format import model_metadata, RESET_RECORD
+from mount_analysis.logs.format import MODEL_PARAMETERS_KEY, model_metadata
+from mount_analysis.logs.format import model_parameters, RESET_RECORD
 from mount_analysis.params import Configuration
 from mount_analysis.logs.target import create_recording_file
 from mount_analysis.logs.writer import McapRecorder, RecordingError
@@ -107,6 +108,7 @@ class NodeRecorder:
         self._latched: dict[str, tuple[Any, Any]] = {}
         self.files: list[str] = []
         self.last_error = ''
+        self._recorded_parameters = ''  # the model of the last model record, as recorded
 
     # -- state -----------------------------------------------------------------------------
 
@@ -294,8 +296,15 @@ class NodeRecorder:
         recorder.write(channel, data, log_time, log_time if stamp_ns is None else stamp_ns)
 
     def model_changed(self) -> None:
-        """Record the model after an accepted parameter change (no-op when not recording)."""
-        if self._recorder is not None:
+        """
+        Record the model after an accepted parameter change, when it differs from the last.
+
+        A change that leaves every model parameter as it was (``ros2 param load`` sets each
+        parameter of a file, most to their current value) writes nothing; no-op when not
+        recording.
+        """
+        if self._recorder is not None and \
+                model_parameters(self._configuration()) != self._recorded_parameters:
             try:
                 self._write_model('parameter_change', with_state=False)
             except RecordingError as error:
@@ -321,6 +330,7 @@ class NodeRecorder:
                                 reason, __version__,
                                 self._simulation if with_state else None)
         self._recorder.add_metadata(MODEL_RECORD, record)
+        self._recorded_parameters = record[MODEL_PARAMETERS_KEY]
 
     # -- errors ----------------------------------------------------------------------------
 

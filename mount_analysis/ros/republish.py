@@ -160,11 +160,19 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
         settle = time.monotonic() + min(DISCOVERY_SETTLE_S, max(end - time.monotonic(), 0.0))
         while time.monotonic() < settle:
             rclpy.spin_once(node, timeout_sec=0.05)
-        sent = _send(log, publishers, rate)
+        silent = [topic for topic, publisher in publishers.items()
+                  if publisher.get_subscription_count() == 0]
+        if silent:
+            warn(f'no subscriber after --delay {delay:g} s on {", ".join(sorted(silent))}: '
+                 'their messages are published until one matches')
+        per_topic, unheard = _send(log, publishers, rate)
+        sent = sum(per_topic.values())
         for publisher in publishers.values():
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
-        print(f'republished {sent} messages on {len(publishers)} topics at rate {rate:g}',
-              file=sys.stderr)
+        for topic in sorted(topic for topic, count in unheard.items() if count):
+            warn(f'{unheard[topic]} of the {per_topic[topic]} messages on {topic} were '
+                 'published before any subscriber existed')
+        print('\n'.join(sent_report(per_topic, unheard, rate)), file=sys.stderr)
     except KeyboardInterrupt:
         warn('interrupted')
     finally:
@@ -173,11 +181,22 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
     return sent
 
 
-def _send(log: Log, publishers: dict[str, Any], rate: float) -> int:
-    """Publish the kept messages of the given topics in log-time order, in real time."""
-    start_wall, first, sent = time.monotonic(), None, 0
+def _send(log: Log, publishers: dict[str, Any], rate: float) -> tuple[dict[str, int],
+                                                                      dict[str, int]]:
+    """
+    Publish the kept messages of the given topics in log-time order, in real time.
+
+    Returns the messages sent per topic, and per topic those sent while it had no subscriber
+    (a topic is checked until its first subscriber has matched).
+    """
+    start_wall, first = time.monotonic(), None
+    sent = dict.fromkeys(publishers, 0)
+    unheard = dict.fromkeys(publishers, 0)
+    waiting = {topic for topic, publisher in publishers.items()
+               if publisher.get_subscription_count() == 0}
     for message in log.iter_messages():
-        publisher = publishers.get(message.channel.topic)
+        topic = message.channel.topic
+        publisher = publishers.get(topic)
         if publisher is None:
             continue
         if first is None:
@@ -186,6 +205,26 @@ def _send(log: Log, publishers: dict[str, Any], rate: float) -> int:
         wait = due - time.monotonic()
         if wait > 0:
             time.sleep(wait)
+        if topic in waiting:
+            if publisher.get_subscription_count() == 0:
+                unheard[topic] += 1
+            else:
+                waiting.discard(topic)
         publisher.publish(message.data)
-        sent += 1
-    return sent
+        sent[topic] += 1
+    return sent, unheard
+
+
+def sent_report(sent: dict[str, int], unheard: dict[str, int], rate: float) -> list[str]:
+    """
+    Return the lines that say what was republished: the total, then one line per topic.
+
+    A topic some of whose messages went out before any subscriber existed says how many.
+    """
+    lines = [f'republished {sum(sent.values())} messages on {len(sent)} topics at rate '
+             f'{rate:g}']
+    for topic in sorted(sent):
+        before = f' ({unheard[topic]} before any subscriber existed: not received)' \
+            if unheard[topic] else ''
+        lines.append(f'  {topic}: {sent[topic]}{before}')
+    return lines

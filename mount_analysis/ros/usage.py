@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import sys
 import textwrap
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
-from mount_analysis.params import GLOBAL_PARAMETERS, MOUNT_FIELDS, ParameterSpec
+from mount_analysis.params import default_config_path, GLOBAL_PARAMETERS, load_parameters_file
+from mount_analysis.params import MOUNT_FIELDS, ParameterError, ParameterSpec
 
 HELP_FLAGS = ('-h', '--help')
 WIDTH = 30
@@ -51,10 +52,21 @@ def _entry(name: str, kind: str, text: str) -> str:
     return '\n'.join(lines + [' ' * WIDTH + line for line in body[1:]])
 
 
-def _default(spec: ParameterSpec) -> str:
-    if spec.default is None:
-        return ' Required.'
-    return f' Default: {spec.default!r}.'
+def _default(spec: ParameterSpec, builtin: Mapping[str, Any] | None = None) -> str:
+    """Say a parameter's default: the built-in engine's value where it has one."""
+    own = ' Required.' if spec.default is None else f' Default: {spec.default!r}.'
+    if builtin is None or spec.name not in builtin or builtin[spec.name] == spec.default:
+        return own
+    return (f' Default: {builtin[spec.name]!r} (the built-in engine;{own.rstrip(".")} when the '
+            'overrides set mount_names).')
+
+
+def builtin_engine() -> dict[str, Any]:
+    """Return the built-in engine's parameters (empty when it is not installed)."""
+    try:
+        return load_parameters_file(default_config_path())
+    except (FileNotFoundError, ParameterError):
+        return {}
 
 
 NODE_TOPICS = (
@@ -64,6 +76,8 @@ NODE_TOPICS = (
     ('~/mounts/<name>/force', 'geometry_msgs/msg/WrenchStamped', 'out: force of each mount '
      'into the chassis'),
     ('~/modes', 'std_msgs/msg/String', 'out: modes JSON (transient-local)'),
+    ('~/markers', 'visualization_msgs/msg/MarkerArray', 'out: 3-D scene of the engine on '
+     'its mounts (transient-local)'),
     ('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'out: "<node>: TRA decoupling", '
      '1 Hz'),
 )
@@ -78,17 +92,21 @@ NODE_SERVICES = (
 
 def node_usage() -> str:
     """Return the ``--help`` text of the mount_analysis node."""
+    builtin = builtin_engine()
+    engine = (f'{builtin["body.mass"]:g} kg on {", ".join(builtin["mount_names"])}'
+              if 'body.mass' in builtin and 'mount_names' in builtin else 'not installed')
     lines = [
         'usage: ros2 run mount_analysis node [-h] [--ros-args ...]',
         '       mount-analysis-node [-h] [--ros-args ...]      (installed with pip)',
         '',
         'Simulate a powertrain on 3-6 mounts for streamed torque and answer analysis requests.',
-        'Without a parameters file it runs the built-in V6 engine; the defaults below fill in',
-        'what a parameters file leaves out. Files keyed "/**:" apply under any name.',
+        f'Without a parameters file it runs the built-in V6 engine ({engine}); the defaults',
+        'below fill in what the overrides leave out. Files keyed "/**:" apply under any name.',
         '',
         'parameters:',
     ]
-    lines += [_entry(s.name, s.kind, s.description + _default(s)) for s in GLOBAL_PARAMETERS]
+    lines += [_entry(s.name, s.kind, s.description + _default(s, builtin))
+              for s in GLOBAL_PARAMETERS]
     lines += [_entry(f'mounts.<name>.{s.name}', s.kind, s.description + _default(s))
               for s in MOUNT_FIELDS]
     lines += ['', 'topics:']
