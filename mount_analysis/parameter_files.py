@@ -260,8 +260,9 @@ def parameters_from_yaml(text: str, node_name: str = NODE_NAME,
     Read a ROS 2 parameters-file text the way rcl does, into a flat mapping.
 
     The sections for the node (``/**``, its name) apply in file order, a later value
-    replacing an earlier one, as rcl applies them; keys may be nested or dotted. Values are typed as rcl types them (see the module docstring); the documents of a
-    multi-document text apply in turn, as rcl applies them.
+    replacing an earlier one, as rcl applies them; keys may be nested or dotted. Values are
+    typed as rcl types them (see the module docstring); the documents of a multi-document
+    text apply in turn, as rcl applies them.
 
     Raises
     ------

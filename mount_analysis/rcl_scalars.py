@@ -41,7 +41,7 @@ _WORD_DOUBLE = re.compile(_SPACE + r'([-+]?)(inf|infinity|nan(?:\([0-9A-Za-z_]*\
 
 
 def strtol(text: str) -> int | None:
-    """Return C ``strtol(text, &end, 0)`` when it converts all of ``text`` in range, else None."""
+    """Return the integer C reads from all of ``text`` (base 0), None if not all or too big."""
     match = _STRTOL.fullmatch(text)
     if match is None:
         return None
@@ -57,7 +57,7 @@ def strtol(text: str) -> int | None:
 
 
 def strtod(text: str) -> float | None:
-    """Return C ``strtod(text, &end)`` when it converts all of ``text`` in range, else None."""
+    """Return what C strtod makes of all of ``text``, None if not all or out of range."""
     if _DECIMAL.fullmatch(text):
         value = float(text)
     elif (match := _HEX_DOUBLE.fullmatch(text)) is not None:

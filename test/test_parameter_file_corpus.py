@@ -56,7 +56,8 @@ FILES = [
     'foo: 5\n',
     'mount_analysis:\n  ros__parameters:\n    a: [1, 2\n',
     # The report's file: doubles written as 1e5 and 5.05e1 make the same model for both.
-    'mount_analysis:\n  ros__parameters:\n    body: {mass: 5.05e1, inertia: [1.65e0, 2.43, 2.54, 0.0, 0.0, 0.0]}\n'
+    'mount_analysis:\n  ros__parameters:\n'
+    '    body: {mass: 5.05e1, inertia: [1.65e0, 2.43, 2.54, 0.0, 0.0, 0.0]}\n'
     '    mount_names: [m1, m2, m3]\n'
     '    mounts:\n'
     '      m1: {position: [0.3, -0.2, -0.1], stiffness: [1e5, 2.0e5, 1.0e5]}\n'

@@ -1,4 +1,5 @@
-"""Every rosdep key of package.xml resolves: upstream (ros/rosdistro) or rosdep/mount_analysis.yaml.
+"""
+Every rosdep key of package.xml resolves: upstream (ros/rosdistro) or the repository's file.
 
 The upstream keys the package relies on are pinned here; where a copy of the upstream database
 is available (``MOUNT_ANALYSIS_ROSDEP_UPSTREAM``, or a ``rosdep-upstream/`` folder in a directory
