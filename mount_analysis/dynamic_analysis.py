@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mount_analysis.damping_models import damping_condition_checked
 from mount_analysis.modal import column_forms, ComplexModes, TWO_PI
 from mount_analysis.modal import _normalise_complex
 from mount_analysis.model import DesignArrays
@@ -192,7 +193,7 @@ def residuals_over_band(design: DesignArrays, frequency_hz: np.ndarray,
     direction = tra_direction(matrices.M, matrices.T)
     stiffness_residual = eigen_residual(matrices.M, stiffness, direction)
     damping_residual = eigen_residual(matrices.M, viscous, direction)
-    if design.damping_model != 'mount' and not design.has_internal_states:
+    if not damping_condition_checked(design.damping_model) and not design.has_internal_states:
         damping_residual = np.zeros_like(damping_residual)  # proportional: as tra_status
     return BandResiduals(frequency_hz, stiffness_residual, damping_residual,
                          (stiffness_residual < tolerance) & (damping_residual < tolerance))

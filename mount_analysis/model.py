@@ -17,9 +17,9 @@ from typing import Sequence
 import numpy as np
 
 from mount_analysis.branch_arrays import branch_arrays, branch_structure
+from mount_analysis.damping_models import DEFAULT_DAMPING_MODEL, lookup_damping_model
 
 DOF_NAMES = ('x', 'y', 'z', 'theta_x', 'theta_y', 'theta_z')
-DAMPING_MODELS = ('mount', 'rayleigh', 'none')
 
 
 def rotation_matrix(angles_deg: np.ndarray) -> np.ndarray:
@@ -292,9 +292,10 @@ class MountingSystem:
     mounts : tuple of Mount
     torque_axis : array_like, shape (3,)
         Unit vector of the crank-torque axis in the body frame.
-    damping_model : {'mount', 'rayleigh', 'none'}
-        'mount': C from the mounts' dampers (in general non-proportional);
-        'rayleigh': C = alpha M + beta K; 'none': C = 0.
+    damping_model : str
+        A name of :data:`mount_analysis.damping_models.DAMPING_MODELS`: 'mount', C from the
+        mounts' dampers (in general non-proportional); 'rayleigh', C = alpha M + beta K;
+        'none', C = 0.
     rayleigh : tuple of float
         (alpha, beta) for the Rayleigh model (1/s, s).
 
@@ -303,7 +304,7 @@ class MountingSystem:
     body: Body
     mounts: tuple[Mount, ...]
     torque_axis: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
-    damping_model: str = 'mount'
+    damping_model: str = DEFAULT_DAMPING_MODEL
     rayleigh: tuple[float, float] = (0.0, 0.0)
 
     @property
@@ -461,23 +462,20 @@ class DesignArrays:
         """
         return batch_element_matrices(self.stiffness, self.orientation_deg, self.position)
 
+    def mount_damper_matrices(self) -> np.ndarray:
+        """Return each mount damper's C_i of Eq. (10b) (at its own position and orientation)."""
+        return batch_element_matrices(self.damping, self.damper_orientation_deg,
+                                      self.damper_position)
+
     def mount_damping_matrices(self) -> np.ndarray:
         """
         Return each mount's C_i, shape (N, n, 6, 6), so that C_i dq/dt is its damper's wrench.
 
-        For the 'mount' model C_i comes from the mount's damper (Eq. 10b, at the damper's own
-        position and orientation). For 'rayleigh' the beta K part is carried by the mounts
-        (beta K_i); the alpha M part acts on the body directly and goes through no mount.
+        The damping model builds them (:mod:`mount_analysis.damping_models`): for 'mount' the
+        mount's damper (Eq. 10b); for 'rayleigh' the beta K part (beta K_i), while its alpha M
+        part acts on the body directly and goes through no mount.
         """
-        if self.damping_model == 'mount':
-            return batch_element_matrices(self.damping, self.damper_orientation_deg,
-                                          self.damper_position)
-        if self.damping_model == 'rayleigh':
-            return self.rayleigh[:, 1, None, None, None] * self.mount_stiffness_matrices()
-        if self.damping_model == 'none':
-            return np.zeros(self.position.shape[:2] + (6, 6))
-        raise ValueError(f'unknown damping model {self.damping_model!r}; '
-                         f'expected one of {", ".join(DAMPING_MODELS)}')
+        return lookup_damping_model(self.damping_model).mount_damping(self)
 
     def stiffness_matrix(self) -> np.ndarray:
         """Return K of Eq. (10a), shape (N, 6, 6)."""
@@ -493,7 +491,8 @@ class DesignArrays:
         """Assemble M, K, C and T for every design of the batch."""
         mass = self.mass_matrix()
         stiffness = self.stiffness_matrix()
-        damping = self.mount_damping_matrices().sum(axis=1)
-        if self.damping_model == 'rayleigh':
-            damping = damping + self.rayleigh[:, 0, None, None] * mass
+        model = lookup_damping_model(self.damping_model)
+        damping = model.mount_damping(self).sum(axis=1)
+        if model.body_damping is not None:
+            damping = damping + model.body_damping(self)
         return SystemMatrices(mass, stiffness, damping, self.torque_vector())

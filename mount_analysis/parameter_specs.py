@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 import math
 import re
-from typing import Any, Sequence
+from typing import Any, Collection, Sequence
 
 import numpy as np
 
@@ -91,8 +91,9 @@ class ParameterSpec:
     bounds : (low, high) or a sequence of them, optional
         Inclusive bounds of a number, or of each element of an array (one pair per element
         when a sequence of pairs is given).
-    choices : tuple of str
-        The allowed values of a string.
+    choices : collection of str
+        The allowed values of a string (a live view, e.g. a registry's keys, is read at
+        each check).
     may_be_empty : bool
         An array that may also be empty (``[]``: not given), whatever ``length`` says.
     max_items : int, optional
@@ -116,7 +117,7 @@ class ParameterSpec:
     read_only: bool = False
     unit: str = ''
     bounds: Bounds | tuple[Bounds, ...] | None = None
-    choices: tuple[str, ...] = ()
+    choices: Collection[str] = ()
     may_be_empty: bool = False
     max_items: int | None = None
     pattern: str | None = None

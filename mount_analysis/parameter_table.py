@@ -11,7 +11,8 @@ derived from it. The rules that relate parameters to each other live in
 
 from __future__ import annotations
 
-from mount_analysis.model import DAMPING_MODELS
+from mount_analysis.damping_models import DAMPING_MODELS, damping_model_help
+from mount_analysis.damping_models import DEFAULT_DAMPING_MODEL
 from mount_analysis.parameter_specs import ParameterError, ParameterSpec
 
 MOUNT_NAME_PATTERN = r'[A-Za-z][A-Za-z0-9_]*'
@@ -37,9 +38,8 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'Names of the mounts; each has parameters mounts.<name>.*.',
                   max_items=MAX_MOUNTS, pattern=MOUNT_NAME_PATTERN,
                   max_chars=MOUNT_NAME_MAX_CHARS, required=True),
-    ParameterSpec('damping.model', 'string', 'mount',
-                  'Damping model: mount (from the mounts\' c values), rayleigh '
-                  '(alpha M + beta K) or none.', choices=DAMPING_MODELS),
+    ParameterSpec('damping.model', 'string', DEFAULT_DAMPING_MODEL, damping_model_help(),
+                  choices=DAMPING_MODELS.keys()),
     ParameterSpec('damping.rayleigh', 'double_array', [0.0, 0.0],
                   'Rayleigh coefficients [alpha (1/s), beta (s)].', 2,
                   bounds=((0.0, 1e4), (0.0, 1.0))),

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mount_analysis.damping_models import damping_condition_checked
 from mount_analysis.modal import (inverse_mass_cholesky, mass_inverse, mass_normalised,
                                   mode_alignment, RIGID_FRACTION, undamped_modes,
                                   UndampedModes, vector_forms)
@@ -265,8 +266,8 @@ class TraStatus:
     direction : numpy.ndarray, shape (N, 6)
         q_TRA with q^T M q = 1.
     stiffness_residual, damping_residual : numpy.ndarray, shape (N,)
-        Residuals of Eqs. (30a) and (30b) (see :func:`eigen_residual`). For proportional
-        ('rayleigh') or no damping, Eq. (30b) follows from (30a) (lambda_c = alpha +
+        Residuals of Eqs. (30a) and (30b) (see :func:`eigen_residual`). For a proportional
+        damping model ('rayleigh', 'none'), Eq. (30b) follows from (30a) (lambda_c = alpha +
         beta lambda_k) and adds no coupling of its own, so the damping residual is 0.
     lambda_k, lambda_c : numpy.ndarray, shape (N,)
         Best-fit eigenvalues q^T K q and q^T C q (1/s^2 and 1/s).
@@ -319,7 +320,8 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
     matrices : SystemMatrices
         Batched M, K, C (N, 6, 6) and T (N, 6).
     damping_model : str
-        'mount' (non-proportional in general), 'rayleigh' or 'none'.
+        A name of :data:`~mount_analysis.damping_models.DAMPING_MODELS`; the damping residual
+        is computed for a non-proportional one and 0 for a proportional one.
     tolerance : float
         Largest residual counted as satisfied.
     omega : numpy.ndarray, shape (F,)
@@ -339,7 +341,7 @@ def tra_status(matrices: SystemMatrices, damping_model: str, tolerance: float,
     direction = tra_direction(mass, matrices.T)
     inverse_mass = mass_inverse(mass)
     stiffness_residual, lambda_k = _residual_and_fit(mass, inverse_mass, stiffness, direction)
-    if damping_model == 'mount':
+    if damping_condition_checked(damping_model):
         damping_residual, lambda_c = _residual_and_fit(mass, inverse_mass, damping, direction)
     else:
         damping_residual = np.zeros_like(stiffness_residual)

@@ -2,7 +2,7 @@
 Design synthesis: choose design variables so that the TRA decoupling conditions hold.
 
 The conditions are Eqs. (30a,b) of the paper: K q_TRA = lambda_k M q_TRA (always) and
-C q_TRA = lambda_c M q_TRA (for the non-proportional 'mount' damping model). Their residuals
+C q_TRA = lambda_c M q_TRA (for a non-proportional damping model, such as 'mount'). Their residuals
 are the sines of :func:`mount_analysis.tra.eigen_residual`; here they are also written as
 vectors, the part of L^-1 X q_TRA orthogonal to L^T q_TRA (M = L L^T), whose norms over
 |L^-1 X q_TRA| are those sines, so that the optimisers see smooth functions.
@@ -38,6 +38,7 @@ from mount_analysis import __version__
 from mount_analysis.design.changes import changed_parameters, tie_entries, variable_entries
 from mount_analysis.design.variables import DesignProblem
 from mount_analysis.analysis import analyse
+from mount_analysis.damping_models import damping_condition_checked
 from mount_analysis.documents import tra_document
 from mount_analysis.model import SystemMatrices
 from mount_analysis.mount_dynamics import evaluation_matrices
@@ -106,14 +107,14 @@ def default_variable_specs(config: Configuration) -> list[str]:
     """
     Return the variables decouple uses when none are given.
 
-    For the 'mount' damping model with a damping residual above the tolerance: the damper
+    For a non-proportional damping model with a damping residual above the tolerance: the damper
     positions y and z of the most damped mounts (c_a at least half the largest) within
     +-0.15 m; when the stiffness residual is above the tolerance (or for the other damping
     models): the z positions of all the springs within +-50 mm (and then no dampers when all
     the mounts are equally damped: dampers that follow their springs move with them).
     """
     system = config.system
-    with_damping = system.damping_model == 'mount'
+    with_damping = damping_condition_checked(system.damping_model)
     residual = tra_conditions(evaluation_matrices(system.design(), config.settings.evaluation_hz),
                               with_damping).residuals[0]
     tolerance = config.settings.tolerance
@@ -252,11 +253,11 @@ def solve(config: Configuration, specs: Sequence[str], batched: bool = True) -> 
     started = time.perf_counter()
     problem = DesignProblem(config, list(specs) or default_variable_specs(config))
     tolerance = config.settings.tolerance
-    objective = _Objective(problem, tolerance, config.system.damping_model == 'mount')
+    with_damping = damping_condition_checked(config.system.damping_model)
+    objective = _Objective(problem, tolerance, with_damping)
     lower = (problem.lower - problem.old) / problem.scale
     upper = (problem.upper - problem.old) / problem.scale
     start = np.zeros(problem.size)
-    with_damping = config.system.damping_model == 'mount'
     evaluation_hz = config.settings.evaluation_hz
     before = tra_conditions(evaluation_matrices(config.system.design(), evaluation_hz),
                             with_damping).residuals[0]

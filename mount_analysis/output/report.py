@@ -18,6 +18,7 @@ import numpy as np
 
 from mount_analysis import __version__
 from mount_analysis.analysis import analyse
+from mount_analysis.damping_models import damping_condition_checked, lookup_damping_model
 from mount_analysis.documents import frf_document, impulse_document
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.params import Configuration
@@ -86,10 +87,7 @@ class ReportFiles:
 def _model_blocks(config: Configuration) -> list[Block]:
     system = config.system
     inertia = system.body.components()
-    damping = {'mount': 'from the mounts\' dampers (non-proportional in general)',
-               'rayleigh': 'Rayleigh, C = alpha M + beta K with alpha = {:g} 1/s, '
-                           'beta = {:g} s'.format(*system.rayleigh),
-               'none': 'none (C = 0)'}[system.damping_model]
+    damping = lookup_damping_model(system.damping_model).describe(system.rayleigh)
     return [
         Heading(2, 'Model'),
         Bullets((
@@ -108,7 +106,8 @@ def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[
             ) -> list[Block]:
     modes, tra, frf, impulse = docs['modes'], docs['tra'], docs['frf'], docs['impulse']
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
-    damping_note = '' if tra['damping_model'] == 'mount' else ' (not needed: proportional)'
+    damping_note = '' if damping_condition_checked(tra['damping_model']) else \
+        ' (not needed: proportional)'
     warnings = tuple(modes['warnings'])
     if not modes['stable']:
         warnings += ('the damped system has a pole with a positive real part (unstable)',)

@@ -14,6 +14,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from mount_analysis.damping_models import damping_condition_checked
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.params import Configuration
 
@@ -223,7 +224,7 @@ def ked_table(modes: dict[str, Any]) -> Table:
 def tra_table(tra: dict[str, Any]) -> Table:
     """Return the decoupling figures of a ``mount_analysis/tra/1`` document."""
     tolerance = tra['tolerance']
-    damping_counts = tra['damping_model'] == 'mount'
+    damping_counts = damping_condition_checked(tra['damping_model'])
 
     def verdict(residual: float, counts: bool = True) -> str:
         if not counts:

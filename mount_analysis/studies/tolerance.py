@@ -41,6 +41,7 @@ from typing import Sequence
 
 import numpy as np
 
+from mount_analysis.damping_models import mount_damper_models
 from mount_analysis.modal import undamped_modes
 from mount_analysis.model import DesignArrays, SystemMatrices
 from mount_analysis.mount_dynamics import evaluation_matrices
@@ -141,9 +142,9 @@ def tolerance_factors(mount_names: Sequence[str], tolerances: Tolerances,
         For a damping tolerance when the damping model is not 'mount', or an empty box.
 
     """
-    if tolerances.damping > 0.0 and damping_model != 'mount':
-        raise ValueError('a damping tolerance needs damping.model mount, '
-                         f'not {damping_model!r}')
+    if tolerances.damping > 0.0 and damping_model not in mount_damper_models():
+        raise ValueError(f'a damping tolerance needs damping.model '
+                         f'{" or ".join(mount_damper_models())}, not {damping_model!r}')
     factors: list[Factor] = []
     for field_name, letter, tolerance in (('stiffness', 'k', tolerances.stiffness),
                                           ('damping', 'c', tolerances.damping)):
