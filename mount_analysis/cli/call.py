@@ -16,9 +16,9 @@ from typing import Any
 
 from mount_analysis.cli.common import add_json_argument, CliError, EXIT_OK, PROG
 from mount_analysis.cli.common import positive_float, print_json
+from mount_analysis.service_table import shell_services
 
 HELP = 'call a service of a running node and print the answer as tables (needs ROS)'
-SERVICES = ('get_modes', 'get_tra_status', 'decouple', 'reset')
 EXIT_NO_ANSWER = 1
 DEFAULT_NODE = '/mount_analysis'
 DEFAULT_TIMEOUT_S = 5.0
@@ -26,8 +26,9 @@ DEFAULT_TIMEOUT_S = 5.0
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add SERVICE, ``--node``, ``--json`` and ``--timeout``."""
-    parser.add_argument('service', metavar='SERVICE', choices=SERVICES,
-                        help='one of ' + ', '.join(SERVICES))
+    services = shell_services()
+    parser.add_argument('service', metavar='SERVICE', choices=services,
+                        help='one of ' + ', '.join(services))
     parser.add_argument('--node', default=DEFAULT_NODE, metavar='NAME',
                         help=f'fully qualified name of the node (default {DEFAULT_NODE})')
     add_json_argument(parser)
@@ -47,6 +48,8 @@ def print_answer(service: str, node: str, answer: Any) -> None:
         print_tra(node, answer)
     elif service == 'decouple':
         print(decouple_text(answer))
+    elif isinstance(answer, dict):
+        print_json(answer)
     else:
         print(answer)
 

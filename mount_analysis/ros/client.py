@@ -11,6 +11,9 @@ They spin ``node`` until the answer arrives. Inside a callback of a spinning nod
 use the ``*_async`` methods, which return an :class:`rclpy.task.Future` resolving to the same
 result (or holding a :class:`MountAnalysisClientError`), e.g. ``status = await
 client.get_tra_status_async()`` in a coroutine callback.
+
+There is a ``NAME()`` and a ``NAME_async()`` for every service of
+:data:`mount_analysis.service_table.SERVICES` (``record`` takes the bool of its request).
 """
 
 from __future__ import annotations
@@ -21,7 +24,9 @@ from typing import Any, Callable
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 import rclpy.task
-from std_srvs.srv import SetBool, Trigger
+
+from mount_analysis import service_table
+from mount_analysis.ros.interfaces import interface_class
 
 
 class MountAnalysisClientError(RuntimeError):
@@ -30,7 +35,7 @@ class MountAnalysisClientError(RuntimeError):
 
 class MountAnalysisClient:
     """
-    Typed access to ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset``.
+    Access to the node's services: ``NAME()`` (blocking) and ``NAME_async()`` for each.
 
     Parameters
     ----------
@@ -49,9 +54,9 @@ class MountAnalysisClient:
         self.target = target.rstrip('/')
         self.timeout_s = timeout_s
         self._clients = {
-            name: node.create_client(kind, f'{self.target}/{name}')
-            for name, kind in (('get_modes', Trigger), ('get_tra_status', Trigger),
-                               ('decouple', Trigger), ('reset', Trigger), ('record', SetBool))}
+            spec.name: node.create_client(interface_class(spec.srv_type),
+                                          f'{self.target}/{spec.name}')
+            for spec in service_table.SERVICES}
 
     def destroy(self) -> None:
         """Destroy the service clients."""
@@ -113,25 +118,28 @@ class MountAnalysisClient:
             pending.add_done_callback(finish)
         return result
 
-    def get_modes_async(self) -> rclpy.task.Future:
-        """Request ``mount_analysis/modes/1``; the future resolves to the parsed dict."""
-        return self._call_async('get_modes', Trigger.Request(), json.loads)
+    def call_async(self, name: str, *data: bool) -> rclpy.task.Future:
+        """
+        Call service ``name`` (with SetBool's ``data``); the future resolves to its answer.
 
-    def get_tra_status_async(self) -> rclpy.task.Future:
-        """Request ``mount_analysis/tra/1``; the future resolves to the parsed dict."""
-        return self._call_async('get_tra_status', Trigger.Request(), json.loads)
+        The answer is the parsed JSON document, or the node's sentence (see
+        :class:`~mount_analysis.service_table.ServiceSpec`).
+        """
+        spec = service_table.service_spec(name)
+        request = interface_class(spec.srv_type).Request(**({'data': data[0]} if data else {}))
+        return self._call_async(name, request, json.loads if spec.json_answer else str)
 
-    def decouple_async(self) -> rclpy.task.Future:
-        """Request a design synthesis; the future resolves to the parsed dict."""
-        return self._call_async('decouple', Trigger.Request(), json.loads)
+    def call(self, name: str, *data: bool) -> Any:
+        """Call service ``name`` and return its answer (blocking; not from a callback)."""
+        return self._wait(self.call_async(name, *data))
 
-    def reset_async(self) -> rclpy.task.Future:
-        """Return the simulation to rest; the future resolves to the node's message."""
-        return self._call_async('reset', Trigger.Request(), str)
-
-    def record_async(self, enable: bool) -> rclpy.task.Future:
-        """Start (True) or stop (False) recording; resolves to the node's message."""
-        return self._call_async('record', SetBool.Request(data=enable), str)
+    def __getattr__(self, attribute: str) -> Callable[..., Any]:
+        """Return ``NAME_async`` and ``NAME`` of every service as bound calls."""
+        name = attribute.removesuffix('_async')
+        if name.startswith('_') or name not in {s.name for s in service_table.SERVICES}:
+            raise AttributeError(attribute)
+        call = self.call_async if attribute.endswith('_async') else self.call
+        return lambda *data: call(name, *data)
 
     # -- blocking (plain scripts only) ----------------------------------------------------
 
@@ -160,23 +168,3 @@ class MountAnalysisClient:
             raise MountAnalysisClientError(f'{self.target}: no answer within '
                                            f'{self.timeout_s:g} s')
         return future.result()
-
-    def get_modes(self) -> dict[str, Any]:
-        """Return the modes document (blocking; not from inside a callback)."""
-        return self._wait(self.get_modes_async())
-
-    def get_tra_status(self) -> dict[str, Any]:
-        """Return the TRA status document (blocking; not from inside a callback)."""
-        return self._wait(self.get_tra_status_async())
-
-    def decouple(self) -> dict[str, Any]:
-        """Return the decouple document (blocking; not from inside a callback)."""
-        return self._wait(self.decouple_async())
-
-    def reset(self) -> str:
-        """Reset the simulation to rest and return the node's message (blocking)."""
-        return self._wait(self.reset_async())
-
-    def record(self, enable: bool) -> str:
-        """Start or stop recording and return the node's message (blocking)."""
-        return self._wait(self.record_async(enable))

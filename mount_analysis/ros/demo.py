@@ -38,6 +38,7 @@ from sensor_msgs.msg import JointState
 from mount_analysis.output import tables
 from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
 from mount_analysis.simulation import header_stamp_ns
+from mount_analysis.topic_table import NODE_TOPICS
 
 TARGET = '/mount_analysis'
 STARTUP_TIMEOUT_S = 20.0
@@ -146,9 +147,10 @@ def run(arguments: argparse.Namespace) -> None:
         mount = names[0]
         responses: list[JointState] = []
         forces: dict[int, list[float]] = {}
-        node.create_subscription(JointState, f'{TARGET}/response', responses.append, QOS)
+        node.create_subscription(JointState, NODE_TOPICS['response'].under(TARGET),
+                                 responses.append, QOS)
         node.create_subscription(
-            WrenchStamped, f'{TARGET}/mounts/{mount}/force',
+            WrenchStamped, NODE_TOPICS['mount_force'].under(TARGET, mount),
             lambda m: forces.__setitem__(
                 header_stamp_ns(m), [m.wrench.force.x, m.wrench.force.y, m.wrench.force.z]),
             QOS)

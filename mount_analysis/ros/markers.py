@@ -35,6 +35,7 @@ from mount_analysis.output.scene import body_pose, build_scene, COLOURS, Element
 from mount_analysis.output.scene import mode_motion, ModeMotion, Scene
 from mount_analysis.output.scene import AXIS_LENGTH_FACTOR, MOUNT_LENGTH_FRACTION
 from mount_analysis.output.scene import TRA_LENGTH_FACTOR
+from mount_analysis.topic_table import NODE_TOPICS
 
 DAMPER_WIDTH_FRACTION = 0.5
 LINE_WIDTH_FRACTION = 0.01
@@ -183,7 +184,7 @@ class MarkerPublisher:
         self._node = node
         self._record = record
         self.publisher = node.create_publisher(
-            MarkerArray, '~/markers', markers_qos(),
+            MarkerArray, NODE_TOPICS['markers'].name, markers_qos(),
             event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
         self._timer: Any = None
         self._rate_hz = 0.0

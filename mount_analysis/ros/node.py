@@ -37,7 +37,6 @@ import sys
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -45,7 +44,6 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
-from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from threadpoolctl import ThreadpoolController
 
@@ -57,7 +55,8 @@ from mount_analysis.ros.cdr import (decode_wrench_stamped, joint_state_encoder,
 from mount_analysis.ros.markers import MarkerPublisher
 from mount_analysis.ros.parameters import NodeParameters, normalise, range_refusals
 from mount_analysis.ros.params_file_check import unused_params_file_warnings
-from mount_analysis.ros.node_services import NodeServices
+from mount_analysis.ros.interfaces import interface_class
+from mount_analysis.ros.service_server import create_services
 from mount_analysis.ros.qos import latched_qos, QUIET, stream_qos
 from mount_analysis.ros.recorder import NodeRecorder
 from mount_analysis.ros.spinning import (shut_down, SHUTDOWN_GRACE_S, spin_until_stopped,
@@ -70,6 +69,7 @@ from mount_analysis.params import Configuration, NODE_NAME
 from mount_analysis.params import ParameterError
 from mount_analysis.logs.target import check_record_path
 from mount_analysis.logs.writer import RecordingError
+from mount_analysis.topic_table import MOUNT_FORCE_PREFIX_KEY, NODE_TOPICS
 from mount_analysis.simulation import DROP_REASONS, DropReason, NANOSECONDS, Simulation
 from mount_analysis.simulation import StepResult
 from mount_analysis.simulation import stamp_drop_reason
@@ -80,7 +80,7 @@ SIGNAL_POLL_S = 0.1
 STATUS_SUFFIX = ': TRA decoupling'  # after the node's fully qualified name
 
 
-class MountAnalysisNode(NodeServices, Node):
+class MountAnalysisNode(Node):
     """
     Simulate the mounting system for streamed torque and answer analysis requests.
 
@@ -114,23 +114,22 @@ class MountAnalysisNode(NodeServices, Node):
         self._throttle = Throttle()
         self._torque_publishers = 1
         self._worker = AnalysisWorker(self)
-        self._response_publisher = self.create_publisher(
-            JointState, '~/response', stream_qos(self._config.publish_reliability))
+        self._response_publisher = self._publisher(
+            'response', stream_qos(self._config.publish_reliability))
         self._steps_to_publication = 0
         self._mount_publishers: dict[str, Any] = {}
         self._refresh_outputs()
-        self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos(),
-                                                      event_callbacks=QUIET)
-        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
-                                                            event_callbacks=QUIET)
+        self._modes_publisher = self._publisher('modes', latched_qos(), event_callbacks=QUIET)
+        self._diagnostics_publisher = self._publisher('diagnostics', 10, event_callbacks=QUIET)
+        torque = NODE_TOPICS['torque']
         self._torque_subscription = self.create_subscription(
-            WrenchStamped, 'torque', self._on_torque,
+            interface_class(torque.msg_type), torque.name, self._on_torque,
             stream_qos(self._config.torque_qos, self._config.stream_depth), raw=True)
         self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
         self._markers = MarkerPublisher(self, self._recording.record)
-        self._create_services()
+        create_services(self, self)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.add_pre_set_parameters_callback(self._prepare_parameters)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -149,13 +148,18 @@ class MountAnalysisNode(NodeServices, Node):
             except RecordingError:
                 pass  # logged by the recorder and reported in /diagnostics
 
+    def _publisher(self, role: str, qos: Any, **options: Any) -> Any:
+        """Create the publisher of the topic ``role`` of :data:`NODE_TOPICS`."""
+        topic = NODE_TOPICS[role]
+        return self.create_publisher(interface_class(topic.msg_type), topic.name, qos, **options)
+
     def _recorded_topics(self) -> dict[str, str]:
         """Return the resolved topic names by role, for the recording's metadata."""
-        return {'torque_topic': self._torque_subscription.topic_name,
-                'response_topic': self._response_publisher.topic_name,
-                'mount_force_prefix': self.resolve_topic_name('~/mounts') + '/',
-                'modes_topic': self._modes_publisher.topic_name,
-                'diagnostics_topic': self._diagnostics_publisher.topic_name}
+        topics = {topic.info_key: self.resolve_topic_name(topic.name)
+                  for topic in NODE_TOPICS.values() if topic.info_key}
+        mounts = NODE_TOPICS['mount_force'].name.partition('/{}')[0]
+        topics[MOUNT_FORCE_PREFIX_KEY] = self.resolve_topic_name(mounts) + '/'
+        return topics
 
     def destroy_node(self) -> None:
         """Close the recording (SIGINT, SIGTERM, shutdown), then destroy the node."""
@@ -187,6 +191,33 @@ class MountAnalysisNode(NodeServices, Node):
             with self._full_threads():
                 self._analysis = analyse(self._config)
         return self._analysis
+
+    # -- what the service handlers may ask (service_handlers.ServedNode) ------------------
+
+    def run_in_worker(self, function: Any, *args: Any, **kwargs: Any) -> Any:
+        """Run ``function(*args, **kwargs)`` in the analysis worker; await the future."""
+        return self._worker.run(function, *args, **kwargs)
+
+    def apply_parameters(self, values: dict[str, Any]) -> str | None:
+        """Set parameters atomically; return None, or the reason they were rejected."""
+        result = self.set_parameters_atomically(
+            [Parameter(name, value=value) for name, value in values.items()])
+        return None if result.successful else result.reason
+
+    def reset_simulation(self) -> None:
+        """Return the simulation, its publication count, recording and markers to rest."""
+        self._simulation.reset()
+        self._steps_to_publication = 0
+        self._recording.reset()
+        self._markers.reset()
+
+    def start_recording(self) -> str:
+        """Start recording to ``record.path``; return the file's path."""
+        return self._recording.start()
+
+    def stop_recording(self) -> str:
+        """Stop recording; return what was written."""
+        return self._recording.stop()
 
     def _prepare_parameters(self, parameters: list[Parameter]) -> list[Parameter]:
         """Give a change the declared types; log what rclpy's range check will refuse."""
@@ -254,13 +285,14 @@ class MountAnalysisNode(NodeServices, Node):
         ``~/mounts/<name>/force`` is created for new mounts and dropped for removed ones.
         """
         names = self._config.system.mount_names
+        forces = NODE_TOPICS['mount_force']
         for name in list(self._mount_publishers):
             if name not in names:
                 self.destroy_publisher(self._mount_publishers.pop(name))
         for name in names:
             if name not in self._mount_publishers:
                 publisher = self.create_publisher(
-                    WrenchStamped, f'~/mounts/{name}/force',
+                    interface_class(forces.msg_type), forces.name.format(name),
                     stream_qos(self._config.publish_reliability), event_callbacks=QUIET)
                 self._mount_publishers[name] = publisher
         self._mount_outputs = [self._mount_publishers[name] for name in names]

@@ -49,6 +49,7 @@ from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import default_config_path, GLOBAL_PARAMETERS, load_parameters_file
 from mount_analysis.params import mount_of, mount_specs, ParameterError, ParameterSpec
 from mount_analysis.params import spec_of as _package_spec_of
+from mount_analysis.topic_table import NODE_TOPICS
 
 KIND_TYPES = {
     'double': Parameter.Type.DOUBLE,
@@ -61,7 +62,6 @@ KIND_TYPES = {
 ARRAY_TYPES = (Parameter.Type.BYTE_ARRAY, Parameter.Type.BOOL_ARRAY,
                Parameter.Type.INTEGER_ARRAY, Parameter.Type.DOUBLE_ARRAY,
                Parameter.Type.STRING_ARRAY)
-MOUNT_FORCE_TOPIC = '~/mounts/{}/force'
 MAX_LIST_TEXT_CHARS = 10000
 NUMBER_TEXT = re.compile(r'^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$')
 
@@ -299,7 +299,7 @@ class NodeParameters:
         for name in config.system.mount_names:
             try:
                 validate_full_topic_name(
-                    self._node.resolve_topic_name(MOUNT_FORCE_TOPIC.format(name)))
+                    self._node.resolve_topic_name(NODE_TOPICS['mount_force'].name.format(name)))
             except (InvalidTopicNameException, RuntimeError) as error:
                 raise ParameterError('mount_names', f'mount {name!r} makes no valid topic '
                                      f'name ({error})') from None

@@ -14,9 +14,8 @@ from typing import Any
 import rclpy
 from rclpy.signals import SignalHandlerOptions
 
+from mount_analysis import service_table
 from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
-
-SERVICES = ('get_modes', 'get_tra_status', 'decouple', 'reset')
 
 
 def call_service(service: str, target: str, timeout_s: float) -> Any:
@@ -26,7 +25,7 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
     Parameters
     ----------
     service : str
-        One of :data:`SERVICES`.
+        One of :func:`mount_analysis.service_table.shell_services`.
     target : str
         Fully qualified name of the node, e.g. ``/left/mount_analysis``.
     timeout_s : float
@@ -43,8 +42,9 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
         When no node answers within the timeout or the answer is success=false.
 
     """
-    if service not in SERVICES:
-        raise ValueError(f'unknown service {service!r}; expected one of {", ".join(SERVICES)}')
+    services = service_table.shell_services()
+    if service not in services:
+        raise ValueError(f'unknown service {service!r}; expected one of {", ".join(services)}')
     context = rclpy.Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     try:
@@ -52,7 +52,7 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
                                  start_parameter_services=False)
         client = MountAnalysisClient(node, target, timeout_s)
         try:
-            return getattr(client, service)()
+            return client.call(service)
         finally:
             client.destroy()
             node.destroy_node()
@@ -60,4 +60,4 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
         rclpy.try_shutdown(context=context)
 
 
-__all__ = ['call_service', 'MountAnalysisClientError', 'SERVICES']
+__all__ = ['call_service', 'MountAnalysisClientError']

@@ -11,6 +11,7 @@ import sys
 import textwrap
 from typing import Any, Sequence
 
+from mount_analysis import service_table, topic_table
 from mount_analysis.params import GLOBAL_PARAMETERS, MOUNT_FIELDS, ParameterSpec
 
 HELP_FLAGS = ('-h', '--help')
@@ -57,25 +58,6 @@ def _default(spec: ParameterSpec) -> str:
     return f' Default: {spec.default!r}.'
 
 
-NODE_TOPICS = (
-    ('torque', 'geometry_msgs/msg/WrenchStamped', 'in: [force; torque] about the CG, body '
-     'frame, stamped'),
-    ('~/response', 'sensor_msgs/msg/JointState', 'out: q, dq/dt, applied force per step'),
-    ('~/mounts/<name>/force', 'geometry_msgs/msg/WrenchStamped', 'out: force of each mount '
-     'into the chassis'),
-    ('~/modes', 'std_msgs/msg/String', 'out: modes JSON (transient-local)'),
-    ('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'out: "<node>: TRA decoupling", '
-     '1 Hz'),
-)
-NODE_SERVICES = (
-    ('~/get_modes', 'std_srvs/srv/Trigger', 'modes JSON (mount_analysis/modes/1)'),
-    ('~/get_tra_status', 'std_srvs/srv/Trigger', 'TRA status JSON (mount_analysis/tra/1)'),
-    ('~/decouple', 'std_srvs/srv/Trigger', 'design synthesis for decouple.variables'),
-    ('~/reset', 'std_srvs/srv/Trigger', 'simulation back to rest'),
-    ('~/record', 'std_srvs/srv/SetBool', 'start (true) or stop (false) recording'),
-)
-
-
 def node_usage() -> str:
     """Return the ``--help`` text of the mount_analysis node."""
     lines = [
@@ -92,9 +74,11 @@ def node_usage() -> str:
     lines += [_entry(f'mounts.<name>.{s.name}', s.kind, s.description + _default(s))
               for s in MOUNT_FIELDS]
     lines += ['', 'topics:']
-    lines += [_entry(name, kind, text) for name, kind, text in NODE_TOPICS]
+    lines += [_entry(topic.usage_name, topic.msg_type, topic.help)
+              for topic in topic_table.NODE_TOPICS.values()]
     lines += ['', 'services:']
-    lines += [_entry(name, kind, text) for name, kind, text in NODE_SERVICES]
+    lines += [_entry(spec.relative_name, spec.srv_type, spec.help)
+              for spec in service_table.SERVICES]
     lines += ['', 'example:',
               '  ros2 run mount_analysis node --ros-args -r __ns:=/left \\',
               '      --params-file $(ros2 pkg prefix mount_analysis)/share/mount_analysis/'
