@@ -39,7 +39,7 @@ class DampedDesign(Protocol):
 @dataclass(frozen=True)
 class DampingModel:
     """
-    One damping model.
+    One damping model: how it builds C, and how the analyses treat that C.
 
     Attributes
     ----------

@@ -16,7 +16,9 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class TopicSpec:
     """
-    One topic of the node.
+    One topic of the node: the torque it takes in, or one of its outputs.
+
+    The per-mount force topic is one entry for all the mounts.
 
     Attributes
     ----------

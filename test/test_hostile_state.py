@@ -60,6 +60,11 @@ def _strict(text: str) -> Any:
     return json.loads(text, parse_constant=refuse)
 
 
+def _call(node: MountAnalysisNode, name: str, request: Any, response: Any) -> Any:
+    """Answer one request of the node's service ``name`` in this thread (as the executor)."""
+    return node._services[name].callback(request, response)
+
+
 class NodeModel(RuleBasedStateMachine):
     """The node's parameters, simulation, recording and services under random steps."""
 
@@ -114,12 +119,12 @@ class NodeModel(RuleBasedStateMachine):
     @rule()
     def reset(self) -> None:
         """Reset: ~/reset always succeeds."""
-        assert self.node._on_reset(Trigger.Request(), Trigger.Response()).success
+        assert _call(self.node, 'reset', Trigger.Request(), Trigger.Response()).success
 
     @rule(on=st.booleans())
     def record(self, on: bool) -> None:
         """Toggle ~/record: a start goes to a new file under record.directory."""
-        answer = self.node._on_record(SetBool.Request(data=on), SetBool.Response())
+        answer = _call(self.node, 'record', SetBool.Request(data=on), SetBool.Response())
         if on and answer.success:
             path = Path(answer.message.removeprefix('recording to '))
             assert path.is_file() and Path(self.directory.name) in path.parents
@@ -144,8 +149,8 @@ class NodeModel(RuleBasedStateMachine):
     @invariant()
     def services_answer_strict_json(self) -> None:
         """Check that ~/get_modes and ~/get_tra_status answer strict JSON documents."""
-        modes = self.node._on_get_modes(Trigger.Request(), Trigger.Response())
-        status = self.node._on_get_tra_status(Trigger.Request(), Trigger.Response())
+        modes = _call(self.node, 'get_modes', Trigger.Request(), Trigger.Response())
+        status = _call(self.node, 'get_tra_status', Trigger.Request(), Trigger.Response())
         assert modes.success and status.success
         assert _strict(modes.message)['schema'] == 'mount_analysis/modes/1'
         assert _strict(status.message)['schema'] == 'mount_analysis/tra/1'
