@@ -62,7 +62,7 @@ def _strict(text: str) -> Any:
 
 def _call(node: MountAnalysisNode, name: str, request: Any, response: Any) -> Any:
     """Answer one request of the node's service ``name`` in this thread (as the executor)."""
-    return node._services[name].callback(request, response)
+    return node._services_by_name[name].callback(request, response)
 
 
 class NodeModel(RuleBasedStateMachine):

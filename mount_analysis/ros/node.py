@@ -129,7 +129,7 @@ class MountAnalysisNode(Node):
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
         self._markers = MarkerPublisher(self, self._recording.record)
-        self._services = create_services(self, self)
+        self._services_by_name = create_services(self, self)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.add_pre_set_parameters_callback(self._prepare_parameters)
         self.add_on_set_parameters_callback(self._validate_parameters)
