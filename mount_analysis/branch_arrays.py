@@ -9,20 +9,33 @@ mounts have a track) once for the batch.
 
 from __future__ import annotations
 
-from typing import Sequence, TYPE_CHECKING
+from typing import Protocol, Sequence
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from mount_analysis.model import MountingSystem
+
+class BranchedMount(Protocol):
+    """What this module reads of a mount (:class:`mount_analysis.model.Mount` has it)."""
+
+    maxwell_stiffness: np.ndarray
+    maxwell_damping: np.ndarray
+    track: np.ndarray
 
 
-def branch_structure(system: MountingSystem) -> tuple[tuple[int, bool], ...]:
+class MountList(Protocol):
+    """A design as this module sees it: its mounts (a ``MountingSystem`` is one)."""
+
+    @property
+    def mounts(self) -> Sequence[BranchedMount]:
+        """Return the design's mounts."""
+
+
+def branch_structure(system: MountList) -> tuple[tuple[int, bool], ...]:
     """Return (number of Maxwell branches, has a track) of each mount."""
     return tuple((len(m.maxwell_stiffness), len(m.track) > 0) for m in system.mounts)
 
 
-def branch_arrays(systems: Sequence[MountingSystem]) -> dict:
+def branch_arrays(systems: Sequence[MountList]) -> dict:
     """Return the padded Maxwell and track arrays of a batch and their shared structure."""
     structure = branch_structure(systems[0])
     count, width = len(structure), max([b for b, _ in structure] + [0])

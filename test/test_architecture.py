@@ -5,7 +5,12 @@ The architecture's rules, checked on the sources (static: the AST of every modul
   (``*_msgs``, ``*_srvs``, ``*_interfaces``, ``rosidl*``), anywhere in a module, function-local
   imports included; outside ``ros/`` a ``mount_analysis.ros`` module may only be imported
   inside a function (the one option that needs ROS, e.g. ``replay --publish``).
+- The layers keep their order: core < logs < design < studies < output < ros < cli (the
+  core being the modules at the top of the package). A module imports only from its own
+  layer or lower ones, function-local and ``TYPE_CHECKING`` imports included.
+- No import cycle between files, function-local imports included.
 - The MCAP writer depends on no analysis code (model, analyses, parameters, documents).
+- docs/architecture.md names every module of the tree, and no module that is not in it.
 """
 
 from __future__ import annotations
@@ -14,24 +19,18 @@ import ast
 from pathlib import Path
 import re
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-PACKAGE_DIR = REPO_ROOT / 'mount_analysis'
+from module_tree import module_files, package_modules, REPO_ROOT
+
 ROS_PACKAGE = re.compile(r'^(rclpy|rcl_interfaces|rosidl\w*|\w+_msgs|\w+_srvs|\w+_interfaces)$')
 WRITER = 'mount_analysis.logs.writer'
 ANALYSIS_MODULES = re.compile(
     r'^mount_analysis\.(model|modal|tra|response|simulation|params|analysis|documents'
     r'|torque_signals|design|studies|output|cli|ros)(\.|$)')
-
-
-def package_modules() -> dict[str, Path]:
-    """Return every module of the package by dotted name."""
-    modules = {}
-    for path in sorted(PACKAGE_DIR.rglob('*.py')):
-        parts = path.relative_to(REPO_ROOT).with_suffix('').parts
-        if parts[-1] == '__init__':
-            parts = parts[:-1]
-        modules['.'.join(parts)] = path
-    return modules
+# The layers from the bottom up; a module imports only from its own layer or a lower one.
+LAYERS = ('core', 'logs', 'design', 'studies', 'output', 'ros', 'cli')
+# Imports against the layer order the code needs, with the reason: none today.
+LAYER_EXCEPTIONS: dict[tuple[str, str], str] = {}
+ARCHITECTURE_DOC = REPO_ROOT / 'docs' / 'architecture.md'
 
 
 def imports(path: Path, package: str | None = None) -> list[tuple[str, int, bool]]:
@@ -81,6 +80,72 @@ def boundary_violations(modules: dict[str, Path]) -> list[str]:
     return problems
 
 
+def layer_of(name: str) -> str:
+    """Return the layer of a module: its folder under the package, or ``core``."""
+    parts = name.split('.')
+    return parts[1] if len(parts) > 1 and parts[1] in LAYERS else 'core'
+
+
+def dependencies(modules: dict[str, Path]) -> dict[str, dict[str, int]]:
+    """Return, for each module, the package modules it imports and the line of the first."""
+    graph: dict[str, dict[str, int]] = {}
+    for name, path in modules.items():
+        package = name if path.name == '__init__.py' else name.rpartition('.')[0]
+        graph[name] = {}
+        for module, line, _ in imports(path, package):
+            if module in modules and module != name:
+                graph[name].setdefault(module, line)
+    return graph
+
+
+def layer_violations(modules: dict[str, Path]) -> list[str]:
+    """Return the imports from a higher layer, as readable lines (exceptions left out)."""
+    problems = []
+    for name, imported in dependencies(modules).items():
+        for module, line in imported.items():
+            if (LAYERS.index(layer_of(module)) > LAYERS.index(layer_of(name))
+                    and (name, module) not in LAYER_EXCEPTIONS):
+                problems.append(f'{name}:{line} ({layer_of(name)}) imports {module} '
+                                f'({layer_of(module)})')
+    return problems
+
+
+def import_cycles(modules: dict[str, Path]) -> list[list[str]]:
+    """Return each set of modules that import one another in a ring, sorted (Tarjan's SCCs)."""
+    graph = dependencies(modules)
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles = []
+
+    def visit(name: str) -> None:
+        index[name] = low[name] = len(index)
+        stack.append(name)
+        for module in graph[name]:
+            if module not in index:
+                visit(module)
+                low[name] = min(low[name], low[module])
+            elif module in stack:
+                low[name] = min(low[name], index[module])
+        if low[name] == index[name]:
+            ring = stack[stack.index(name):]
+            del stack[stack.index(name):]
+            if len(ring) > 1:
+                cycles.append(sorted(ring))
+
+    for name in graph:
+        if name not in index:
+            visit(name)
+    return sorted(cycles)
+
+
+def cycle_lines(modules: dict[str, Path]) -> list[str]:
+    """Return each import cycle as the imports that close it, ``a:line -> b``."""
+    graph = dependencies(modules)
+    return ['; '.join(f'{a}:{graph[a][b]} -> {b}' for a in ring for b in ring if b in graph[a])
+            for ring in import_cycles(modules)]
+
+
 def static_closure(start: str, modules: dict[str, Path]) -> set[str]:
     """Return the package modules that ``start`` imports, directly or through others."""
     seen, todo = set(), [start]
@@ -121,3 +186,53 @@ def test_the_writer_depends_on_no_analysis_code() -> None:
     modules = package_modules()
     reached = static_closure(WRITER, modules)
     assert sorted(name for name in reached if ANALYSIS_MODULES.match(name)) == []
+
+
+def test_each_layer_imports_only_its_own_or_lower_layers() -> None:
+    """core < logs < design < studies < output < ros < cli, function-local imports included."""
+    problems = layer_violations(package_modules())
+    assert not problems, '\n'.join(problems)
+
+
+def test_no_import_cycle_between_files() -> None:
+    """No module reaches itself through the imports of others, function-local ones included."""
+    cycles = cycle_lines(package_modules())
+    assert not cycles, 'import cycles:\n' + '\n'.join(cycles)
+
+
+def test_the_layer_and_cycle_checks_see_hidden_imports(tmp_path: Path) -> None:
+    """A function-local import upwards and a ring through TYPE_CHECKING imports are caught."""
+    sources = {
+        'model': 'from typing import TYPE_CHECKING\n'
+                 'from mount_analysis import arrays\n'
+                 'if TYPE_CHECKING:\n'
+                 '    from mount_analysis.output import tables\n',
+        'arrays': 'def build():\n'
+                  '    from mount_analysis.model import Mount\n',
+        'output/tables': 'import numpy\n',
+    }
+    modules = {}
+    for name, source in sources.items():
+        path = tmp_path / f'{name}.py'
+        path.parent.mkdir(exist_ok=True)
+        path.write_text(source, encoding='utf-8')
+        modules['mount_analysis.' + name.replace('/', '.')] = path
+    assert layer_violations(modules) == [
+        'mount_analysis.model:4 (core) imports mount_analysis.output.tables (output)']
+    assert cycle_lines(modules) == [
+        'mount_analysis.arrays:2 -> mount_analysis.model; '
+        'mount_analysis.model:2 -> mount_analysis.arrays']
+
+
+def documented_modules() -> set[str]:
+    """Return the modules docs/architecture.md's ``## Modules`` section names (``dir/x.py``)."""
+    text = ARCHITECTURE_DOC.read_text(encoding='utf-8')
+    section = text.split('\n## Modules\n', 1)[1].split('\n## ', 1)[0]
+    return set(re.findall(r'`((?:\w+/)?\w+\.py)`', section))
+
+
+def test_the_architecture_document_names_every_module() -> None:
+    """Each module on disk is named in docs/architecture.md's module list, and nothing else."""
+    named = documented_modules()
+    assert sorted(module_files() - named) == [], 'modules on disk the document does not name'
+    assert sorted(named - module_files()) == [], 'modules the document names that do not exist'

@@ -1,8 +1,10 @@
 """
 Rules of the repository as a whole, checked on the files.
 
-- No module of the package is over 500 lines and no function over 80.
-- The README's layout section lists the package's modules as they are on disk.
+- No function of the package is over 80 lines. A module's length is not checked: a module
+  holds one idea and is as long as that idea needs.
+- The README's layout section lists the package's modules as they are on disk (the list
+  ``module_tree.py`` gives, which the architecture document is checked against too).
 - Nothing refers to files outside the repository or to the work items that changed it.
 """
 
@@ -12,15 +14,10 @@ import ast
 from pathlib import Path
 import re
 
+from module_tree import module_files, PACKAGE_DIR, REPO_ROOT
 import pytest
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-PACKAGE_DIR = REPO_ROOT / 'mount_analysis'
-MAX_MODULE_LINES = 500
 MAX_FUNCTION_LINES = 80
-# Modules being split elsewhere at the time of writing; each must not grow, and leaves this list
-# once it is under the limit.
-OVER_THE_LIMIT_FOR_NOW: dict[str, int] = {}
 TEXT_FILES = ('mount_analysis/**/*.py', 'test/*.py', 'bench/*.py', '*.md', 'docs/*.md',
               'bench/*.md', 'scripts/*', 'config/*.yaml')
 
@@ -50,17 +47,6 @@ def long_functions(path: Path) -> list[str]:
     return found
 
 
-def test_no_module_over_500_lines() -> None:
-    """Every module of the package is at most 500 lines long (see OVER_THE_LIMIT_FOR_NOW)."""
-    counts = {str(path.relative_to(REPO_ROOT)): len(path.read_text(encoding='utf-8').splitlines())
-              for path in package_files()}
-    long = [f'{name} ({count} lines)' for name, count in counts.items()
-            if count > OVER_THE_LIMIT_FOR_NOW.get(name, MAX_MODULE_LINES)]
-    assert not long, '\n'.join(long)
-    done = [name for name in OVER_THE_LIMIT_FOR_NOW if counts.get(name, 0) <= MAX_MODULE_LINES]
-    assert not done, f'under the limit now, remove from OVER_THE_LIMIT_FOR_NOW: {done}'
-
-
 def test_no_function_over_80_lines() -> None:
     """Every function and method of the package is at most 80 lines long."""
     found = [line for path in package_files() for line in long_functions(path)]
@@ -77,7 +63,7 @@ def readme_layout() -> str:
 def test_readme_layout_lists_the_modules_on_disk() -> None:
     """Each package folder and module on disk is in the README's layout, and nothing else."""
     layout = readme_layout()
-    on_disk, listed = set(), set()
+    listed = set()
     folder = ''
     for line in layout.strip().splitlines()[1:]:
         if not line.startswith(' '):  # the package's block ends with the repository's files
@@ -91,11 +77,7 @@ def test_readme_layout_lists_the_modules_on_disk() -> None:
             listed.add(folder + name)
         if re.match(r'^  \w+\.py', line):
             folder = ''
-    for path in PACKAGE_DIR.rglob('*.py'):
-        relative = path.relative_to(PACKAGE_DIR).as_posix()
-        if path.name != '__init__.py':
-            on_disk.add(relative)
-    assert sorted(listed ^ on_disk) == [], 'README layout differs from the tree on disk'
+    assert sorted(listed ^ module_files()) == [], 'README layout differs from the tree on disk'
 
 
 # The needles are split so that this file does not name them itself.

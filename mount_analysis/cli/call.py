@@ -14,7 +14,8 @@ import json
 import sys
 from typing import Any
 
-from mount_analysis.cli.common import add_json_argument, CliError, EXIT_OK, PROG
+from mount_analysis.cli.common import add_json_argument, CliError, EXIT_OK, PROG, print_modes
+from mount_analysis.cli.common import print_tra
 from mount_analysis.cli.common import positive_float, print_json
 
 HELP = 'call a service of a running node and print the answer as tables (needs ROS)'
@@ -38,7 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def print_answer(service: str, node: str, answer: Any) -> None:
     """Print a service's answer the way the offline command for it prints its result."""
-    from mount_analysis.cli.main import print_modes, print_tra
     from mount_analysis.output.summaries import decouple_text
 
     if service == 'get_modes':

@@ -5,6 +5,8 @@ What every ``mount-analysis`` subcommand module shares: exit codes, errors, comm
 ``replay``), so their shared pieces live here, where all of them can import them at the top.
 The checked number types (``positive_float``, ``point_count``, ...) are ``argparse`` ``type=``
 callables: each parses the text and raises ``argparse.ArgumentTypeError`` with the rule.
+The frequency grid, the time-step check, writing a figure and printing the modes and TRA
+documents are shared the same way (``call`` prints a node's answers as ``modes`` and ``tra`` do).
 """
 
 from __future__ import annotations
@@ -14,13 +16,17 @@ import math
 import sys
 from typing import Any, Callable
 
+import numpy as np
+
 from mount_analysis.documents import json_text
+from mount_analysis.output import tables
 from mount_analysis.params import Configuration, ParameterError, spec_of
 
 PROG = 'mount-analysis'
 EXIT_OK = 0
 EXIT_COUPLED = 1
 EXIT_BAD_INPUT = 2
+MAX_TIME_STEPS = 1_000_000  # time steps of one time response, at most
 
 
 # Modules only some commands import (lazily), and what to install when one is missing.
@@ -159,3 +165,69 @@ def add_floor_argument(parser: argparse.ArgumentParser) -> None:
                         help='magnitude floor of the plots as a fraction of the largest '
                              'response in the figure; curves below it are drawn as nothing '
                              '(default 1e-4; 0 draws everything)')
+
+
+def write_plot(figure: Any, path: str, option: str = '--plot') -> None:
+    """Write a figure as PNG, or raise :class:`CliError` naming ``option``."""
+    from mount_analysis.output.plots import save_figure
+
+    try:
+        save_figure(figure, path)
+    except OSError as error:
+        raise CliError(f'{option} {path}: cannot write: {error.strerror or error}') from None
+
+
+def frequency_grid(args: argparse.Namespace, config: Configuration) -> np.ndarray:
+    """Return the log-spaced frequencies (Hz) of ``--f-min/--f-max/--points`` or the config."""
+    settings = config.settings
+    low = settings.band_hz[0] if args.f_min is None else args.f_min
+    high = settings.band_hz[1] if args.f_max is None else args.f_max
+    if not low < high:
+        raise CliError(f'--f-min/--f-max: must be f-min < f-max, got {low:g} and {high:g} Hz')
+    return np.geomspace(low, high, settings.points if args.points is None else args.points)
+
+
+def check_time_step(args: argparse.Namespace) -> None:
+    """Check that ``--dt`` fits ``--duration`` and the number of steps is reasonable."""
+    if args.dt > args.duration:
+        raise CliError(f'--dt: must not exceed --duration ({args.dt:g} > {args.duration:g} s)')
+    if args.duration / args.dt > MAX_TIME_STEPS:
+        raise CliError(f'--dt: {args.duration / args.dt:.3g} steps is too many '
+                       f'(at most {MAX_TIME_STEPS}); use a larger --dt or shorter --duration')
+
+
+def print_modes(document: dict[str, Any]) -> None:
+    """Print a ``mount_analysis/modes/1`` document as the ``modes`` command's tables."""
+    print('Undamped modes (K u = w^2 M u); KED = kinetic-energy distribution:')
+    print(tables.undamped_modes_table(document).text('  '))
+    print()
+    print(f'Damped (complex) modes, damping model {document["damping_model"]}:')
+    print(tables.damped_modes_table(document).text('  '))
+    print()
+    if 'internal_modes' in document:
+        print(f'Internal modes of the mounts\' branches (TRA figures at '
+              f'{document["evaluation_hz"]:g} Hz; 0: static):')
+        print(tables.internal_modes_table(document).text('  '))
+        print()
+    print('Mode shapes as the paper\'s Table 3 prints them (|entry| in mm and deg, divided by '
+          'the largest), undamped (zeta = u^T C u / 2w):')
+    print(tables.table3_table(document, 'undamped').text('  '))
+    print('and complex:')
+    print(tables.table3_table(document, 'damped').text('  '))
+    print()
+    print(f'Non-proportionality index sigma (Eq. 31, SI): '
+          f'{document["nonproportionality_index"]:.4g}; normalised: '
+          f'{document["nonproportionality_index_normalised"]:.4g} (0 = proportional, max 1)')
+    if not document['stable']:
+        print('UNSTABLE: a damped pole has a positive real part')
+    warnings = document['warnings']
+    print('Warnings: ' + ('none' if not warnings else ''))
+    for warning in warnings:
+        print(f'  {warning}')
+
+
+def print_tra(label: str, document: dict[str, Any]) -> None:
+    """Print a ``mount_analysis/tra/1`` document as the ``tra`` command's verdict and table."""
+    print(f'{label}: {tables.tra_verdict(document)} '
+          f'(tolerance {document["tolerance"]:g}, damping model {document["damping_model"]})')
+    print(tables.tra_table(document).text('  '))

@@ -40,13 +40,13 @@ from mount_analysis.cli.common import add_json_argument, CliError
 from mount_analysis.cli.common import add_floor_argument
 from mount_analysis.cli.common import EXIT_BAD_INPUT, EXIT_COUPLED, EXIT_OK, PROG
 from mount_analysis.cli.common import missing_module_message, print_json, print_warnings
+from mount_analysis.cli.common import check_time_step, frequency_grid, write_plot
+from mount_analysis.cli.common import print_modes, print_tra
 from mount_analysis.output import tables
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import frf_document, impulse_document
 from mount_analysis.documents import matrices_document, modes_document, tra_document
 from mount_analysis.params import Configuration, load_configuration, ParameterError
-
-MAX_TIME_STEPS = 1_000_000
 
 
 class _Parser(argparse.ArgumentParser):
@@ -106,35 +106,6 @@ def add_time_arguments(parser: argparse.ArgumentParser) -> None:
                         help='time step (s, default 0.001); the response is exact at the steps')
 
 
-def write_plot(figure: Any, path: str, option: str = '--plot') -> None:
-    """Write a figure as PNG, or raise :class:`CliError` naming ``option``."""
-    from mount_analysis.output.plots import save_figure
-
-    try:
-        save_figure(figure, path)
-    except OSError as error:
-        raise CliError(f'{option} {path}: cannot write: {error.strerror or error}') from None
-
-
-def frequency_grid(args: argparse.Namespace, config: Configuration) -> np.ndarray:
-    """Return the log-spaced frequencies (Hz) of ``--f-min/--f-max/--points`` or the config."""
-    settings = config.settings
-    low = settings.band_hz[0] if args.f_min is None else args.f_min
-    high = settings.band_hz[1] if args.f_max is None else args.f_max
-    if not low < high:
-        raise CliError(f'--f-min/--f-max: must be f-min < f-max, got {low:g} and {high:g} Hz')
-    return np.geomspace(low, high, settings.points if args.points is None else args.points)
-
-
-def check_time_step(args: argparse.Namespace) -> None:
-    """Check that ``--dt`` fits ``--duration`` and the number of steps is reasonable."""
-    if args.dt > args.duration:
-        raise CliError(f'--dt: must not exceed --duration ({args.dt:g} > {args.duration:g} s)')
-    if args.duration / args.dt > MAX_TIME_STEPS:
-        raise CliError(f'--dt: {args.duration / args.dt:.3g} steps is too many '
-                       f'(at most {MAX_TIME_STEPS}); use a larger --dt or shorter --duration')
-
-
 def design_labels(*paths: str) -> list[str]:
     """Return legend labels for designs: the file stems, or the paths when stems clash."""
     stems = [Path(path).stem for path in paths]
@@ -187,36 +158,6 @@ def run_modes(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def print_modes(document: dict[str, Any]) -> None:
-    """Print a ``mount_analysis/modes/1`` document as the ``modes`` command's tables."""
-    print('Undamped modes (K u = w^2 M u); KED = kinetic-energy distribution:')
-    print(tables.undamped_modes_table(document).text('  '))
-    print()
-    print(f'Damped (complex) modes, damping model {document["damping_model"]}:')
-    print(tables.damped_modes_table(document).text('  '))
-    print()
-    if 'internal_modes' in document:
-        print(f'Internal modes of the mounts\' branches (TRA figures at '
-              f'{document["evaluation_hz"]:g} Hz; 0: static):')
-        print(tables.internal_modes_table(document).text('  '))
-        print()
-    print('Mode shapes as the paper\'s Table 3 prints them (|entry| in mm and deg, divided by '
-          'the largest), undamped (zeta = u^T C u / 2w):')
-    print(tables.table3_table(document, 'undamped').text('  '))
-    print('and complex:')
-    print(tables.table3_table(document, 'damped').text('  '))
-    print()
-    print(f'Non-proportionality index sigma (Eq. 31, SI): '
-          f'{document["nonproportionality_index"]:.4g}; normalised: '
-          f'{document["nonproportionality_index_normalised"]:.4g} (0 = proportional, max 1)')
-    if not document['stable']:
-        print('UNSTABLE: a damped pole has a positive real part')
-    warnings = document['warnings']
-    print('Warnings: ' + ('none' if not warnings else ''))
-    for warning in warnings:
-        print(f'  {warning}')
-
-
 def _tra_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_argument(parser)
     add_json_argument(parser)
@@ -245,13 +186,6 @@ def run_tra(args: argparse.Namespace) -> int:
         print_warnings(config)
         print_tra(Path(args.config).stem, document)
     return EXIT_COUPLED if args.check and not document['decoupled'] else EXIT_OK
-
-
-def print_tra(label: str, document: dict[str, Any]) -> None:
-    """Print a ``mount_analysis/tra/1`` document as the ``tra`` command's verdict and table."""
-    print(f'{label}: {tables.tra_verdict(document)} '
-          f'(tolerance {document["tolerance"]:g}, damping model {document["damping_model"]})')
-    print(tables.tra_table(document).text('  '))
 
 
 AddArguments = Callable[[argparse.ArgumentParser], None]

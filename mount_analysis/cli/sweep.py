@@ -14,6 +14,7 @@ import argparse
 from pathlib import Path
 
 from mount_analysis.cli.common import add_floor_argument, add_json_argument, CliError, EXIT_OK
+from mount_analysis.cli.common import check_time_step, frequency_grid, write_plot
 from mount_analysis.cli.common import point_count, positive_float, print_json, print_warnings
 from mount_analysis.output.tables import sweep_table
 from mount_analysis.params import load_configuration
@@ -65,8 +66,6 @@ def _designs(args: argparse.Namespace):
 
 
 def _plots(args: argparse.Namespace, result: SweepResult) -> None:
-    # The plotting helpers live in the command-line module that imports this one.
-    from mount_analysis.cli.main import check_time_step, write_plot
     from mount_analysis.output.plots import frf_figure, FrfSeries, time_figure, TimeSeries
 
     if args.plot:
@@ -85,8 +84,6 @@ def _plots(args: argparse.Namespace, result: SweepResult) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Analyse the sweep's designs in one batch; print, plot, or print the JSON document."""
-    from mount_analysis.cli.main import frequency_grid
-
     config, labels, designs = _designs(args)
     settings = config.settings
     result = run_sweep(labels, designs, settings.tolerance, settings.band_omega(),
