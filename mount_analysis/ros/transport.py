@@ -3,9 +3,8 @@ What the middleware tells a subscriber about delivery: queued messages and seque
 
 - :func:`take_queued` takes the next message already queued on a subscription, with its
   message info, without waiting.  rclpy (Jazzy) has no public call for this, so it is the one
-  place that uses the subscription handle's ``take_message``; ``test_hostile.py``
-  (``test_take_queued_matches_this_rclpy``) fails
-  when rclpy changes it.
+  place that uses the subscription handle's ``take_message``;
+  ``test_hostile.py::test_take_queued_matches_this_rclpy`` fails when rclpy changes it.
 - :class:`SequenceGaps` counts the messages a publisher sent that never arrived, from the
   ``publication_sequence_number`` of the message info (1, 2, 3, ... per publisher; a jump
   from n to n + k means k - 1 messages were lost on the way, e.g. in a keep-last queue that
