@@ -28,8 +28,9 @@ import numpy as np
 
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.params import default_config_path, load_configuration
-from mount_analysis.response import state_space, zoh_discretise
+from mount_analysis.response import state_space
 from mount_analysis.simulation import Simulation
+from mount_analysis.zoh import zoh_discretise
 from node_in_process import in_process_node
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -64,7 +65,7 @@ def per_call_us(function, repeats: int) -> float:
 def compute_figures(path: Path) -> dict[str, float]:
     """Time the simulation step, its matmul, a naive expm step and the node callback."""
     config = load_configuration(path)
-    simulation = Simulation(config.system.design(), config.frame_id)
+    simulation = Simulation(config.system.design(), config.node.frame_id)
     wrench = (0.0, 0.0, 0.0, 10.0, 0.0, 0.0)
     clock = {'ns': 1}
 

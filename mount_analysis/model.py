@@ -88,28 +88,6 @@ def point_transfer_matrix(position: np.ndarray) -> np.ndarray:
     return transfer
 
 
-def local_to_body(rates: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
-    """
-    Rotate principal mount rates into the body frame: Theta diag(b, c, a) Theta^T.
-
-    Parameters
-    ----------
-    rates : array_like, shape (..., 3)
-        (a, b, c): compression rate along r, shear rates along p and q.
-    angles_deg : array_like, shape (..., 3)
-        Mount Euler angles (deg).
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3, 3)
-
-    """
-    theta = rotation_matrix(angles_deg)
-    a, b, c = np.moveaxis(np.asarray(rates, dtype=float), -1, 0)
-    diagonal = np.stack([b, c, a], axis=-1)
-    return _symmetric((theta * diagonal[..., None, :]) @ np.swapaxes(theta, -1, -2))
-
-
 def element_basis(angles_deg: np.ndarray, position: np.ndarray) -> np.ndarray:
     """
     Return the rank-one matrices g g^T of an element's three axes, g = T^T (axis of Theta).
@@ -318,12 +296,6 @@ class MountingSystem:
     def matrices(self) -> 'SystemMatrices':
         """Return M, K, C and the unit torque vector T of this system (unbatched)."""
         return self.design().matrices().single()
-
-    def with_mount(self, index: int, **changes) -> 'MountingSystem':
-        """Return a copy with mount ``index`` changed (dataclasses.replace semantics)."""
-        mounts = list(self.mounts)
-        mounts[index] = replace(mounts[index], **changes)
-        return replace(self, mounts=tuple(mounts))
 
 
 @dataclass(frozen=True)

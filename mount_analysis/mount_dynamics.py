@@ -31,7 +31,8 @@ import numpy as np
 from mount_analysis.model import DesignArrays, point_transfer_matrix, rotation_matrix
 from mount_analysis.model import SystemMatrices
 from mount_analysis.response import dynamic_stiffness, mount_wrench_response, state_space
-from mount_analysis.response import TimeResponse, zoh_discretise
+from mount_analysis.response import TimeResponse
+from mount_analysis.zoh import zoh_discretise
 
 
 def branch_stiffness(stiffness: np.ndarray, impedance: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mount_analysis.model import SystemMatrices
-from mount_analysis.zoh import TransitionCache, zoh_discretise  # noqa: F401 - public here too
+from mount_analysis.zoh import TransitionCache
 
 
 def dynamic_stiffness(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
@@ -170,15 +170,6 @@ class ZohStepper:
         matrix = self._cache.matrix(dt, dt)
         states = self.system.shape[0]
         return matrix[:, :states], matrix[:, states:]
-
-    def step(self, state: np.ndarray, force: np.ndarray, dt: float) -> np.ndarray:
-        """Advance ``state`` (12,) by ``dt`` holding generalised force ``force`` (6,)."""
-        phi, gamma = self.transition(dt)
-        return phi @ state + gamma @ force
-
-    def acceleration(self, state: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """Return d^2q/dt^2 (6,) at ``state`` under ``force``."""
-        return (self.system @ state + self.inputs @ force)[6:]
 
 
 @dataclass(frozen=True)

@@ -3,14 +3,16 @@ An independent assembly of M, K and C from a parameters file, for the tests to c
 
 It shares no code with the package's assembly except the rotation matrix of Eq. (4): each
 mount element is summed from its strain energy, sum_j k_j g_j g_j^T with g_j = [e_j; r x e_j]
-and e_j the mount's p, q, r axes (k_b, k_c, k_a).
+and e_j the mount's p, q, r axes (k_b, k_c, k_a). ``with_mount`` changes one mount of a
+system, as the tests that vary a design need.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
-from mount_analysis.model import rotation_matrix
+from mount_analysis.model import MountingSystem, rotation_matrix
 from mount_analysis.params import load_parameters_file
 import numpy as np
 
@@ -24,6 +26,22 @@ def element(rates, angles, position) -> np.ndarray:
         g = np.concatenate([axis, np.cross(position, axis)])
         matrix += rate * np.outer(g, g)
     return matrix
+
+
+def body_frame_rates(rates, angles) -> np.ndarray:
+    """Return a mount's 3x3 rates in the body frame: sum_j k_j e_j e_j^T over its p, q, r axes."""
+    k_a, k_b, k_c = rates
+    matrix = np.zeros((3, 3))
+    for rate, axis in zip((k_b, k_c, k_a), rotation_matrix(angles).T):
+        matrix += rate * np.outer(axis, axis)
+    return matrix
+
+
+def with_mount(system: MountingSystem, index: int, **changes) -> MountingSystem:
+    """Return a copy of ``system`` with mount ``index`` changed (dataclasses.replace)."""
+    mounts = list(system.mounts)
+    mounts[index] = replace(mounts[index], **changes)
+    return replace(system, mounts=tuple(mounts))
 
 
 def reference_matrices(config_path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -189,7 +189,7 @@ def test_the_writer_depends_on_no_analysis_code() -> None:
 
 
 def test_each_layer_imports_only_its_own_or_lower_layers() -> None:
-    """core < logs < design < studies < output < ros < cli, function-local imports included."""
+    """Layers: core < logs < design < studies < output < ros < cli, function-local imports in."""
     problems = layer_violations(package_modules())
     assert not problems, '\n'.join(problems)
 

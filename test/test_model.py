@@ -3,10 +3,10 @@
 from dataclasses import replace
 
 from mount_analysis.model import (Body, DesignArrays, element_matrix, lever_matrix,
-                                  local_to_body, Mount, MountingSystem, point_transfer_matrix,
-                                  rotation_matrix)
+                                  Mount, MountingSystem, point_transfer_matrix, rotation_matrix)
 import numpy as np
 import pytest
+from reference_model import body_frame_rates, with_mount
 
 
 def standard_rotation(axis: int, angle_deg: float) -> np.ndarray:
@@ -66,7 +66,7 @@ def test_compression_axis_convention() -> None:
     cosine = r @ to_axis / np.linalg.norm(to_axis)
     assert cosine > to_axis[2] / np.linalg.norm(to_axis)
     # k_a (largest) along r: the y-z coupling of K_g is positive.
-    k_g = local_to_body([8.0, 2.0, 1.0], [30.0, 0.0, 0.0])
+    k_g = body_frame_rates([8.0, 2.0, 1.0], [30.0, 0.0, 0.0])
     assert k_g[1, 2] == pytest.approx((8.0 - 1.0) * 0.5 * np.sqrt(3.0) / 2, rel=1e-14)
 
 
@@ -132,7 +132,7 @@ def test_inclined_mount_by_hand() -> None:
     expected_kg = np.array([[k_b, 0.0, 0.0],
                             [0.0, k_c * c * c + k_a * s * s, (k_a - k_c) * s * c],
                             [0.0, (k_a - k_c) * s * c, k_c * s * s + k_a * c * c]])
-    np.testing.assert_allclose(local_to_body([k_a, k_b, k_c], [30.0, 0.0, 0.0]), expected_kg,
+    np.testing.assert_allclose(body_frame_rates([k_a, k_b, k_c], [30.0, 0.0, 0.0]), expected_kg,
                                rtol=1e-14, atol=1e-9)
     # Stretch along each axis e: e . x_t + (r x e) . theta.
     r = np.array([a, -b, -h])
@@ -172,8 +172,8 @@ def test_mount_matrices_give_the_wrench_on_the_chassis(random_system, rng) -> No
     springs = design.mount_stiffness_matrices()[0]
     dampers = design.mount_damping_matrices()[0]
     for i, mount in enumerate(system.mounts):
-        k_g = local_to_body(mount.stiffness, mount.orientation_deg)
-        c_g = local_to_body(mount.damping, mount.damper_orientation_deg)
+        k_g = body_frame_rates(mount.stiffness, mount.orientation_deg)
+        c_g = body_frame_rates(mount.damping, mount.damper_orientation_deg)
         spring_force = k_g @ (q[:3] + np.cross(q[3:], mount.position))
         damper_force = c_g @ (v[:3] + np.cross(v[3:], mount.damper_position))
         expected = np.concatenate([
@@ -190,8 +190,9 @@ def test_mount_matrices_give_the_wrench_on_the_chassis(random_system, rng) -> No
 def test_separate_damper_changes_c_only(random_system, reference_element) -> None:
     """Moving and turning a damping element changes C, never M, K or T."""
     system = random_system(mounts=4)
-    moved = system.with_mount(1, damper_position=system.mounts[1].position + [0.0, 0.1, -0.05],
-                              damper_orientation_deg=np.array([10.0, -20.0, 5.0]))
+    moved = with_mount(system, 1,
+                       damper_position=system.mounts[1].position + [0.0, 0.1, -0.05],
+                       damper_orientation_deg=np.array([10.0, -20.0, 5.0]))
     before, after = system.matrices(), moved.matrices()
     np.testing.assert_array_equal(after.M, before.M)
     np.testing.assert_array_equal(after.K, before.K)

@@ -22,6 +22,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 from mcap_ros2.decoder import DecoderFactory
 from mount_analysis.logs.reader import LogError, read_log
+from mount_analysis.logs.target import create_recording_file
 from mount_analysis.logs.writer import McapRecorder, RecordingError
 from mount_analysis.logs.schemas import (
     DEFINITION_SEPARATOR, message_definition, offered_qos_profiles_yaml)
@@ -275,14 +276,20 @@ def test_mcap_doctor_finds_no_problem(tmp_path):
     assert bad == [] and summary[0]['errors'] == 0 and summary[0]['complete']
 
 
-def test_directory_path_makes_new_timestamped_files(tmp_path):
-    with McapRecorder(tmp_path) as first, McapRecorder(tmp_path) as second:
-        pass
-    names = sorted(Path(p).name for p in (first.path, second.path))
+def test_recordings_in_a_directory_get_new_timestamped_files(tmp_path):
+    recordings = [create_recording_file(str(tmp_path) + '/', str(tmp_path)) for _ in range(2)]
+    for path, stream in recordings:
+        McapRecorder(path, stream=stream).close()
+    names = sorted(Path(path).name for path, _ in recordings)
     assert names[0] != names[1]
     for name in names:
         assert re.fullmatch(r'mount_analysis_\d{8}_\d{6}(_\d+)?\.mcap', name)
         assert read_log(tmp_path / name).truncated is False
+
+
+def test_a_directory_given_as_the_file_is_a_recording_error(tmp_path):
+    with pytest.raises(RecordingError, match='cannot create the recording'):
+        McapRecorder(tmp_path)
 
 
 def test_channels_and_state_errors(tmp_path):

@@ -7,14 +7,15 @@ the time response, scipy.signal.cont2discrete and a Taylor series for the ZOH st
 
 from dataclasses import replace
 
-from mount_analysis.model import DesignArrays, local_to_body, SystemMatrices
+from mount_analysis.model import DesignArrays, SystemMatrices
 from mount_analysis.response import (frequency_response, impulse_response,
                                      modal_frequency_response, mount_wrench_response,
-                                     sampled_response, state_space, zoh_discretise,
-                                     ZohStepper)
+                                     sampled_response, state_space, ZohStepper)
 from mount_analysis.tra import tra_direction
+from mount_analysis.zoh import zoh_discretise
 import numpy as np
 import pytest
+from reference_model import body_frame_rates
 import scipy.integrate
 import scipy.linalg
 import scipy.signal
@@ -105,8 +106,8 @@ def test_mount_forces_balance_the_body(random_system) -> None:
     inertial = OMEGA[:, None] ** 2 * np.einsum('ij,fj->fi', matrices.M[0], q)
     np.testing.assert_allclose(total, matrices.T[0] + inertial, atol=1e-9 * scale)
     for i, mount in enumerate(system.mounts):
-        k_g = local_to_body(mount.stiffness, mount.orientation_deg)
-        c_g = local_to_body(mount.damping, mount.damper_orientation_deg)
+        k_g = body_frame_rates(mount.stiffness, mount.orientation_deg)
+        c_g = body_frame_rates(mount.damping, mount.damper_orientation_deg)
         spring = (q[:, :3] + np.cross(q[:, 3:], mount.position)) @ k_g.T
         damper = 1j * OMEGA[:, None] * (
             (q[:, :3] + np.cross(q[:, 3:], mount.damper_position)) @ c_g.T)
@@ -213,26 +214,22 @@ def test_state_space_form(random_system) -> None:
         np.testing.assert_allclose(m @ rate[6:] + c @ v + k @ q, f, atol=1e-9 * np.abs(k).max())
 
 
-def test_zoh_stepper(random_system, rng) -> None:
-    """Steps agree with sampled_response; transitions are cached per dt; acceleration."""
+def test_zoh_stepper(random_system) -> None:
+    """Transitions are cont2discrete's ZOH of the state space, cached per dt (LRU)."""
     matrices = random_system(separate_dampers=True).matrices()
     stepper = ZohStepper(matrices, cache_size=2)
-    forces = rng.normal(size=(10, 6))
-    state = np.zeros(12)
-    for force in forces:
-        state = stepper.step(state, force, 1e-3)
-    response = sampled_response(matrices, forces, 1e-3)
-    np.testing.assert_allclose(state[:6], response.q[-1], rtol=1e-12, atol=1e-18)
+    system, inputs = state_space(matrices.M, matrices.K, matrices.C)
+    reference_phi, reference_gamma, *_ = scipy.signal.cont2discrete(
+        (system, inputs, np.eye(12), np.zeros((12, 6))), 1e-3, method='zoh')
     first = stepper.transition(1e-3)
+    np.testing.assert_allclose(first[0], reference_phi, atol=1e-10 * np.abs(reference_phi).max())
+    np.testing.assert_allclose(first[1], reference_gamma,
+                               atol=1e-10 * np.abs(reference_gamma).max())
     assert np.shares_memory(stepper.transition(1e-3)[0], first[0])
     stepper.transition(2e-3)
     stepper.transition(3e-3)             # evicts 1e-3 (cache of two)
     assert not np.shares_memory(stepper.transition(1e-3)[0], first[0])
     np.testing.assert_array_equal(stepper.transition(1e-3)[0], first[0])
-    x, f = rng.normal(size=12), rng.normal(size=6)
-    expected = np.linalg.solve(matrices.M, f - matrices.K @ x[:6] - matrices.C @ x[6:])
-    np.testing.assert_allclose(stepper.acceleration(x, f), expected, rtol=1e-10,
-                               atol=1e-12 * np.abs(expected).max())
 
 
 def test_energy_balance_of_the_free_response(random_system) -> None:

@@ -20,6 +20,7 @@ from mount_analysis.params import load_parameters_file, ParameterError
 import numpy as np
 from PIL import Image
 import pytest
+from reference_model import with_mount
 from scipy.spatial.transform import Rotation
 import yaml
 
@@ -69,7 +70,7 @@ def test_elastic_centre_is_where_a_force_gives_pure_translation(where):
 
 def test_no_elastic_centre_when_no_point_decouples():
     system = symmetric_system([0.1, -0.05, 0.2], tilt_deg=35.0)
-    system = system.with_mount(0, stiffness=np.array([6e5, 1e5, 2e4]))
+    system = with_mount(system, 0, stiffness=np.array([6e5, 1e5, 2e4]))
     stiffness = system.matrices().K
     assert elastic_centre(stiffness, 0.5) is None
     # Independent check: for the best point e, some force through e still turns the body.

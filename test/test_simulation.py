@@ -8,6 +8,7 @@ from mount_analysis.params import load_configuration
 from mount_analysis.simulation import DROP_REASONS, DropReason, header_stamp_ns, Simulation
 import numpy as np
 import pytest
+from reference_model import with_mount
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
@@ -53,7 +54,7 @@ def test_matches_independent_expm(config):
     design = config.system.design()
     matrices = design.matrices().single()
     stamps, forces = random_inputs(300)
-    simulation = Simulation(design, config.frame_id)
+    simulation = Simulation(design, config.node.frame_id)
     results = [simulation.accept(s, 'powertrain', f) for s, f in zip(stamps, forces)]
     expected = independent_states(matrices.M, matrices.K, matrices.C, stamps, forces)
     position = np.array([r.position for r in results])
@@ -146,7 +147,7 @@ def test_reset_returns_to_rest_and_forgets_stamp(config):
 
 def test_rebuild_keeps_state_and_uses_new_model(config):
     design = config.system.design()
-    stiffer = config.system.with_mount(0, stiffness=config.system.mounts[0].stiffness * 2.0)
+    stiffer = with_mount(config.system, 0, stiffness=config.system.mounts[0].stiffness * 2.0)
     stamps, forces = random_inputs(40, seed=5)
     simulation = Simulation(design, 'powertrain')
     for stamp, force in zip(stamps[:20], forces[:20]):

@@ -2,7 +2,7 @@
 Tests of the tolerance studies: the box, the samples, failed designs, statistics and dask.
 
 Perturbed designs are checked against systems rebuilt independently with
-``MountingSystem.with_mount`` and solved with scipy; the dask run against the in-process one.
+``reference_model.with_mount`` and solved with scipy; the dask run against the in-process one.
 """
 
 from dataclasses import replace
@@ -17,6 +17,7 @@ from mount_analysis.studies.tolerance import analyse_designs, make_plan
 from mount_analysis.studies.tolerance import run_study, Tolerances
 import numpy as np
 import pytest
+from reference_model import with_mount
 import scipy.linalg
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
@@ -83,7 +84,7 @@ def test_corner_designs_match_independently_built_systems(focalized):
         system = focalized.system
         for i, mount in enumerate(system.mounts):
             scale = 1.0 + 0.1 * unit[row, 3 * i:3 * i + 3]
-            system = system.with_mount(i, stiffness=np.asarray(mount.stiffness) * scale)
+            system = with_mount(system, i, stiffness=np.asarray(mount.stiffness) * scale)
         np.testing.assert_allclose(results.frequency_hz[row], frequencies(system), rtol=1e-10)
     # Corner 0 softens every rate by 10 %: every frequency drops by sqrt(0.9) exactly.
     nominal = frequencies(focalized.system)

@@ -23,8 +23,6 @@ from pathlib import Path
 import sys
 from typing import Any, Callable, NoReturn, Sequence
 
-import numpy as np
-
 from mount_analysis import __version__
 from mount_analysis.cli import animate as cli_animate
 from mount_analysis.cli import call as cli_call

@@ -23,8 +23,6 @@ Typical use in a node::
 
 from __future__ import annotations
 
-import datetime
-import io
 import os
 import sys
 import threading
@@ -75,18 +73,6 @@ def unique_metadata_name(name: str, counts: dict[str, int]) -> str:
     return name if count == 1 else f'{name}#{count}'
 
 
-def _timestamped_file(directory: str) -> tuple[str, io.BufferedWriter]:
-    """Create a new ``mount_analysis_YYYYmmdd_HHMMSS[_N].mcap`` in a directory."""
-    stem = datetime.datetime.now().strftime('mount_analysis_%Y%m%d_%H%M%S')
-    for suffix in ['', *(f'_{n}' for n in range(2, 1000))]:
-        path = os.path.join(directory, f'{stem}{suffix}.mcap')
-        try:
-            return path, open(path, 'xb')
-        except FileExistsError:
-            continue
-    raise FileExistsError(f'too many recordings named {stem}_N.mcap in {directory}')
-
-
 class McapRecorder:
     """
     Write ROS 2 messages (CDR bytes) to an MCAP file that rosbag2, Foxglove and mcap read.
@@ -108,9 +94,9 @@ class McapRecorder:
     Parameters
     ----------
     path : str or os.PathLike
-        The file to write (an existing file is replaced), or an existing directory in which a
-        new ``mount_analysis_YYYYmmdd_HHMMSS.mcap`` (local time; ``_2``, ``_3``, ... appended
-        if taken) is created.  :attr:`path` tells the file.
+        The file to write (an existing file is replaced).  Where the node may record, and
+        the time-stamped names in a directory, are
+        :func:`mount_analysis.logs.target.create_recording_file`'s job.
     profile : str
         The MCAP profile, ``'ros2'`` for ROS 2 logs.
     compression : {'zstd', 'lz4', 'none'}
@@ -160,9 +146,7 @@ class McapRecorder:
         self._good_offset = 0
         target = os.fspath(path)
         try:
-            if stream is None and os.path.isdir(target):
-                target, stream = _timestamped_file(target)
-            elif stream is None:
+            if stream is None:
                 stream = open(target, 'wb')
         except OSError as exc:
             raise RecordingError(exc.errno, f'cannot create the recording {target}: '

@@ -4,7 +4,8 @@ Spinning a node so that SIGINT and SIGTERM always stop it, even under a busy cal
 The executor spins in its own thread while the main thread (where Python runs signal handlers)
 waits for the stop request.  A callback running at the request gets a grace period to finish
 (so a step publishes all its outputs and the recording stays consistent); after that the
-process is ended without waiting for it, whatever the callback is doing.
+process is ended without waiting for it, whatever the callback is doing, with exit status
+:data:`EXIT_STUCK` (not 0: a supervisor or a test sees that the stop was not clean).
 
 A signal only asks for the stop (:func:`stop_on_signals`); once shutting down, further
 SIGINT and SIGTERM are ignored (:func:`shut_down`).  Ctrl-C in the terminal of ``ros2 launch``
@@ -26,6 +27,7 @@ from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 
 SHUTDOWN_GRACE_S = 2.0
+EXIT_STUCK = 3  # the exit status when a callback outlived the stop request and its grace
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -73,7 +75,8 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
         Longest wait of one spin and of the main thread between looks at ``stop``.
     on_stuck : callable
         Called when a callback is still running ``grace_s`` after the stop request (close
-        the recording there); the process then exits with status 0 at once.
+        the recording there); the process then exits with status :data:`EXIT_STUCK` at
+        once.
     grace_s : float
         How long a running callback may take to finish after the stop request.
 
@@ -94,7 +97,7 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
         on_stuck()
         sys.stdout.flush()
         sys.stderr.flush()
-        os._exit(0)
+        os._exit(EXIT_STUCK)
     if failures:
         raise failures[0]
 
