@@ -43,10 +43,10 @@ def stamp_streams(count: int, seed: int = 0) -> dict[str, list[int]]:
 
 def per_message(config, stamps: list[int], stepping: str) -> tuple[float, float]:
     """Return (wall, CPU) seconds per accepted message of a fresh simulation on ``stamps``."""
-    simulation = Simulation(config.system.design(), config.frame_id, stepping=stepping)
+    simulation = Simulation(config.system.design(), config.node.frame_id, stepping=stepping)
     wrench = (0.0, 0.0, 0.0, 10.0, 0.0, 0.0)
     accept = simulation.accept
-    frame = config.frame_id
+    frame = config.node.frame_id
     wall, cpu = time.perf_counter(), time.process_time()
     for stamp in stamps:
         accept(stamp, frame, wrench)
@@ -82,7 +82,7 @@ def main() -> int:
     parser.add_argument('--params-file', default=str(DEFAULT_ENGINE))
     arguments = parser.parse_args()
     config = load_configuration(arguments.params_file)
-    stepping = Simulation(config.system.design(), config.frame_id).stepping
+    stepping = Simulation(config.system.design(), config.node.frame_id).stepping
     print(f'engine: {arguments.params_file} (stepping {stepping}); {arguments.messages} '
           f'messages, 10 ms steps, jitter 1-50 us; median of {arguments.rounds} rounds')
     figures = measure(config, arguments.messages, arguments.rounds)

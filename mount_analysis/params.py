@@ -8,14 +8,14 @@ a parameters file holds under ``ros__parameters`` and what the node declares.
 Every rule of a single parameter (type, default, unit, bounds, choices, lengths) is stated
 once, in the table of :mod:`mount_analysis.parameter_table` (re-exported here); a new parameter
 is one more :class:`ParameterSpec` there (``node_only=True`` for a setting of the node, read
-back through ``Configuration.node[name]``). The rules that relate parameters to each other (a
-positive definite inertia, a band with low < high, a model with finite matrices and modes)
-follow in :func:`configuration_from_parameters`.
+back as a typed attribute generated from it, ``Configuration.node.publish.decimation``). The
+rules that relate parameters to each other (a positive definite inertia, a band with low <
+high, a model with finite matrices and modes) follow in :func:`configuration_from_parameters`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass
 import os
 from typing import Any, Iterable, Mapping
 
@@ -35,7 +35,8 @@ __all__ = [
     'default_config_path', 'GLOBAL_PARAMETERS', 'load_configuration', 'load_parameters_file',
     'MAX_MOUNTS', 'MOUNT_FIELDS', 'mount_of', 'mount_parameter_name', 'mount_specs',
     'NODE_NAME', 'NodeSettings', 'ParameterError', 'parameters_from_configuration',
-    'parameters_from_yaml', 'parameters_to_yaml', 'ParameterSpec', 'spec_of',
+    'parameters_from_yaml', 'parameters_to_yaml', 'ParameterSpec', 'SETTINGS_GROUPS',
+    'settings_classes', 'spec_of',
     'VisualizationSettings',
 ]
 
@@ -60,6 +61,59 @@ class AnalysisSettings:
 
 
 NODE_SPECS = tuple(spec for spec in GLOBAL_PARAMETERS if spec.node_only)
+_PYTHON_TYPES = {'double': float, 'integer': int, 'bool': bool, 'string': str,
+                 'double_array': tuple[float, ...], 'string_array': tuple[str, ...]}
+
+
+def _typed(spec: ParameterSpec, value: Any) -> Any:
+    """Return a checked value as its spec's Python type (an array as a tuple)."""
+    if spec.kind.endswith('_array'):
+        return tuple(value)
+    return _PYTHON_TYPES[spec.kind](value)
+
+
+def _group_and_field(name: str) -> tuple[str, str]:
+    """Return (group, field) of a node setting: ``publish.decimation`` -> publish, decimation."""
+    group, _, rest = name.partition('.')
+    return (group, rest) if rest else ('', name)
+
+
+def settings_classes(specs: Iterable[ParameterSpec]) -> dict[str, type]:
+    """
+    Return one frozen dataclass per group of settings, generated from their specs.
+
+    The settings ``publish.decimation`` and ``publish.mount_forces`` make a
+    ``PublishSettings`` with the typed fields ``decimation: int`` and ``mount_forces: bool``
+    (defaults from the table), as generate_parameter_library generates a struct per namespace.
+
+    Parameters
+    ----------
+    specs : iterable of ParameterSpec
+        The settings, named ``group.field`` (or ``field`` for no group).
+
+    Returns
+    -------
+    dict of str to type
+        The class of each group by its name.
+
+    """
+    fields_of: dict[str, list[tuple[str, Any, Any]]] = {}
+    for spec in specs:
+        group, name = _group_and_field(spec.name)
+        if group:
+            fields_of.setdefault(group, []).append(
+                (name, _PYTHON_TYPES[spec.kind], field(default=_typed(spec, spec.default))))
+    classes = {group: make_dataclass(f'{group.capitalize()}Settings', entries, frozen=True)
+               for group, entries in fields_of.items()}
+    for generated in classes.values():
+        generated.__module__ = __name__
+    return classes
+
+
+SETTINGS_GROUPS = settings_classes(NODE_SPECS)
+# Each generated class is a name of this module too, so that its instances pickle (the worker).
+globals().update({group.__name__: group for group in SETTINGS_GROUPS.values()})
+VisualizationSettings = SETTINGS_GROUPS['visualization']
 
 
 def _node_defaults() -> dict[str, Any]:
@@ -68,25 +122,38 @@ def _node_defaults() -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class NodeSettings:
-    """The node-only settings (``node_only`` specs): checked values by parameter name."""
+    """
+    The node-only settings (``node_only`` specs), by name and as typed attributes.
+
+    ``settings['publish.decimation']`` is the checked value of a parameter;
+    ``settings.publish.decimation`` is the same as the type of its kind, in its group's class
+    of :data:`SETTINGS_GROUPS`, and a setting without a group is an attribute itself
+    (``settings.frame_id``). Both are generated from the parameter table: a new node setting
+    is one more ``ParameterSpec`` there.
+    """
 
     values: Mapping[str, Any] = field(default_factory=_node_defaults)
+
+    def __post_init__(self) -> None:
+        """Build the typed attributes from the values."""
+        grouped: dict[str, dict[str, Any]] = {}
+        for spec in NODE_SPECS:
+            group, name = _group_and_field(spec.name)
+            value = _typed(spec, self.values[spec.name])
+            if group:
+                grouped.setdefault(group, {})[name] = value
+            else:
+                object.__setattr__(self, name, value)
+        for group, values in grouped.items():
+            object.__setattr__(self, group, SETTINGS_GROUPS[group](**values))
 
     def __getitem__(self, name: str) -> Any:
         """Return the value of the node-only parameter ``name``."""
         return self.values[name]
 
-
-@dataclass(frozen=True)
-class VisualizationSettings:
-    """Settings of the 3-D scene (``visualization.*``): see their parameter descriptions."""
-
-    fixed_frame: str = 'chassis'
-    rate_hz: float = 30.0
-    scale: float = 50.0
-    body_size: tuple[float, ...] = ()
-    mode: int = 0
-    time_scale: float = 10.0
+    def __reduce__(self) -> tuple[type, tuple[dict[str, Any]]]:
+        """Pickle the values only; the typed attributes are built again from them."""
+        return NodeSettings, (dict(self.values),)
 
 
 @dataclass(frozen=True)
@@ -94,78 +161,14 @@ class Configuration:
     """
     A validated parameter set: the model, the analysis settings and the node settings.
 
-    ``frame_id``, ``record_path``, ``torque_qos``, ``decouple_variables`` and
-    ``decouple_apply`` read the node settings of the same names.
+    The node settings are read as typed attributes generated from the parameter table,
+    ``config.node.publish.decimation``, ``config.node.frame_id`` (see :class:`NodeSettings`).
     """
 
     system: MountingSystem
     settings: AnalysisSettings
     node: NodeSettings = field(default_factory=NodeSettings)
     warnings: tuple[str, ...] = field(default=())
-
-    @property
-    def frame_id(self) -> str:
-        """Return the node setting ``frame_id``."""
-        return self.node['frame_id']
-
-    @property
-    def record_path(self) -> str:
-        """Return the node setting ``record.path``."""
-        return self.node['record.path']
-
-    @property
-    def torque_qos(self) -> str:
-        """Return the node setting ``torque_qos``."""
-        return self.node['torque_qos']
-
-    @property
-    def publish_decimation(self) -> int:
-        """Return the node setting ``publish.decimation``."""
-        return int(self.node['publish.decimation'])
-
-    @property
-    def publish_mount_forces(self) -> bool:
-        """Return the node setting ``publish.mount_forces``."""
-        return bool(self.node['publish.mount_forces'])
-
-    @property
-    def decouple_variables(self) -> tuple[str, ...]:
-        """Return the node setting ``decouple.variables``."""
-        return tuple(self.node['decouple.variables'])
-
-    @property
-    def decouple_apply(self) -> bool:
-        """Return the node setting ``decouple.apply``."""
-        return bool(self.node['decouple.apply'])
-
-    @property
-    def record_directory(self) -> str:
-        """Return the node setting ``record.directory``."""
-        return self.node['record.directory']
-
-    @property
-    def time_jump_reset_s(self) -> float:
-        """Return the node setting ``stream.time_jump_reset_s``."""
-        return self.node['stream.time_jump_reset_s']
-
-    @property
-    def publish_reliability(self) -> str:
-        """Return the node setting ``publish.reliability``."""
-        return self.node['publish.reliability']
-
-    @property
-    def stream_depth(self) -> int:
-        """Return the node setting ``stream.depth``."""
-        return self.node['stream.depth']
-
-    @property
-    def visualization(self) -> VisualizationSettings:
-        """Return the node settings ``visualization.*``."""
-        node = self.node
-        return VisualizationSettings(
-            node['visualization.fixed_frame'], node['visualization.rate_hz'],
-            node['visualization.scale'], tuple(node['visualization.body_size']),
-            node['visualization.mode'], node['visualization.time_scale'])
 
 
 # -- rules between parameters ----------------------------------------------------------------

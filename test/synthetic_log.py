@@ -46,7 +46,7 @@ def write_node_log(path: str | Path, count: int, with_torque: bool = True) -> No
     """
     config = load_configuration(CONFIG)
     analysis = analyse(config)
-    simulation = Simulation(config.system.design(), config.frame_id)
+    simulation = Simulation(config.system.design(), config.node.frame_id)
     topics = {'torque_topic': TORQUE, 'response_topic': f'{NODE}/response',
               'mount_force_prefix': f'{NODE}/mounts/', 'modes_topic': f'{NODE}/modes',
               'diagnostics_topic': '/diagnostics'}
@@ -63,14 +63,14 @@ def write_node_log(path: str | Path, count: int, with_torque: bool = True) -> No
                                                'geometry_msgs/msg/WrenchStamped')
                           for name in config.system.mount_names]
         torque, response, force = WrenchStamped(), JointState(), WrenchStamped()
-        torque.header.frame_id = config.frame_id
+        torque.header.frame_id = config.node.frame_id
         for k in range(count):
             stamp = START_NS + k * STEP_NS
             torque.header.stamp.sec, torque.header.stamp.nanosec = divmod(stamp, 10 ** 9)
             torque.wrench.torque.x = float((k * 7919) % 200 - 100)
             wrench = (0.0, 0.0, 0.0, torque.wrench.torque.x, 0.0, 0.0)
             recorder.write(torque_channel, serialize_message(torque), stamp + 1, stamp)
-            result = simulation.accept(stamp, config.frame_id, wrench)
+            result = simulation.accept(stamp, config.node.frame_id, wrench)
             response.header.stamp = torque.header.stamp
             response.position = result.position.tolist()
             response.velocity = result.velocity.tolist()

@@ -132,8 +132,8 @@ class NodeModel(RuleBasedStateMachine):
         config = self.node.configuration
         assert config.system.body.mass == self.expected['body.mass']
         assert config.settings.tolerance == self.expected['tra.tolerance']
-        assert config.time_jump_reset_s == self.expected['stream.time_jump_reset_s']
-        assert config.record_path == self.expected['record.path']
+        assert config.node.stream.time_jump_reset_s == self.expected['stream.time_jump_reset_s']
+        assert config.node.record.path == self.expected['record.path']
 
     @invariant()
     def state_is_finite(self) -> None:

@@ -419,7 +419,7 @@ def fake_recorder(directory):
     node_settings = NodeSettings({**base.node.values, 'record.directory': str(directory)})
     config = dataclasses.replace(base, node=node_settings)
     node = FakeNode()
-    simulation = Simulation(config.system.design(), config.frame_id)
+    simulation = Simulation(config.system.design(), config.node.frame_id)
     return NodeRecorder(node, simulation, lambda: config, lambda: analyse(config), {}), node
 
 

@@ -169,8 +169,8 @@ def test_node_settings_read_from_the_table():
     """Node-only settings are a settings object keyed by parameter name, round-tripped."""
     config = configuration_from_parameters({**flat(), 'frame_id': 'engine',
                                             'decouple.variables': ['body.mass']})
-    assert config.node['frame_id'] == config.frame_id == 'engine'
-    assert config.decouple_variables == ('body.mass',)
+    assert config.node['frame_id'] == config.node.frame_id == 'engine'
+    assert config.node.decouple.variables == ('body.mass',)
     again = parameters_from_configuration(config)
     assert again['frame_id'] == 'engine' and again['decouple.variables'] == ['body.mass']
     assert again['torque_qos'] == 'reliable'

@@ -6,12 +6,14 @@ The expected errors name the parameter (``ParameterError.parameter``) in one lin
 
 import math
 from pathlib import Path
+import pickle
 from typing import Any, Callable
 
 from mount_analysis.params import (configuration_from_parameters, GLOBAL_PARAMETERS,
                                    load_configuration, load_parameters_file, mount_specs,
                                    ParameterError, parameters_from_configuration,
-                                   parameters_from_yaml, parameters_to_yaml)
+                                   parameters_from_yaml, parameters_to_yaml, ParameterSpec,
+                                   settings_classes)
 import numpy as np
 import pytest
 
@@ -158,12 +160,51 @@ def test_defaults_and_normalised_torque_axis() -> None:
     assert config.settings.tolerance == defaults['tra.tolerance']
     assert list(config.settings.band_hz) == defaults['analysis.band_hz']
     assert config.settings.points == defaults['analysis.points']
-    assert config.frame_id == defaults['frame_id']
+    assert config.node.frame_id == defaults['frame_id']
     np.testing.assert_array_equal(config.system.mounts[0].damping, [400.0, 100.0, 100.0])
     del_orientation = changed(mounts__front__orientation_deg=None)
     np.testing.assert_array_equal(
         configuration_from_parameters(del_orientation).system.mounts[0].orientation_deg,
         np.zeros(3))
+
+
+PYTHON_TYPES = {'double': float, 'integer': int, 'bool': bool, 'string': str,
+                'double_array': tuple, 'string_array': tuple}
+
+
+def test_every_node_setting_is_a_typed_attribute_generated_from_the_table() -> None:
+    """config.node.<group>.<field> (or .<name>) exists for each node_only spec, typed."""
+    config = configuration_from_parameters(changed(**{
+        'publish.decimation': 7, 'decouple.variables': ['body.mass'], 'frame_id': 'engine',
+        'visualization.body_size': [0.5, 0.4, 0.3]}))
+    node_specs = [spec for spec in GLOBAL_PARAMETERS if spec.node_only]
+    assert len(node_specs) >= 13
+    for spec in node_specs:
+        group, _, name = spec.name.rpartition('.')
+        value = getattr(getattr(config.node, group) if group else config.node, name)
+        assert isinstance(value, PYTHON_TYPES[spec.kind]), spec.name
+        expected = config.node[spec.name]
+        assert value == (tuple(expected) if spec.kind.endswith('_array') else expected)
+    assert config.node.publish.decimation == 7 and config.node.frame_id == 'engine'
+    assert config.node.decouple.variables == ('body.mass',)
+    assert config.node.visualization.body_size == (0.5, 0.4, 0.3)
+    copy = pickle.loads(pickle.dumps(config))
+    assert copy.node.publish == config.node.publish and copy.node.frame_id == 'engine'
+
+
+def test_a_new_setting_in_the_table_gets_its_typed_field() -> None:
+    """A spec added to a group makes a field of that group's class, with its type and default."""
+    specs = [ParameterSpec('probe.rate_hz', 'double', 2.5, 'A rate.', node_only=True),
+             ParameterSpec('probe.names', 'string_array', ['a'], 'Names.', node_only=True),
+             ParameterSpec('alone', 'bool', True, 'No group.', node_only=True)]
+    classes = settings_classes(specs)
+    assert sorted(classes) == ['probe']
+    probe = classes['probe']()
+    assert probe.__class__.__name__ == 'ProbeSettings'
+    assert (probe.rate_hz, probe.names) == (2.5, ('a',))
+    assert probe.__annotations__ == {'rate_hz': float, 'names': tuple[str, ...]}
+    with pytest.raises(AttributeError):
+        probe.rate_hz = 3.0
 
 
 def test_rayleigh_model_from_parameters() -> None:

@@ -16,7 +16,7 @@ TORQUE = (0.0, 0.0, 0.0, 10.0, 0.0, 0.0)
 @pytest.fixture
 def simulation():
     config = load_configuration(CONFIG_DIR / 'focalized_hydraulic.yaml')
-    return Simulation(config.system.design(), config.frame_id, time_jump_reset_ns=SECOND)
+    return Simulation(config.system.design(), config.node.frame_id, time_jump_reset_ns=SECOND)
 
 
 @pytest.mark.parametrize('sec, nanosec, reason', [

@@ -115,7 +115,7 @@ def test_shipped_engines_step_modally_and_exactly():
     rng = np.random.default_rng(8)
     for path in sorted(CONFIG.glob('*.yaml')):
         config = load_configuration(path)
-        simulation = Simulation(config.system.design(), config.frame_id)
+        simulation = Simulation(config.system.design(), config.node.frame_id)
         assert simulation.stepping == 'modal', path
         design = config.system.design()
         if design.has_internal_states:  # augmented by mount branches: test_mount_dynamics.py

@@ -101,7 +101,7 @@ def run_decouple(args: argparse.Namespace) -> int:
     from mount_analysis.design.decouple import decouple_document
 
     config = load_configuration(args.config)
-    specs = _specs(args) or list(config.decouple_variables)
+    specs = _specs(args) or list(config.node.decouple.variables)
     document = decouple_document(config, specs, source=args.config)
     if document['success']:
         _write_out(document, args.out, 'decouple')

@@ -62,7 +62,7 @@ TINY = np.finfo(float).tiny
 
 def _seeded_simulation(record: ModelRecord) -> Simulation:
     """Return a simulation of the record's model in the recorded state at the start."""
-    simulation = Simulation(record.config.system.design(), record.config.frame_id)
+    simulation = Simulation(record.config.system.design(), record.config.node.frame_id)
     _configure(simulation, record)
     state = record.simulation_state
     if state and state.get('previous_stamp_ns') is not None:
@@ -73,7 +73,7 @@ def _seeded_simulation(record: ModelRecord) -> Simulation:
 def _configure(simulation: Simulation, record: ModelRecord) -> None:
     """Use the recorded time-jump threshold (absent in older logs: every jump is dropped)."""
     if 'stream.time_jump_reset_s' in record.parameters:
-        simulation.time_jump_reset_ns = int(round(record.config.time_jump_reset_s
+        simulation.time_jump_reset_ns = int(round(record.config.node.stream.time_jump_reset_s
                                                   * NANOSECONDS))
 
 
@@ -179,7 +179,7 @@ class _Replay:
         while self.events and self.events[0][0] <= message.log_time_ns:
             _, kind, record = self.events.popleft()
             if kind is EventKind.MODEL_CHANGE:
-                simulation.rebuild(record.config.system.design(), record.config.frame_id)
+                simulation.rebuild(record.config.system.design(), record.config.node.frame_id)
                 _configure(simulation, record)
             else:
                 simulation.reset()

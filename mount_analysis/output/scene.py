@@ -189,7 +189,7 @@ def build_scene(analysis: Analysis) -> Scene:
     config = analysis.config
     system = config.system
     moments, axes = principal_axes(system.body.inertia)
-    given = config.visualization.body_size
+    given = config.node.visualization.body_size
     size = np.array(given, dtype=float) if given else box_size(system.body.mass, moments)
     mounts, dampers = [], []
     for mount in system.mounts:
@@ -204,7 +204,7 @@ def build_scene(analysis: Analysis) -> Scene:
                                    rotation_matrix(damper_angles)[:, 2]))
     rotation = analysis.tra.direction[0, 3:]
     return Scene(
-        fixed_frame=config.visualization.fixed_frame,
+        fixed_frame=config.node.visualization.fixed_frame,
         body_size=size,
         body_axes=axes,
         mounts=tuple(mounts),
@@ -294,6 +294,6 @@ def mode_motion(analysis: Analysis, scene: Scene, mode: int,
         shape = analysis.damped.shapes[0, :, index]
         frequency = float(analysis.damped.natural_frequency_hz[0, index])
         kind = 'complex'
-    slow = analysis.config.visualization.time_scale if time_scale is None else time_scale
+    slow = analysis.config.node.visualization.time_scale if time_scale is None else time_scale
     return ModeMotion(f'mode {abs(mode)} ({kind}), {frequency:.3g} Hz', shape, frequency,
                       mode_amplitude(scene, shape), float(slow))

@@ -208,7 +208,7 @@ class MarkerPublisher:
         """
         try:
             result = analysis()
-            settings = result.config.visualization
+            settings = result.config.node.visualization
             self._scene = build_scene(result)
             self._static = static_markers(self._scene, Time().to_msg())
             self._motion = None if settings.mode == 0 else mode_motion(

@@ -108,14 +108,14 @@ class MountAnalysisNode(NodeServices, Node):
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
         self._analysis: Analysis | None = None
-        self._simulation = Simulation(self._config.system.design(), self._config.frame_id,
+        self._simulation = Simulation(self._config.system.design(), self._config.node.frame_id,
                                       time_jump_reset_ns=jump_threshold_ns(self._config))
         self._gaps = SequenceGaps()
         self._throttle = Throttle()
         self._torque_publishers = 1
         self._worker = AnalysisWorker(self)
         self._response_publisher = self.create_publisher(
-            JointState, '~/response', stream_qos(self._config.publish_reliability))
+            JointState, '~/response', stream_qos(self._config.node.publish.reliability))
         self._steps_to_publication = 0
         self._mount_publishers: dict[str, Any] = {}
         self._refresh_outputs()
@@ -125,7 +125,7 @@ class MountAnalysisNode(NodeServices, Node):
                                                             event_callbacks=QUIET)
         self._torque_subscription = self.create_subscription(
             WrenchStamped, 'torque', self._on_torque,
-            stream_qos(self._config.torque_qos, self._config.stream_depth), raw=True)
+            stream_qos(self._config.node.torque_qos, self._config.node.stream.depth), raw=True)
         self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
@@ -141,11 +141,12 @@ class MountAnalysisNode(NodeServices, Node):
         self._markers.model_changed(self.analysis)
         self.get_logger().info(
             f'simulating {len(self._config.system.mounts)} mounts '
-            f'({", ".join(self._config.system.mount_names)}), frame {self._config.frame_id!r}, '
-            f'torque QoS {self._config.torque_qos}')
-        if self._config.record_path:
+            f'({", ".join(self._config.system.mount_names)}), '
+            f'frame {self._config.node.frame_id!r}, '
+            f'torque QoS {self._config.node.torque_qos}')
+        if self._config.node.record.path:
             try:
-                self._recording.start(self._config.record_path)
+                self._recording.start(self._config.node.record.path)
             except RecordingError:
                 pass  # logged by the recorder and reported in /diagnostics
 
@@ -210,7 +211,7 @@ class MountAnalysisNode(NodeServices, Node):
             self._parameter_set.validate(parameters)
             for parameter in parameters:
                 if parameter.name == 'record.path' and isinstance(parameter.value, str):
-                    check_record_path(parameter.value, self._config.record_directory)
+                    check_record_path(parameter.value, self._config.node.record.directory)
         except RecordingError as error:
             return SetParametersResult(successful=False, reason=f'record.path: {error.strerror}')
         except ParameterError as error:
@@ -236,9 +237,10 @@ class MountAnalysisNode(NodeServices, Node):
     def _rebuild(self, config: Configuration) -> None:
         """Switch to the model ``config`` (after a change)."""
         self._config = config
-        self._steps_to_publication = min(self._steps_to_publication, config.publish_decimation - 1)
+        self._steps_to_publication = min(self._steps_to_publication,
+                                         config.node.publish.decimation - 1)
         self._analysis = None
-        self._simulation.rebuild(config.system.design(), config.frame_id)
+        self._simulation.rebuild(config.system.design(), config.node.frame_id)
         self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
         self._recording.model_changed()
         self._refresh_outputs()
@@ -261,11 +263,11 @@ class MountAnalysisNode(NodeServices, Node):
             if name not in self._mount_publishers:
                 publisher = self.create_publisher(
                     WrenchStamped, f'~/mounts/{name}/force',
-                    stream_qos(self._config.publish_reliability), event_callbacks=QUIET)
+                    stream_qos(self._config.node.publish.reliability), event_callbacks=QUIET)
                 self._mount_publishers[name] = publisher
         self._mount_outputs = [self._mount_publishers[name] for name in names]
-        self._response_encoder = joint_state_encoder(self._config.frame_id, DOF_NAMES)
-        self._mount_force_encoder = wrench_stamped_encoder(self._config.frame_id)
+        self._response_encoder = joint_state_encoder(self._config.node.frame_id, DOF_NAMES)
+        self._mount_force_encoder = wrench_stamped_encoder(self._config.node.frame_id)
 
     # -- streaming ------------------------------------------------------------------------
 
@@ -338,7 +340,7 @@ class MountAnalysisNode(NodeServices, Node):
         if published:
             self._response_publisher.publish(response)
         recording.record_serialized(self._response_publisher, response, stamp_ns)
-        forces = published and self._config.publish_mount_forces
+        forces = published and self._config.node.publish.mount_forces
         if forces or recording.active:
             encode = self._mount_force_encoder.encode
             for publisher, wrench in zip(self._mount_outputs, result.mount_wrenches):
@@ -352,7 +354,7 @@ class MountAnalysisNode(NodeServices, Node):
         """Count one simulated step; return whether it is published (publish.decimation)."""
         due = self._steps_to_publication == 0
         if due:
-            self._steps_to_publication = self._config.publish_decimation
+            self._steps_to_publication = self._config.node.publish.decimation
         self._steps_to_publication -= 1
         return due
 
@@ -410,7 +412,7 @@ class MountAnalysisNode(NodeServices, Node):
 
 def jump_threshold_ns(config: Configuration) -> int:
     """Return ``stream.time_jump_reset_s`` in integer nanoseconds."""
-    return int(round(config.time_jump_reset_s * NANOSECONDS))
+    return int(round(config.node.stream.time_jump_reset_s * NANOSECONDS))
 
 
 def main(args: list[str] | None = None) -> int:

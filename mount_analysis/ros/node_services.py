@@ -74,7 +74,7 @@ class NodeServices:
         config = self._config
         try:
             document = await self._worker.run(
-                decouple_document, config, list(config.decouple_variables),
+                decouple_document, config, list(config.node.decouple.variables),
                 source=f'node {self.get_fully_qualified_name()}')
         except Exception as error:  # noqa: B902 - the node never dies from a request
             response.success = False
@@ -83,7 +83,7 @@ class NodeServices:
 
         def finish() -> str:
             document['applied'] = False
-            if config.decouple_apply and document['success']:
+            if config.node.decouple.apply and document['success']:
                 changes = [Parameter(name, value=value)
                            for name, value in apply_result(document).items()]
                 result = self.set_parameters_atomically(changes)

@@ -174,9 +174,9 @@ class NodeRecorder:
         if self._recorder is not None:
             return self._recorder.path
         config = self._configuration()
-        target = config.record_path if path is None else path
+        target = config.node.record.path if path is None else path
         try:
-            target, stream = create_recording_file(target, config.record_directory)
+            target, stream = create_recording_file(target, config.node.record.directory)
             recorder = McapRecorder(target, max_chunk_age_s=MAX_CHUNK_AGE_S, stream=stream)
         except RecordingError as error:
             self._report(error, target)
