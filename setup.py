@@ -71,7 +71,7 @@ setup(
         'scipy',
         'pyyaml',
         'matplotlib',
-        'mcap>=1.6',  # Writer.flush(), used to bound chunks in time
+        'mcap>=1.6,<2',  # Writer.flush() bounds chunks in time; the reader's API is 1.x's
         'mcap-ros2-support',
         'tqdm',
         'threadpoolctl',

@@ -17,15 +17,16 @@ import re
 import struct
 from typing import Any, Callable, Iterable, Iterator, NamedTuple, Optional
 
-from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
-from mcap.stream_reader import breakup_chunk
+from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_ros2.decoder import DecoderFactory
 from mount_analysis.logs.writer import unique_metadata_name
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
+# An empty footer and the closing magic: what ends the one-record stream _records parses.
+_STREAM_END = struct.pack('<BQQQI', Opcode.FOOTER, 20, 0, 0, 0) + MCAP_MAGIC
 
 
 class LogError(ValueError):
@@ -317,8 +318,18 @@ class _LogBuilder:
         return self.log
 
 
-def _parse(record_type: Any, body: bytes) -> Any:
-    return record_type.read(ReadDataStream(io.BytesIO(body)))
+def _records(opcode: int, body: bytes) -> list[Any]:
+    """
+    Parse one top-level record with mcap's public :class:`StreamReader` (chunk CRC checked).
+
+    A chunk gives the schemas, channels and messages it holds (all or, when corrupt, an
+    exception); any other record gives itself.  The file is framed here, one record at a
+    time, so that a truncated file is read up to its last complete record and a corrupt
+    chunk is skipped instead of ending the read.
+    """
+    frame = struct.pack('<BQ', opcode, len(body)) + body + _STREAM_END
+    reader = StreamReader(io.BytesIO(frame), skip_magic=True, validate_crcs=True)
+    return [record for record in reader.records if not isinstance(record, Footer)]
 
 
 def read_log(path: str | os.PathLike, *, topics: Optional[Iterable[str]] = None,
@@ -408,35 +419,35 @@ def _opcode_name(opcode: int) -> str:
         return f'opcode 0x{opcode:02x}'
 
 
+# The top-level records a log's reading needs; the indexes and the summary are not read.
+_READ_OPCODES = frozenset({Opcode.HEADER, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE,
+                           Opcode.METADATA, Opcode.CHUNK})
+
+
 def _read_record(builder: _LogBuilder, opcode: int, body: bytes, offset: int) -> bool:
     """Handle one top-level record; return True for the footer."""
     log = builder.log
     try:
-        if opcode == Opcode.HEADER:
-            header = _parse(Header, body)
-            log.profile, log.library = header.profile, header.library
-        elif opcode == Opcode.SCHEMA:
-            builder.schema(_parse(Schema, body))
-        elif opcode == Opcode.CHANNEL:
-            builder.channel(_parse(Channel, body))
-        elif opcode == Opcode.MESSAGE:
-            builder.message(Message.read(ReadDataStream(io.BytesIO(body)), len(body)))
-        elif opcode == Opcode.METADATA:
-            metadata = _parse(Metadata, body)
-            name = metadata.name
-            while name in log.metadata:
-                name = unique_metadata_name(metadata.name, builder.metadata_counts)
-            builder.metadata_counts.setdefault(name, 1)
-            log.metadata[name] = dict(metadata.metadata)
-        elif opcode == Opcode.CHUNK:
-            for record in breakup_chunk(_parse(Chunk, body), validate_crc=True):
-                if isinstance(record, Message):
-                    builder.message(record)
-                elif isinstance(record, Schema):
-                    builder.schema(record)
-                elif isinstance(record, Channel):
-                    builder.channel(record)
-        return opcode == Opcode.FOOTER
+        if opcode == Opcode.FOOTER:
+            return True
+        if opcode not in _READ_OPCODES:
+            return False
+        for record in _records(opcode, body):
+            if isinstance(record, Message):
+                builder.message(record)
+            elif isinstance(record, Schema):
+                builder.schema(record)
+            elif isinstance(record, Channel):
+                builder.channel(record)
+            elif isinstance(record, Header):
+                log.profile, log.library = record.profile, record.library
+            elif isinstance(record, Metadata):
+                name = record.name
+                while name in log.metadata:
+                    name = unique_metadata_name(record.name, builder.metadata_counts)
+                builder.metadata_counts.setdefault(name, 1)
+                log.metadata[name] = dict(record.metadata)
+        return False
     except Exception as exc:  # corrupt bytes can fail in struct, zstd, lz4, utf-8 or CRC
         if builder.visit_error is not None:
             raise builder.visit_error from None
