@@ -11,11 +11,13 @@ The architecture's rules, checked on the sources (static: the AST of every modul
 - No import cycle between files, function-local imports included.
 - The MCAP writer depends on no analysis code (model, analyses, parameters, documents).
 - docs/architecture.md names every module of the tree, and no module that is not in it.
+- Only mcap's public names are imported (a module's ``__all__`` where it has one).
 """
 
 from __future__ import annotations
 
 import ast
+import importlib
 from pathlib import Path
 import re
 
@@ -236,3 +238,29 @@ def test_the_architecture_document_names_every_module() -> None:
     named = documented_modules()
     assert sorted(module_files() - named) == [], 'modules on disk the document does not name'
     assert sorted(named - module_files()) == [], 'modules the document names that do not exist'
+
+
+def private_mcap_imports(modules: dict[str, Path]) -> list[str]:
+    """Return each ``from mcap.X import Y`` whose Y is not public (not in X's ``__all__``)."""
+    problems = []
+    for name, path in modules.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'), str(path))):
+            if isinstance(node, ast.ImportFrom) and (node.module or '').startswith('mcap.'):
+                module = importlib.import_module(node.module)
+                public = getattr(module, '__all__', None)
+                for alias in node.names:
+                    if alias.name.startswith('_') or (public is not None
+                                                      and alias.name not in public):
+                        problems.append(f'{name}:{node.lineno} imports {node.module}.'
+                                        f'{alias.name}')
+    return problems
+
+
+def test_only_public_mcap_names_are_imported(tmp_path: Path) -> None:
+    """The reader and writer use mcap's public API; the check sees a non-public name."""
+    assert private_mcap_imports(package_modules()) == []
+    probe = tmp_path / 'probe.py'
+    probe.write_text('from mcap.stream_reader import breakup_chunk, StreamReader\n',
+                     encoding='utf-8')
+    assert private_mcap_imports({'mount_analysis.probe': probe}) == [
+        'mount_analysis.probe:1 imports mcap.stream_reader.breakup_chunk']
