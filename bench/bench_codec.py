@@ -58,11 +58,11 @@ def message_objects_path(node: Any) -> Callable[[bytes], None]:
     the node's simulation and publishes the outputs as filled message objects.
     """
     response = JointState()
-    response.header.frame_id = node._config.frame_id
+    response.header.frame_id = node._config.node.frame_id
     response.name = list(DOF_NAMES)
     forces = [WrenchStamped() for _ in node._mount_outputs]
     for force in forces:
-        force.header.frame_id = node._config.frame_id
+        force.header.frame_id = node._config.node.frame_id
 
     def take(data: bytes) -> None:
         message = deserialize_message(data, WrenchStamped)
@@ -99,7 +99,7 @@ def torque_path_costs(path: Path, messages: int, rounds: int,
                args=['--ros-args', '--params-file', str(path), '--log-level', 'warn'])
     try:
         node = MountAnalysisNode(context=context)
-        encoder = wrench_stamped_encoder(node._config.frame_id)
+        encoder = wrench_stamped_encoder(node._config.node.frame_id)
         wrench = np.array([0.0, 0.0, 0.0, 10.0, 0.0, 0.0])
         ros_clock = node.get_clock()
         baseline_take = message_objects_path(node)

@@ -22,11 +22,11 @@ def test_node_help_prints_the_defaults_the_node_runs():
 def test_a_wrong_frame_drop_names_both_frames():
     """The drop reason of a foreign frame says which frame was expected and which came."""
     config = load_configuration(default_config_path())
-    simulation = Simulation(config.system.design(), config.frame_id)
+    simulation = Simulation(config.system.design(), config.node.frame_id)
     reason = simulation.check(1, 'base_link', [0.0] * 6)
     assert reason is DropReason.WRONG_FRAME
     text = simulation.drop_description(reason, 'base_link')
-    assert repr(config.frame_id) in text and "'base_link'" in text and 'wrong_frame' in text
+    assert repr(config.node.frame_id) in text and "'base_link'" in text and 'wrong_frame' in text
     assert simulation.drop_description(DropReason.NON_FINITE, 'x') == 'non_finite'
 
 

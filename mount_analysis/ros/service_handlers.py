@@ -78,10 +78,10 @@ async def decouple(node: ServedNode, data: bool) -> str:
     """
     config = node.configuration
     document = await node.run_in_worker(
-        decouple_document, config, list(config.decouple_variables),
+        decouple_document, config, list(config.node.decouple.variables),
         source=f'node {node.get_fully_qualified_name()}')
     document['applied'] = False
-    if config.decouple_apply and document['success']:
+    if config.node.decouple.apply and document['success']:
         reason = node.apply_parameters(apply_result(document))
         if reason is not None:
             raise ServiceError(f'decouple found a design but applying it was rejected: '
