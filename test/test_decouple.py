@@ -22,6 +22,9 @@ import pytest
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 MOUNTS = ('m1', 'm2', 'm3', 'm4')
+# Designs the synthesis evaluates on these examples: 21 (tied heights), 247 and 334 (dampers).
+# The bound, not a wall-clock limit, says it stays cheap (a timed assertion fails under load).
+MAX_EVALUATIONS = 1000
 SIN, COS = math.sin(math.radians(30.0)), math.cos(math.radians(30.0))
 TIED_Z = ['mounts.m1.position[2]=-0.15:-0.05'] + [
     f'mounts.{m}.position[2]=mounts.m1.position[2]' for m in MOUNTS[1:]]
@@ -29,6 +32,12 @@ DAMPERS = ['mounts.m1.damper_position[1]=-0.3:0', 'mounts.m1.damper_position[2]=
            'mounts.m2.damper_position[2]=-0.3:0',
            'mounts.m2.damper_position[1]=-mounts.m1.damper_position[1]']
 
+
+
+def assert_effort_is_bounded(document: dict) -> None:
+    """The synthesis reports its cost; its effort is bounded by counts, not by a clock."""
+    assert document['time_s'] >= 0.0
+    assert 0 < document['evaluations'] <= MAX_EVALUATIONS
 
 def line_slope(along: float, across: float) -> float:
     """Return z/y of the focal line of a 30-degree pair with rates along/across its axis."""
@@ -72,7 +81,7 @@ def test_tied_heights_return_the_focalization_height(lowered) -> None:
     assert document['after']['tra']['stiffness_residual'] < 1e-4
     assert document['after']['tra']['decoupled'] is True
     assert document['before']['tra']['decoupled'] is False
-    assert document['time_s'] < 1.0
+    assert_effort_is_bounded(document)
 
 
 def test_hydraulic_dampers_decouple_both_conditions(hydraulic) -> None:
@@ -97,7 +106,7 @@ def test_hydraulic_dampers_decouple_both_conditions(hydraulic) -> None:
     changed = document['changed_parameters']
     assert set(changed) == {'mounts.m1.damper_position', 'mounts.m2.damper_position'}
     assert changed['mounts.m1.damper_position']['old'] == []
-    assert document['time_s'] < 1.0
+    assert_effort_is_bounded(document)
 
 
 def test_default_variables_for_the_hydraulic_engine(hydraulic) -> None:
@@ -106,7 +115,7 @@ def test_default_variables_for_the_hydraulic_engine(hydraulic) -> None:
     names = {v['name'] for v in document['variables']}
     assert names == {f'mounts.{m}.damper_position[{i}]' for m in ('m1', 'm2') for i in (1, 2)}
     assert document['success'] is True
-    assert document['time_s'] < 1.0
+    assert_effort_is_bounded(document)
 
 
 def test_infeasible_request_reports_the_best_residual(lowered) -> None:
