@@ -7,8 +7,9 @@ package's own assembly, so that the tests that use them check the package indepe
 
 from dataclasses import replace
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
+from domain_lock import release_all
 from mount_analysis.model import Body, Mount, MountingSystem, rotation_matrix
 from mount_analysis.params import Configuration, load_configuration
 import numpy as np
@@ -143,6 +144,13 @@ def random_mount(rng: np.random.Generator, name: str, separate_damper: bool = Fa
     return Mount(name=name, position=position, orientation_deg=rng.uniform(-60.0, 60.0, 3),
                  stiffness=rng.uniform(1e5, 1e6, 3), damping=rng.uniform(50.0, 2000.0, 3),
                  **damper)
+
+
+@pytest.fixture(scope='module', autouse=True)
+def ros_domains() -> Iterator[None]:
+    """Release the ROS domain ids a test module took (test/domain_lock.py) when it ends."""
+    yield
+    release_all()
 
 
 @pytest.fixture

@@ -1,9 +1,11 @@
 """
 Helpers for tests that run ROS 2 processes: isolation, node processes, a test-side client.
 
-Isolation: every test process uses ROS_DOMAIN_ID = 1 + pid % 100 (or an offset of it) and
+Isolation: every test takes its ROS_DOMAIN_ID from test/domain_lock.py (held under a
+machine-wide lock, never one a foreign DDS participant already uses) and sets
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, and passes both to the processes it starts, so that
-test runs in parallel do not see each other and only loopback traffic is made.
+test runs in parallel and other ROS nodes on the machine do not see each other and only
+loopback traffic is made.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import tempfile
 import time
 from typing import Any, Callable, Iterator, Sequence
 
+from domain_lock import locked_domain
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
@@ -26,8 +29,8 @@ CONFIG_DIR = REPO_ROOT / 'config'
 
 
 def domain_id(offset: int = 0) -> int:
-    """Return this test process's ROS domain id (1 .. 100)."""
-    return 1 + (os.getpid() + offset) % 100
+    """Return a ROS domain id (1 .. 100) held by this test module, one per ``offset``."""
+    return locked_domain(offset)
 
 
 def ros_environment(domain: int) -> dict[str, str]:

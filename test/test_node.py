@@ -405,9 +405,17 @@ def test_a_second_sigint_during_shutdown_is_ignored(tmp_path, gap_s):
                         ['--ros-args', '-p', 'duration:=60.0'], domain)
     client = TestClient(domain, name='double_sigint_tester')
     try:
+        diagnostics = []
+        client.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
         wait_for_service_process(client, f'{NODE}/get_modes', node)
-        assert client.spin_until(lambda: 'waiting for a subscriber' in source.stderr(), 10.0)
-        client.spin_for(1.0)  # streaming
+
+        def streaming():
+            """Return whether the node's /diagnostics counted more than 100 messages."""
+            return any(int(diagnostic_values(array).get('messages_simulated', 0)) > 100
+                       for array in diagnostics
+                       if array.status[0].name == f'{NODE}: TRA decoupling')
+
+        assert client.spin_until(streaming, 30.0), node.stderr() + source.stderr()
         for signals in range(2):
             for process in (node, source):
                 process.process.send_signal(signal.SIGINT)
