@@ -246,13 +246,17 @@ def read_text_file(path: str | os.PathLike) -> str:
         descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError as error:
         raise ParameterError(source, f'cannot be read: {error.strerror}') from None
+    if not stat.S_ISREG(os.fstat(descriptor).st_mode):
+        os.close(descriptor)
+        raise ParameterError(source, 'cannot be read: not a regular file')
     with os.fdopen(descriptor, 'rb') as handle:
         status = os.fstat(handle.fileno())
-        if not stat.S_ISREG(status.st_mode):
-            raise ParameterError(source, 'cannot be read: not a regular file')
         if status.st_size > MAX_FILE_BYTES:
             raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
-        data = handle.read(MAX_FILE_BYTES + 1)
+        try:
+            data = handle.read(MAX_FILE_BYTES + 1)
+        except OSError as error:  # e.g. /proc/self/mem: a "regular" file that cannot be read
+            raise ParameterError(source, f'cannot be read: {error.strerror}') from None
     if len(data) > MAX_FILE_BYTES:
         raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
     try:

@@ -10,6 +10,8 @@ placed elsewhere, the TRA (green when decoupled, orange when not) and the princi
 from __future__ import annotations
 
 import argparse
+import math
+import os
 
 from mount_analysis.analysis import analyse
 from mount_analysis.cli.common import add_config_argument, CliError, EXIT_OK
@@ -42,10 +44,18 @@ def run(args: argparse.Namespace) -> int:
 
     if args.frames > MAX_FRAMES:
         raise CliError(f'--frames: at most {MAX_FRAMES}, got {args.frames}')
+    if not args.out.lower().endswith('.gif'):
+        raise CliError(f'--out {args.out}: the animation is a GIF: give a FILE.gif')
+    if os.path.isdir(args.out):
+        raise CliError(f'--out {args.out}: is a directory')
     config = load_configuration(args.config)
     numbers = list(range(1, 7)) if args.all else [args.mode]
     sign = -1 if args.damped else 1
     scene, mode_motions = motions(analyse(config), [sign * n for n in numbers])
+    for motion in mode_motions:
+        if not (math.isfinite(motion.frequency_hz) and motion.frequency_hz > 0.0):
+            raise CliError(f'{motion.label}: a rigid-body (zero-frequency) mode has no period '
+                           'to animate')
     try:
         write_animation(scene, mode_motions, args.out, args.frames, args.fps)
     except OSError as error:

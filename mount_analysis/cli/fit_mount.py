@@ -19,6 +19,7 @@ from mount_analysis.cli.common import CliError, EXIT_OK, print_json
 from mount_analysis.design.mount_fit import COLUMNS, fit_mount, MountDataError, MountFit
 from mount_analysis.design.mount_fit import read_mount_csv
 from mount_analysis.output import tables
+from mount_analysis.parameter_table import MAX_BRANCHES, MOUNT_NAMES_SPEC
 from mount_analysis.params import load_configuration, mount_parameter_name, NODE_NAME
 from mount_analysis.params import parameters_from_configuration, parameters_to_yaml
 
@@ -30,11 +31,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('data', metavar='DATA.csv',
                         help=f'measured dynamic stiffness, columns {", ".join(COLUMNS)}')
     parser.add_argument('--maxwell', type=int, required=True, metavar='N',
-                        help='number of Maxwell branches (spring in series with a damper)')
+                        help='number of Maxwell branches (spring in series with a damper), '
+                             f'0 to {MAX_BRANCHES} (the node\'s limit per mount)')
     parser.add_argument('--track', action='store_true',
                         help='add an inertia track [k_t, c_t, m_t] (hydraulic mount)')
     parser.add_argument('--mount', default='m1', metavar='NAME',
-                        help='the mount the parameters are written for (default m1)')
+                        help='the mount the parameters are written for (default m1), a name '
+                             'mount_names accepts')
     parser.add_argument('--config', metavar='CONFIG.yaml',
                         help='write the whole of CONFIG with the fitted mount replaced')
     parser.add_argument('--out', metavar='PARAMS.yaml', help='write the parameters file')
@@ -117,15 +120,20 @@ def _write_plot(fit: MountFit, args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Fit a mount's branches to measured dynamic stiffness and loss angle."""
-    if args.maxwell < 0:
-        raise CliError(f'--maxwell: must be 0 or more, got {args.maxwell}')
+    if not 0 <= args.maxwell <= MAX_BRANCHES:
+        raise CliError(f'--maxwell: must be 0 to {MAX_BRANCHES} (the node\'s limit of branches '
+                       f'per mount), got {args.maxwell}')
+    MOUNT_NAMES_SPEC.named('--mount').check([args.mount])
     if args.maxwell == 0 and not args.track:
         raise CliError('--maxwell 0 without --track: nothing to fit beyond k_a and c_a')
     try:
         data = read_mount_csv(args.data)
     except MountDataError as error:
         raise CliError(str(error)) from None
-    fit = fit_mount(data, args.maxwell, args.track)
+    try:
+        fit = fit_mount(data, args.maxwell, args.track)
+    except ValueError as error:  # data the optimiser cannot start from
+        raise CliError(f'{args.data}: cannot be fitted: {error}') from None
     if args.out:
         params, header = _parameters(fit, args)
         try:

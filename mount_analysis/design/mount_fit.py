@@ -20,9 +20,17 @@ from typing import Sequence
 import numpy as np
 
 from mount_analysis.mount_dynamics import axial_dynamic_stiffness
+from mount_analysis.parameter_files import read_text_file
+from mount_analysis.parameter_specs import ParameterError
 
 COLUMNS = ('frequency_hz', 'stiffness_n_per_m', 'loss_angle_deg')
 TWO_PI = 2.0 * np.pi
+#: Largest frequency (Hz) and dynamic stiffness magnitude (N/m) a data row may hold: far
+#: beyond any engine mount, small enough that the fit's arithmetic stays finite.
+MAX_FREQUENCY_HZ = 1e5
+MAX_STIFFNESS_N_PER_M = 1e12
+#: Longest cell of a data file (characters): a number needs far fewer.
+MAX_CELL_CHARS = 64
 
 
 class MountDataError(ValueError):
@@ -56,6 +64,9 @@ def _row_values(row: Sequence[str], line: int, source: str) -> list[float]:
     if len(row) != len(COLUMNS):
         raise MountDataError(f'{source}: line {line}: expected {len(COLUMNS)} values, got '
                              f'{len(row)}')
+    if any(len(cell) > MAX_CELL_CHARS for cell in row):
+        raise MountDataError(f'{source}: line {line}: a value longer than {MAX_CELL_CHARS} '
+                             'characters')
     try:
         return [float(cell) for cell in row]
     except ValueError:
@@ -73,7 +84,11 @@ def parse_mount_csv(text: str, source: str = '<string>') -> MountData:
         loss angle may be any finite number of degrees in [0, 90)), or fewer than 3 rows.
 
     """
-    rows = [row for row in csv.reader(io.StringIO(text)) if row and not row[0].startswith('#')]
+    try:
+        rows = [row for row in csv.reader(io.StringIO(text))
+                if row and not row[0].startswith('#')]
+    except csv.Error as error:
+        raise MountDataError(f'{source}: not a CSV file: {error}') from None
     if not rows:
         raise MountDataError(f'{source}: empty; expected the columns {", ".join(COLUMNS)}')
     header = tuple(cell.strip().lower() for cell in rows[0])
@@ -86,6 +101,9 @@ def parse_mount_csv(text: str, source: str = '<string>') -> MountData:
     frequency, magnitude, angle = values.T
     if not (np.all(np.isfinite(values)) and np.all(frequency > 0) and np.all(magnitude > 0)):
         raise MountDataError(f'{source}: frequencies and stiffness must be positive and finite')
+    if np.any(frequency > MAX_FREQUENCY_HZ) or np.any(magnitude > MAX_STIFFNESS_N_PER_M):
+        raise MountDataError(f'{source}: frequencies are at most {MAX_FREQUENCY_HZ:g} Hz and '
+                             f'stiffness at most {MAX_STIFFNESS_N_PER_M:g} N/m')
     if np.any((angle < 0.0) | (angle >= 90.0)):
         raise MountDataError(f'{source}: a passive loss angle is in [0, 90) deg')
     return MountData(frequency, magnitude * np.exp(1j * np.radians(angle)))
@@ -94,9 +112,9 @@ def parse_mount_csv(text: str, source: str = '<string>') -> MountData:
 def read_mount_csv(path: str | Path) -> MountData:
     """Read a mount data file (see :func:`parse_mount_csv`)."""
     try:
-        text = Path(path).read_text(encoding='utf-8')
-    except OSError as error:
-        raise MountDataError(f'{path}: cannot be read: {error.strerror}') from None
+        text = read_text_file(path)
+    except ParameterError as error:
+        raise MountDataError(str(error)) from None
     return parse_mount_csv(text, str(path))
 
 

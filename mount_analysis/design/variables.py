@@ -359,25 +359,45 @@ class DesignProblem:
     def parameter_changes(self, x: np.ndarray) -> dict[str, Any]:
         """Return the flat parameters (whole values) that the free values x (n,) set."""
         design = self.designs(np.asarray(x, dtype=float)[None])
-        changes: dict[str, Any] = {}
-        names = self.config.system.mount_names
-        for variable in self.variables:
-            kind = variable.kind
-            if kind == 'mass':
-                changes['body.mass'] = float(design.mass[0])
-            elif kind == 'inertia':
-                changes['body.inertia'] = [float(design.inertia[0][i, j])
-                                           for i, j in INERTIA_ENTRIES]
-            elif kind == 'rayleigh':
-                changes['damping.rayleigh'] = [float(v) for v in design.rayleigh[0]]
-            else:
-                field_name = kind.split('_')[0] if kind in MOUNT_SCALAR_FIELDS else kind
-                name = f'mounts.{names[variable.mount]}.{field_name}'
-                values = getattr(design, field_name)[0, variable.mount]
-                if field_name in BRANCH_FIELDS[:2]:  # without the padding of shorter lists
-                    values = values[:design.branch_counts[variable.mount]]
-                changes[name] = [float(v) for v in values]
-        return changes
+        return parameter_changes(self.config, self.variables, design, 0)
+
+
+def parameter_changes(config: Configuration, variables: Sequence[Variable],
+                      design: DesignArrays, row: int) -> dict[str, Any]:
+    """
+    Return the flat parameters (whole values) that ``variables`` set in design ``row``.
+
+    Parameters
+    ----------
+    config : Configuration
+        The design the variables were parsed against (its mount names).
+    variables : sequence of Variable
+        The variables set.
+    design : DesignArrays
+        A batch made by :func:`apply_values` from ``config``.
+    row : int
+        The design of the batch.
+
+    """
+    changes: dict[str, Any] = {}
+    names = config.system.mount_names
+    for variable in variables:
+        kind = variable.kind
+        if kind == 'mass':
+            changes['body.mass'] = float(design.mass[row])
+        elif kind == 'inertia':
+            changes['body.inertia'] = [float(design.inertia[row][i, j])
+                                       for i, j in INERTIA_ENTRIES]
+        elif kind == 'rayleigh':
+            changes['damping.rayleigh'] = [float(v) for v in design.rayleigh[row]]
+        else:
+            field_name = kind.split('_')[0] if kind in MOUNT_SCALAR_FIELDS else kind
+            name = f'mounts.{names[variable.mount]}.{field_name}'
+            values = getattr(design, field_name)[row, variable.mount]
+            if field_name in BRANCH_FIELDS[:2]:  # without the padding of shorter lists
+                values = values[:design.branch_counts[variable.mount]]
+            changes[name] = [float(v) for v in values]
+    return changes
 
 
 def apply_values(base: DesignArrays, variables: Sequence[Variable], values: np.ndarray,

@@ -21,10 +21,11 @@ import numpy as np
 
 from mount_analysis import __version__
 from mount_analysis.design.variables import apply_values, current_value, DesignError
-from mount_analysis.design.variables import parse_variable
+from mount_analysis.design.variables import parameter_changes, parse_variable
 from mount_analysis.modal import complex_modes, ComplexModes, undamped_modes, UndampedModes
 from mount_analysis.model import DesignArrays, DOF_NAMES, SystemMatrices
-from mount_analysis.params import Configuration
+from mount_analysis.params import Configuration, configuration_from_parameters, ParameterError
+from mount_analysis.params import parameters_from_configuration
 from mount_analysis.response import frequency_response, impulse_response, TimeResponse
 from mount_analysis.tra import nonproportionality, NonProportionality, tra_status, TraStatus
 
@@ -79,6 +80,9 @@ def varied_designs(config: Configuration,
     """
     Return the labels and the batch of designs of a one-configuration sweep.
 
+    Every design must pass the rules of a parameters file (bounds, a valid model), as if it
+    had been written as one.
+
     Parameters
     ----------
     config : Configuration
@@ -101,6 +105,13 @@ def varied_designs(config: Configuration,
     labels = [', '.join(f'{name.removeprefix("mounts.")}={value:g}'
                         for (name, _), value in zip(sweep, row)) for row in values]
     designs = apply_values(config.system.design(), variables, values, _separate_dampers(config))
+    parameters = parameters_from_configuration(config)
+    for row, label in enumerate(labels):
+        try:  # the rules of a parameters file, model checks included
+            configuration_from_parameters(
+                {**parameters, **parameter_changes(config, variables, designs, row)})
+        except ParameterError as error:
+            raise DesignError(error.parameter, f'{error.rule} (design {label})') from None
     return labels, designs
 
 
