@@ -9,7 +9,8 @@ and the doubles written in. The torque subscription takes raw bytes too
 (:func:`decode_wrench_stamped`).
 
 The encoding is plain CDR (XCDR1) as ROS 2's middlewares write it: a 4-byte encapsulation
-header (``00 01``: little endian; ``00 00``: big endian, read but never written) and then
+header (``00 01``: little endian; the decoder also reads the other kinds Fast CDR reads,
+:data:`ENCAPSULATIONS`) and then
 the fields in order, each primitive aligned to its size counted from the end of the header;
 a string is its byte length with the terminating NUL (uint32), its bytes and the NUL; a
 sequence is its length (uint32) and its elements. ``test_cdr.py`` checks every encoder and the
@@ -39,6 +40,12 @@ LENGTH_BE = struct.Struct('>I')
 WRENCH = struct.Struct('<6d')
 WRENCH_BE = struct.Struct('>6d')
 LITTLE_ENDIAN_DOUBLES = np.dtype('<f8')
+#: The encapsulation kinds (byte 1; byte 0 is 0) the decoder reads, as Fast CDR does: kind ->
+#: (little endian, alignment of 8-byte values). CDR 0x00/0x01 and PL_CDR 0x02/0x03 are XCDR1;
+#: PLAIN_CDR2 0x06/0x07, DELIMIT_CDR2 0x08/0x09 and PL_CDR2 0x0a/0x0b are XCDR2. The low bit
+#: is the byte order; a final struct has no member headers in any of them.
+ENCAPSULATIONS = {kind: (bool(kind & 1), 8 if kind < 0x06 else 4)
+                  for kind in (0x00, 0x01, 0x02, 0x03, 0x06, 0x07, 0x08, 0x09, 0x0a, 0x0b)}
 
 
 class _Template:
@@ -152,7 +159,15 @@ def joint_state_encoder(frame_id: str, names: Sequence[str]) -> StampedEncoder:
 
 def decode_wrench_stamped(data: bytes) -> tuple[int, int, str, tuple[float, ...]]:
     """
-    Decode a CDR ``geometry_msgs/msg/WrenchStamped``.
+    Decode a CDR ``geometry_msgs/msg/WrenchStamped`` as rclpy does.
+
+    rclpy (Fast CDR) is the reference: every payload it decodes is decoded to the same values
+    and every payload it refuses is refused (``test_cdr.py`` checks both on mutated
+    payloads). So the encapsulations of :data:`ENCAPSULATIONS` are read, plain or
+    parameter-list, XCDR1 or XCDR2 (whose 8-byte values are aligned to 4); the two option
+    bytes and any bytes after the message are ignored; the frame id is its ``length`` bytes
+    up to the first NUL (a length of 0 or no NUL at all are fine), invalid UTF-8 replaced by
+    U+FFFD.
 
     Parameters
     ----------
@@ -167,23 +182,19 @@ def decode_wrench_stamped(data: bytes) -> tuple[int, int, str, tuple[float, ...]
     Raises
     ------
     ValueError
-        When ``data`` is not a CDR WrenchStamped (unknown encapsulation, too short, a frame id
-        without its NUL or not UTF-8).
+        When ``data`` is not a CDR WrenchStamped (unknown encapsulation, too short).
 
     """
-    if len(data) < HEADER + 12 or data[0] != 0 or data[1] not in (0, 1):
+    if len(data) < HEADER + 12 or data[0] != 0 or data[1] not in ENCAPSULATIONS:
         raise ValueError('not a CDR message (encapsulation header)')
-    little = data[1] == 1
+    little, double_alignment = ENCAPSULATIONS[data[1]]
     sec, nanosec = (STAMP if little else STAMP_BE).unpack_from(data, HEADER)
     (length,) = (LENGTH if little else LENGTH_BE).unpack_from(data, HEADER + 8)
     start = HEADER + 12
     end = start + length
-    wrench = end + (-(end - HEADER) % 8)
-    if length < 1 or len(data) < wrench + WRENCH.size or data[end - 1] != 0:
+    wrench = end + (-(end - HEADER) % double_alignment)
+    if len(data) < wrench + WRENCH.size:
         raise ValueError('a truncated or malformed WrenchStamped')
-    try:
-        frame_id = data[start:end - 1].decode('utf-8')
-    except UnicodeDecodeError as error:
-        raise ValueError(f'a frame id that is not UTF-8: {error}') from None
+    frame_id = data[start:end].split(b'\x00', 1)[0].decode('utf-8', 'replace')
     values = (WRENCH if little else WRENCH_BE).unpack_from(data, wrench)
     return sec, nanosec, frame_id, values
