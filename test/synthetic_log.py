@@ -1,6 +1,7 @@
 """
 Logs of the node's layout written without a node, of any length (tests and bench/).
 
+:func:`write_decompression_bomb` writes a tiny file of one huge chunk.
 :func:`write_node_log` writes what a recording node writes for ``count`` torque messages: the
 ``mount_analysis/info`` and ``mount_analysis/model`` records, the torque, the simulated
 ``~/response`` and every ``~/mounts/<name>/force`` (the simulation is the node's own
@@ -10,6 +11,7 @@ Logs of the node's layout written without a node, of any length (tests and bench
 from __future__ import annotations
 
 from pathlib import Path
+import struct
 
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis import __version__
@@ -17,6 +19,7 @@ from mount_analysis.analysis import analyse
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.logs.format import INFO_RECORD, info_metadata, MODEL_RECORD
 from mount_analysis.logs.format import model_metadata
+from mount_analysis.logs.reader import MCAP_MAGIC
 from mount_analysis.logs.writer import McapRecorder
 from mount_analysis.params import load_configuration
 from mount_analysis.simulation import Simulation
@@ -81,3 +84,41 @@ def write_node_log(path: str | Path, count: int, with_torque: bool = True) -> No
                 force.wrench.force.x, force.wrench.force.y, force.wrench.force.z = row[:3]
                 force.wrench.torque.x, force.wrench.torque.y, force.wrench.torque.z = row[3:]
                 recorder.write(channel, serialize_message(force), stamp + 3, stamp)
+
+
+def _record(opcode: int, body: bytes) -> bytes:
+    """Return one MCAP record: opcode, length, body."""
+    return struct.pack('<BQ', opcode, len(body)) + body
+
+
+def _mcap_string(text: str) -> bytes:
+    data = text.encode()
+    return struct.pack('<I', len(data)) + data
+
+
+def write_decompression_bomb(path: str | Path, uncompressed_bytes: int) -> None:
+    """
+    Write an MCAP file whose one zstd chunk holds ``uncompressed_bytes`` zeros.
+
+    The zstd frame declares its content size (so that zstandard would allocate all of it at
+    once) and so does the chunk record; 600 MB of zeros compress to about 20 kB.
+    """
+    import zstandard
+
+    piece = bytes(1 << 20)
+    compressor = zstandard.ZstdCompressor().compressobj(size=uncompressed_bytes)
+    parts, left = [], uncompressed_bytes
+    while left > 0:
+        parts.append(compressor.compress(piece[:min(left, len(piece))]))
+        left -= len(piece)
+    parts.append(compressor.flush())
+    data = b''.join(parts)
+    chunk = (struct.pack('<QQQI', START_NS, START_NS, uncompressed_bytes, 0)
+             + _mcap_string('zstd') + struct.pack('<Q', len(data)) + data)
+    with open(path, 'wb') as stream:
+        stream.write(MCAP_MAGIC)
+        stream.write(_record(0x01, _mcap_string('ros2') + _mcap_string('bomb')))
+        stream.write(_record(0x06, chunk))
+        stream.write(_record(0x0F, struct.pack('<I', 0)))  # data end
+        stream.write(_record(0x02, struct.pack('<QQI', 0, 0, 0)))  # footer
+        stream.write(MCAP_MAGIC)

@@ -14,11 +14,14 @@ import os
 from pathlib import Path
 import subprocess
 import sys
+import tracemalloc
 
 from mount_analysis.cli import main as cli
+from mount_analysis.logs.reader import MAX_CHUNK_BYTES
 from mount_analysis.logs.writer import McapRecorder
 from mount_analysis.params import load_parameters_file, parameters_to_yaml
 import pytest
+from synthetic_log import write_decompression_bomb
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = REPO_ROOT / 'config'
@@ -130,7 +133,6 @@ def test_sweep_values_follow_the_parameter_rules(capsys, vary):
     status, err = run(capsys, 'sweep', FOCALIZED, '--vary', vary)
     assert_one_error_line(status, err)
     parameter = vary.split('=')[0].split('[')[0].replace('_scale', '')
-    parameter = parameter.replace('.stiffness', '.stiffness').replace('.damping', '.damping')
     assert parameter in err, err
 
 
@@ -242,3 +244,28 @@ def test_replay_refuses_special_files_without_blocking(tmp_path, special):
                           cwd=REPO_ROOT)
     assert_one_error_line(done.returncode, done.stderr)
     assert 'not a regular file' in done.stderr
+
+
+def test_replay_refuses_a_decompression_bomb(tmp_path, capsys):
+    """A 30 kB file of one 600 MB zstd chunk: refused in one line, nothing decompressed."""
+    path = tmp_path / 'bomb.mcap'
+    write_decompression_bomb(path, 600_000_000)
+    assert path.stat().st_size < 40_000
+    for check in ([], ['--check']):
+        tracemalloc.start()
+        try:
+            status, err = run(capsys, 'replay', path, '--no-progress', *check)
+            _, peak = tracemalloc.get_traced_memory()
+        finally:
+            tracemalloc.stop()
+        assert_one_error_line(status, err)
+        assert f'more than the {MAX_CHUNK_BYTES} bytes' in err
+        assert peak < MAX_CHUNK_BYTES, peak
+
+
+def test_replay_reads_a_chunk_within_the_bound(tmp_path, capsys):
+    """The bound refuses only what is above it: a chunk of 1 MB zeros is read (and skipped)."""
+    path = tmp_path / 'zeros.mcap'
+    write_decompression_bomb(path, 1_000_000)
+    status, err = run(capsys, 'replay', path, '--no-progress')
+    assert status == 0, err

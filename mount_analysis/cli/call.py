@@ -22,6 +22,7 @@ SERVICES = ('get_modes', 'get_tra_status', 'decouple', 'reset')
 EXIT_NO_ANSWER = 1
 DEFAULT_NODE = '/mount_analysis'
 DEFAULT_TIMEOUT_S = 5.0
+MAX_TIMEOUT_S = 3600.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_json_argument(parser)
     parser.add_argument('--timeout', type=positive_float, default=DEFAULT_TIMEOUT_S,
                         metavar='S', help='how long to wait for the node to answer '
-                        f'(s, default {DEFAULT_TIMEOUT_S:g})')
+                        f'(s, default {DEFAULT_TIMEOUT_S:g}, at most {MAX_TIMEOUT_S:g})')
 
 
 def print_answer(service: str, node: str, answer: Any) -> None:
@@ -53,10 +54,16 @@ def print_answer(service: str, node: str, answer: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Call SERVICE of the node named by --node and print the answer (needs ROS)."""
+    if args.timeout > MAX_TIMEOUT_S:
+        raise CliError(f'--timeout: at most {MAX_TIMEOUT_S:g} s, got {args.timeout:g}')
     try:
         from mount_analysis.ros.shell_call import call_service, MountAnalysisClientError
+        from mount_analysis.ros.shell_call import node_name_problem
     except ImportError as error:
         raise CliError(f'call needs ROS 2 (rclpy): {error}') from None
+    problem = node_name_problem(args.node)
+    if problem is not None:
+        raise CliError(f'--node {args.node!r}: {problem}')
     try:
         answer = call_service(args.service, args.node, args.timeout)
     except MountAnalysisClientError as error:

@@ -21,7 +21,10 @@ Usage (also as ``mount-analysis replay FILE.mcap ...``)::
 Progress goes to stderr (tqdm) for long files.  Exit status: 0 ok (also for a truncated log or
 one without model metadata, with a warning), 1 when ``--check`` finds a deviation above
 ``--tolerance``, 2 when the file is unusable (missing, not an MCAP file) or a requested
-analysis cannot be made (``--check``/``--frf`` without model metadata).  Only ``--publish``
+analysis cannot be made (``--check``/``--frf`` without model metadata).  A FIFO, a device or a
+directory is refused at once, and so is a chunk that would decompress to more than
+:data:`mount_analysis.logs.reader.MAX_CHUNK_BYTES` (64 MiB; the node writes chunks of about
+256 KiB).  Only ``--publish``
 imports rclpy (:mod:`mount_analysis.ros.republish`).
 """
 
@@ -30,6 +33,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import stat
 import sys
 from typing import Any, Optional, Sequence
 
@@ -104,7 +108,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _read(path: str, keep_messages: bool, progress: bool) -> Log:
-    """Read the log, with a tqdm bar on stderr for long files."""
+    """Read the log, with a tqdm bar on stderr for long files; refuse what is no file."""
+    if not stat.S_ISREG(os.stat(path).st_mode):  # a FIFO would block, a device never end
+        raise LogError('not a regular file (a FIFO, a device or a directory)')
     size = os.path.getsize(path)
     bar = None
     if progress and size >= PROGRESS_MIN_BYTES:
@@ -199,7 +205,7 @@ def _publish(args: argparse.Namespace, log: Log) -> int:
     try:
         publish(log, args.rate, args.topics, args.delay, getattr(args, 'ros_args', []), _warn)
     except RepublishError as error:
-        _error(f'--topics: {error}')
+        _error(f'--publish: {error}')
         return EXIT_UNUSABLE
     return EXIT_OK
 

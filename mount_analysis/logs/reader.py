@@ -26,6 +26,11 @@ from mcap_ros2.decoder import DecoderFactory
 from mount_analysis.logs.writer import unique_metadata_name
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
+#: Largest decompressed chunk read (bytes): a chunk is decompressed whole, so this bounds the
+#: reader's memory (the node writes chunks of about 256 KiB).
+MAX_CHUNK_BYTES = 64 * 1024 * 1024
+#: Largest expansion of an lz4 frame (bounds one that does not declare its size).
+LZ4_MAX_RATIO = 255
 
 
 class LogError(ValueError):
@@ -401,6 +406,42 @@ def read_log(path: str | os.PathLike, *, topics: Optional[Iterable[str]] = None,
     return builder.finish()
 
 
+def check_chunk_size(chunk: Chunk, offset: int) -> None:
+    """
+    Refuse a chunk that would decompress to more than :data:`MAX_CHUNK_BYTES`.
+
+    The size the chunk record declares is checked, and so is the one a zstd frame declares
+    (zstandard allocates that, whatever the record says); an lz4 frame expands at most
+    :data:`LZ4_MAX_RATIO` times, which bounds one that declares nothing.
+
+    Raises
+    ------
+    LogError
+        Naming the chunk's byte offset and both sizes.
+
+    """
+    declared = chunk.uncompressed_size
+    if chunk.compression == 'zstd':
+        import zstandard
+
+        try:
+            declared = max(declared, zstandard.frame_content_size(chunk.data))
+        except zstandard.ZstdError:
+            pass  # not a zstd frame: decompression fails and the chunk is skipped as corrupt
+    elif chunk.compression == 'lz4':
+        import lz4.frame
+
+        try:
+            framed = lz4.frame.get_frame_info(chunk.data)['content_size']
+        except RuntimeError:
+            framed = 0  # not an lz4 frame: decompression fails and the chunk is skipped
+        declared = max(declared, framed or len(chunk.data) * LZ4_MAX_RATIO)
+    if declared > MAX_CHUNK_BYTES:
+        raise LogError(f'the chunk at byte {offset} would decompress to {declared} bytes, more '
+                       f'than the {MAX_CHUNK_BYTES} bytes a chunk may hold '
+                       f'({len(chunk.data)} bytes compressed)')
+
+
 def _opcode_name(opcode: int) -> str:
     try:
         return Opcode(opcode).name
@@ -429,7 +470,9 @@ def _read_record(builder: _LogBuilder, opcode: int, body: bytes, offset: int) ->
             builder.metadata_counts.setdefault(name, 1)
             log.metadata[name] = dict(metadata.metadata)
         elif opcode == Opcode.CHUNK:
-            for record in breakup_chunk(_parse(Chunk, body), validate_crc=True):
+            chunk = _parse(Chunk, body)
+            check_chunk_size(chunk, offset)
+            for record in breakup_chunk(chunk, validate_crc=True):
                 if isinstance(record, Message):
                     builder.message(record)
                 elif isinstance(record, Schema):
@@ -437,6 +480,8 @@ def _read_record(builder: _LogBuilder, opcode: int, body: bytes, offset: int) ->
                 elif isinstance(record, Channel):
                     builder.channel(record)
         return opcode == Opcode.FOOTER
+    except LogError:
+        raise
     except Exception as exc:  # corrupt bytes can fail in struct, zstd, lz4, utf-8 or CRC
         if builder.visit_error is not None:
             raise builder.visit_error from None

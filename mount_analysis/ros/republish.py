@@ -15,14 +15,18 @@ from typing import Any, Callable, Optional, Sequence
 
 import rclpy
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_full_topic_name import validate_full_topic_name
 import yaml
 
 from mount_analysis.logs.reader import Log
 
 NODE_NAME = 'mount_analysis_replay'
 DEFAULT_DEPTH = 1000
+#: Largest recorded history depth republished (a deeper one is refused).
+MAX_DEPTH = 100_000
 ACK_TIMEOUT_S = 2.0
 DISCOVERY_SETTLE_S = 0.5
 
@@ -79,6 +83,11 @@ def qos_from_yaml(text: str) -> QoSProfile:
     rclpy.qos.QoSProfile
         Keep-last; reliable and volatile unless the profile says otherwise.
 
+    Raises
+    ------
+    ValueError
+        When the recorded depth is not an integer in 1..MAX_DEPTH.
+
     """
     try:
         profiles = yaml.safe_load(text) if text else None
@@ -86,9 +95,12 @@ def qos_from_yaml(text: str) -> QoSProfile:
         profiles = None
     profile = profiles[0] if isinstance(profiles, list) and profiles else {}
     profile = profile if isinstance(profile, dict) else {}
+    depth = profile.get('depth') or DEFAULT_DEPTH
+    if isinstance(depth, bool) or not isinstance(depth, int) or not 1 <= depth <= MAX_DEPTH:
+        raise ValueError(f'recorded QoS depth {depth!r} is not an integer in 1..{MAX_DEPTH}')
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=max(int(profile.get('depth') or DEFAULT_DEPTH), 1),
+        depth=depth,
         reliability=ReliabilityPolicy.BEST_EFFORT
         if profile.get('reliability') == 'best_effort' else ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL
@@ -146,6 +158,16 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
     missing = [topic for topic in wanted if topic not in log.channels]
     if missing:
         raise RepublishError(f'not in the log: {", ".join(missing)}')
+    for topic in wanted:  # before any ROS call: names and QoS ROS would refuse
+        try:
+            validate_full_topic_name(topic)
+        except InvalidTopicNameException as error:
+            raise RepublishError(f'{topic!r} is not a valid topic name: '
+                                 f'{str(error).splitlines()[0]}') from None
+        try:
+            qos_from_yaml(log.channels[topic].qos)
+        except ValueError as error:
+            raise RepublishError(f'{topic}: {error}') from None
     rclpy.init(args=['replay', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(NODE_NAME)
     sent = 0

@@ -12,11 +12,25 @@ import os
 from typing import Any
 
 import rclpy
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_full_topic_name import validate_full_topic_name
 
 from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
 
 SERVICES = ('get_modes', 'get_tra_status', 'decouple', 'reset')
+
+
+def node_name_problem(target: str) -> str | None:
+    """Return why ``target`` is not a fully qualified node name, or None when it is one."""
+    if not target.startswith('/'):
+        return 'not a fully qualified node name (it starts with /)'
+    try:
+        validate_full_topic_name(target)  # the prefix of the node's service names
+    except InvalidTopicNameException as error:
+        rule = str(error).splitlines()[0].removeprefix('Invalid topic name: ').rstrip(': ')
+        return f'not a valid node name: {rule.replace("topic name", "the name")}'
+    return None
 
 
 def call_service(service: str, target: str, timeout_s: float) -> Any:
@@ -60,4 +74,4 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
         rclpy.try_shutdown(context=context)
 
 
-__all__ = ['call_service', 'MountAnalysisClientError', 'SERVICES']
+__all__ = ['call_service', 'MountAnalysisClientError', 'node_name_problem', 'SERVICES']
