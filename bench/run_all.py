@@ -23,6 +23,7 @@ QUICK_ARGUMENTS = {
     'bench_frf.py': ['--frequencies', '2000', '--repeat', '3'],
     'bench_time_response.py': ['--duration', '0.1', '--repeat', '3'],
     'bench_replay_memory.py': ['--quick'],
+    'bench_replay_bomb.py': [],
     'bench_stream_during_decouple.py': ['--quick'],
     'bench_simulation_step.py': ['--messages', '5000', '--rounds', '3'],
     'bench_node_rate.py': ['--duration', '5', '--rates', '1000,2000'],

@@ -7,6 +7,7 @@ package's own assembly, so that the tests that use them check the package indepe
 
 from dataclasses import replace
 from pathlib import Path
+import time
 from typing import Callable, Iterator
 
 from domain_lock import release_all
@@ -144,6 +145,43 @@ def random_mount(rng: np.random.Generator, name: str, separate_damper: bool = Fa
     return Mount(name=name, position=position, orientation_deg=rng.uniform(-60.0, 60.0, 3),
                  stiffness=rng.uniform(1e5, 1e6, 3), damping=rng.uniform(50.0, 2000.0, 3),
                  **damper)
+
+
+#: Domain offsets the ROS tests use most (module fixtures): ``--foreign-nodes N`` starts a
+#: foreign node on the domain each of the first N would be handed first.
+FOREIGN_NODE_OFFSETS = (0, 7, 13, 17, 41, 50, 57, 72)
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    """Add ``--foreign-nodes N``: run the suite beside N foreign mount_analysis nodes."""
+    parser.addoption('--foreign-nodes', type=int, default=0, metavar='N',
+                     help='start N mount_analysis nodes, not under the domain lock, on the '
+                          'domains the ROS tests would take first (they must avoid them)')
+
+
+@pytest.fixture(scope='session', autouse=True)
+def foreign_nodes(request: pytest.FixtureRequest) -> Iterator[None]:
+    """Start the ``--foreign-nodes`` for the whole session (and stop them with SIGINT)."""
+    count = request.config.getoption('--foreign-nodes')
+    if count <= 0:
+        yield
+        return
+    from domain_lock import domain_in_use, next_domain
+    from rostest_utils import start_node
+
+    nodes = []
+    try:
+        for offset in FOREIGN_NODE_OFFSETS[:count]:
+            domain = next_domain(offset)
+            nodes.append(start_node(domain))
+            while not domain_in_use(domain):  # its participant is up
+                assert nodes[-1].returncode is None, nodes[-1].stderr()
+                time.sleep(0.05)
+        yield
+    finally:
+        for node in nodes:
+            node.stop()
+            node.close()
 
 
 @pytest.fixture(scope='module', autouse=True)

@@ -31,6 +31,8 @@ MCAP_MAGIC = b'\x89MCAP0\r\n'
 MAX_CHUNK_BYTES = 64 * 1024 * 1024
 #: Largest expansion of an lz4 frame (bounds one that does not declare its size).
 LZ4_MAX_RATIO = 255
+ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
+LZ4_MAGIC = b'\x04\x22\x4d\x18'
 
 
 class LogError(ValueError):
@@ -406,6 +408,27 @@ def read_log(path: str | os.PathLike, *, topics: Optional[Iterable[str]] = None,
     return builder.finish()
 
 
+def _zstd_content_size(data: bytes) -> int:
+    """Return the content size a zstd frame header declares (RFC 8878, 3.1.1.1), else 0."""
+    if len(data) < 5 or data[:4] != ZSTD_MAGIC:
+        return 0
+    descriptor = data[4]
+    single_segment = bool(descriptor & 0x20)
+    size_bytes = (1 if single_segment else 0, 2, 4, 8)[descriptor >> 6]
+    start = 5 + (0 if single_segment else 1) + (0, 1, 2, 4)[descriptor & 0x03]
+    field = data[start:start + size_bytes]
+    if size_bytes == 0 or len(field) < size_bytes:
+        return 0
+    return int.from_bytes(field, 'little') + (256 if size_bytes == 2 else 0)
+
+
+def _lz4_content_size(data: bytes) -> int:
+    """Return the content size an lz4 frame header declares (lz4 frame format), else 0."""
+    if len(data) < 14 or data[:4] != LZ4_MAGIC or not data[4] & 0x08:
+        return 0
+    return int.from_bytes(data[6:14], 'little')
+
+
 def check_chunk_size(chunk: Chunk, offset: int) -> None:
     """
     Refuse a chunk that would decompress to more than :data:`MAX_CHUNK_BYTES`.
@@ -422,20 +445,10 @@ def check_chunk_size(chunk: Chunk, offset: int) -> None:
     """
     declared = chunk.uncompressed_size
     if chunk.compression == 'zstd':
-        import zstandard
-
-        try:
-            declared = max(declared, zstandard.frame_content_size(chunk.data))
-        except zstandard.ZstdError:
-            pass  # not a zstd frame: decompression fails and the chunk is skipped as corrupt
+        declared = max(declared, _zstd_content_size(chunk.data))
     elif chunk.compression == 'lz4':
-        import lz4.frame
-
-        try:
-            framed = lz4.frame.get_frame_info(chunk.data)['content_size']
-        except RuntimeError:
-            framed = 0  # not an lz4 frame: decompression fails and the chunk is skipped
-        declared = max(declared, framed or len(chunk.data) * LZ4_MAX_RATIO)
+        declared = max(declared, _lz4_content_size(chunk.data)
+                       or len(chunk.data) * LZ4_MAX_RATIO)
     if declared > MAX_CHUNK_BYTES:
         raise LogError(f'the chunk at byte {offset} would decompress to {declared} bytes, more '
                        f'than the {MAX_CHUNK_BYTES} bytes a chunk may hold '
