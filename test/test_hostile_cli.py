@@ -17,7 +17,7 @@ import sys
 import tracemalloc
 
 from mount_analysis.cli import main as cli
-from mount_analysis.logs.reader import MAX_CHUNK_BYTES
+from mount_analysis.logs.chunk_bound import MAX_CHUNK_BYTES
 from mount_analysis.logs.writer import McapRecorder
 from mount_analysis.params import load_parameters_file, parameters_to_yaml
 import pytest

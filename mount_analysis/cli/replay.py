@@ -23,7 +23,7 @@ one without model metadata, with a warning), 1 when ``--check`` finds a deviatio
 ``--tolerance``, 2 when the file is unusable (missing, not an MCAP file) or a requested
 analysis cannot be made (``--check``/``--frf`` without model metadata).  A FIFO, a device or a
 directory is refused at once, and so is a chunk that would decompress to more than
-:data:`mount_analysis.logs.reader.MAX_CHUNK_BYTES` (64 MiB; the node writes chunks of about
+:data:`mount_analysis.logs.chunk_bound.MAX_CHUNK_BYTES` (64 MiB; the node writes chunks of about
 256 KiB).  Only ``--publish``
 imports rclpy (:mod:`mount_analysis.ros.republish`).
 """

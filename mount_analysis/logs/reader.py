@@ -23,16 +23,10 @@ from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_ros2.decoder import DecoderFactory
+from mount_analysis.logs.chunk_bound import oversized_chunk
 from mount_analysis.logs.writer import unique_metadata_name
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
-#: Largest decompressed chunk read (bytes): a chunk is decompressed whole, so this bounds the
-#: reader's memory (the node writes chunks of about 256 KiB).
-MAX_CHUNK_BYTES = 64 * 1024 * 1024
-#: Largest expansion of an lz4 frame (bounds one that does not declare its size).
-LZ4_MAX_RATIO = 255
-ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
-LZ4_MAGIC = b'\x04\x22\x4d\x18'
 
 
 class LogError(ValueError):
@@ -408,53 +402,6 @@ def read_log(path: str | os.PathLike, *, topics: Optional[Iterable[str]] = None,
     return builder.finish()
 
 
-def _zstd_content_size(data: bytes) -> int:
-    """Return the content size a zstd frame header declares (RFC 8878, 3.1.1.1), else 0."""
-    if len(data) < 5 or data[:4] != ZSTD_MAGIC:
-        return 0
-    descriptor = data[4]
-    single_segment = bool(descriptor & 0x20)
-    size_bytes = (1 if single_segment else 0, 2, 4, 8)[descriptor >> 6]
-    start = 5 + (0 if single_segment else 1) + (0, 1, 2, 4)[descriptor & 0x03]
-    field = data[start:start + size_bytes]
-    if size_bytes == 0 or len(field) < size_bytes:
-        return 0
-    return int.from_bytes(field, 'little') + (256 if size_bytes == 2 else 0)
-
-
-def _lz4_content_size(data: bytes) -> int:
-    """Return the content size an lz4 frame header declares (lz4 frame format), else 0."""
-    if len(data) < 14 or data[:4] != LZ4_MAGIC or not data[4] & 0x08:
-        return 0
-    return int.from_bytes(data[6:14], 'little')
-
-
-def check_chunk_size(chunk: Chunk, offset: int) -> None:
-    """
-    Refuse a chunk that would decompress to more than :data:`MAX_CHUNK_BYTES`.
-
-    The size the chunk record declares is checked, and so is the one a zstd frame declares
-    (zstandard allocates that, whatever the record says); an lz4 frame expands at most
-    :data:`LZ4_MAX_RATIO` times, which bounds one that declares nothing.
-
-    Raises
-    ------
-    LogError
-        Naming the chunk's byte offset and both sizes.
-
-    """
-    declared = chunk.uncompressed_size
-    if chunk.compression == 'zstd':
-        declared = max(declared, _zstd_content_size(chunk.data))
-    elif chunk.compression == 'lz4':
-        declared = max(declared, _lz4_content_size(chunk.data)
-                       or len(chunk.data) * LZ4_MAX_RATIO)
-    if declared > MAX_CHUNK_BYTES:
-        raise LogError(f'the chunk at byte {offset} would decompress to {declared} bytes, more '
-                       f'than the {MAX_CHUNK_BYTES} bytes a chunk may hold '
-                       f'({len(chunk.data)} bytes compressed)')
-
-
 def _opcode_name(opcode: int) -> str:
     try:
         return Opcode(opcode).name
@@ -484,7 +431,9 @@ def _read_record(builder: _LogBuilder, opcode: int, body: bytes, offset: int) ->
             log.metadata[name] = dict(metadata.metadata)
         elif opcode == Opcode.CHUNK:
             chunk = _parse(Chunk, body)
-            check_chunk_size(chunk, offset)
+            refusal = oversized_chunk(chunk, offset)
+            if refusal is not None:
+                raise LogError(refusal)
             for record in breakup_chunk(chunk, validate_crc=True):
                 if isinstance(record, Message):
                     builder.message(record)
