@@ -33,11 +33,11 @@ DAMPERS = ['mounts.m1.damper_position[1]=-0.3:0', 'mounts.m1.damper_position[2]=
            'mounts.m2.damper_position[1]=-mounts.m1.damper_position[1]']
 
 
-
 def assert_effort_is_bounded(document: dict) -> None:
-    """The synthesis reports its cost; its effort is bounded by counts, not by a clock."""
+    """Check the synthesis's effort by its evaluation count, not by a clock."""
     assert document['time_s'] >= 0.0
     assert 0 < document['evaluations'] <= MAX_EVALUATIONS
+
 
 def line_slope(along: float, across: float) -> float:
     """Return z/y of the focal line of a 30-degree pair with rates along/across its axis."""

@@ -22,6 +22,7 @@ from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap_ros2.decoder import DecoderFactory
+from mount_analysis.logs.chunk_bound import chunk_header, oversized_chunk
 from mount_analysis.logs.writer import unique_metadata_name
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
@@ -432,6 +433,10 @@ def _read_record(builder: _LogBuilder, opcode: int, body: bytes, offset: int) ->
             return True
         if opcode not in _READ_OPCODES:
             return False
+        if opcode == Opcode.CHUNK:
+            refusal = oversized_chunk(chunk_header(body), offset)
+            if refusal is not None:
+                raise LogError(refusal)
         for record in _records(opcode, body):
             if isinstance(record, Message):
                 builder.message(record)
@@ -448,6 +453,8 @@ def _read_record(builder: _LogBuilder, opcode: int, body: bytes, offset: int) ->
                 builder.metadata_counts.setdefault(name, 1)
                 log.metadata[name] = dict(record.metadata)
         return False
+    except LogError:
+        raise
     except Exception as exc:  # corrupt bytes can fail in struct, zstd, lz4, utf-8 or CRC
         if builder.visit_error is not None:
             raise builder.visit_error from None
