@@ -24,6 +24,11 @@ A message is dropped, counted per :class:`DropReason` and leaves the state untou
 
 - ``wrong_frame``: its frame_id is neither the configured body frame nor empty;
 - ``non_finite``: a component is NaN or infinite;
+- ``out_of_range``: a component's magnitude exceeds :attr:`Simulation.force_limit`, a bound
+  derived from the model (:func:`force_limit`: :data:`MAX_STATIC_DEFLECTION` times the largest
+  eigenvalue of K, the force or torque that would deflect even the stiffest direction by 1 km
+  or 1000 rad, at most :data:`FORCE_LIMIT_CAP`), so that no response can overflow; also a
+  step whose result would not be finite (the simulation then restarts from rest);
 - ``zero_stamp``: its stamp is exactly zero (an unstamped message cannot be placed in time);
 - ``not_later``: its stamp is not later than the previous accepted one (by at most the
   time-jump threshold, see below);
@@ -56,6 +61,10 @@ NANOSECONDS = 1_000_000_000
 FLUSH_RELATIVE = 1e-150
 FLUSH_ABSOLUTE = 1e-250
 FLUSH_DECADES = 50.0
+# The largest generalised force component accepted: MAX_STATIC_DEFLECTION (m or rad) times the
+# largest eigenvalue of K (N/m or N m/rad), and never more than FORCE_LIMIT_CAP (N or N m).
+MAX_STATIC_DEFLECTION = 1e3
+FORCE_LIMIT_CAP = 1e12
 
 
 class DropReason(str, Enum):
@@ -73,6 +82,7 @@ class DropReason(str, Enum):
     NEGATIVE_STAMP = 'negative_stamp'
     INVALID_NANOSEC = 'invalid_nanosec'
     FAILED = 'failed'
+    OUT_OF_RANGE = 'out_of_range'
 
     def __str__(self) -> str:
         """Return the value, as the documents write it."""
@@ -123,6 +133,31 @@ def stamp_drop_reason(sec: int, nanosec: int) -> DropReason | None:
     if not 0 <= nanosec < NANOSECONDS:
         return DropReason.INVALID_NANOSEC
     return None
+
+
+def force_limit(stiffness: np.ndarray) -> float:
+    """
+    Return the largest generalised force component (N or N m) a model accepts.
+
+    Parameters
+    ----------
+    stiffness : numpy.ndarray, shape (6, 6)
+        The model's stiffness matrix K.
+
+    Returns
+    -------
+    float
+        :data:`MAX_STATIC_DEFLECTION` times the largest eigenvalue magnitude of K, capped at
+        :data:`FORCE_LIMIT_CAP` (the cap also when K is zero or not finite).
+
+    """
+    try:
+        largest = float(np.max(np.abs(np.linalg.eigvalsh(stiffness))))
+    except np.linalg.LinAlgError:
+        return FORCE_LIMIT_CAP
+    if not math.isfinite(largest) or largest <= 0.0:
+        return FORCE_LIMIT_CAP
+    return min(FORCE_LIMIT_CAP, MAX_STATIC_DEFLECTION * largest)
 
 
 class StepResult(NamedTuple):
@@ -198,6 +233,7 @@ class Simulation:
         model = state_space_model(design)  # [q, dq/dt] plus the mounts' internal states
         system, inputs = model.system, model.inputs
         self._mount_count = len(design.mount_names)
+        self.force_limit = force_limit(design.matrices().single().K)
         self._mount_map = np.ascontiguousarray(model.mount_map)
         self._states = system.shape[0]
         previous = self._state_and_force
@@ -305,6 +341,8 @@ class Simulation:
             return DropReason.WRONG_FRAME
         if not all(map(math.isfinite, wrench)):
             return DropReason.NON_FINITE
+        if max(map(abs, wrench)) > self.force_limit:
+            return DropReason.OUT_OF_RANGE
         if stamp_ns == 0:
             return DropReason.ZERO_STAMP
         if stamp_ns < 0:
@@ -352,6 +390,9 @@ class Simulation:
             state = self.transition(stamp_ns - self._previous_ns) @ buffer
             buffer[:states] = state
             outputs = self._physical_outputs(state)
+        if not np.isfinite(outputs).all():  # out of range after all: restart from rest
+            self.reset()
+            return self.drop(DropReason.OUT_OF_RANGE)
         buffer[states:] = wrench
         if self._modal is not None:
             self._hold_modal_force()

@@ -186,10 +186,10 @@ def test_a_drop_reason_is_typed_and_still_its_documented_name(config):
     assert reason == 'zero_stamp' and f'{reason}' == 'zero_stamp' and str(reason) == 'zero_stamp'
     assert json.loads(json.dumps({'dropped': dict(simulation.dropped)}))['dropped'] == {
         'wrong_frame': 0, 'non_finite': 0, 'zero_stamp': 1, 'not_later': 0,
-        'negative_stamp': 0, 'invalid_nanosec': 0, 'failed': 0}
+        'negative_stamp': 0, 'invalid_nanosec': 0, 'failed': 0, 'out_of_range': 0}
     assert [r.value for r in DROP_REASONS] == ['wrong_frame', 'non_finite', 'zero_stamp',
                                                'not_later', 'negative_stamp',
-                                               'invalid_nanosec', 'failed']
+                                               'invalid_nanosec', 'failed', 'out_of_range']
 
 
 def test_header_stamp_ns_counts_whole_nanoseconds():

@@ -82,3 +82,41 @@ def test_missing_sequence_numbers_count_nothing():
                  {'publication_sequence_number': 0}):
         assert gaps.observe(info) == 0
     assert gaps.lost == 0
+
+
+@pytest.mark.parametrize('torque', [1e160, 1e200, -1e300, 1e16])
+def test_a_force_beyond_the_model_limit_is_dropped_out_of_range(simulation, torque):
+    """A finite torque of 1e160 made the state huge (and the markers' rotation NaN)."""
+    first = simulation.accept(SECOND, '', TORQUE)
+    state = simulation.state
+    assert simulation.accept(2 * SECOND, '', (0.0, 0.0, 0.0, torque, 0.0, 0.0)) == \
+        'out_of_range'
+    assert simulation.dropped['out_of_range'] == 1
+    assert np.array_equal(simulation.state, state) and simulation.simulated == 1
+    at_limit = (0.0, 0.0, 0.0, simulation.force_limit, 0.0, 0.0)
+    result = simulation.accept(3 * SECOND, '', at_limit)
+    assert isinstance(first, StepResult) and isinstance(result, StepResult)
+    later = simulation.accept(4 * SECOND, '', TORQUE)
+    assert np.isfinite(later.position).all() and np.isfinite(later.mount_wrenches).all()
+
+
+def test_a_step_whose_result_is_not_finite_restarts_from_rest(simulation):
+    """Should a step overflow after all, it is dropped and the state stays finite."""
+    simulation.accept(SECOND, '', TORQUE)
+    simulation.restore(np.full(simulation.state.size, 1e308), TORQUE, SECOND)
+    assert simulation.accept(SECOND + 1_000_000, '', TORQUE) == 'out_of_range'
+    assert np.array_equal(simulation.state, np.zeros(simulation.state.size))
+    assert simulation.previous_stamp_ns is None
+
+
+def test_the_force_limit_derives_from_the_model_and_bounds_the_static_response():
+    """out_of_range: 1000 x the largest stiffness eigenvalue, capped at 1e12."""
+    from mount_analysis.simulation import force_limit
+
+    config = load_configuration(CONFIG_DIR / 'focalized.yaml')
+    stiffness = config.system.matrices().K
+    limit = force_limit(stiffness)
+    assert limit == pytest.approx(1e3 * np.max(np.linalg.eigvalsh(stiffness)))
+    assert 1e160 > limit > 1e4  # the engine's torques pass, the hostile ones not
+    assert force_limit(np.zeros((6, 6))) == 1e12
+    assert force_limit(1e20 * np.eye(6)) == 1e12

@@ -16,10 +16,16 @@ z axis along the compression axis r), ``mount_labels`` 0..n-1 (TEXT_VIEW_FACING)
 (CYLINDER, only for dampers placed or oriented elsewhere than their springs; id = the mount's
 index), ``tra`` 0 (LINE_LIST through the CG, green when decoupled, orange when not) and
 ``elastic_centre`` 0 (SPHERE, when it exists). Every pose is in ``visualization.fixed_frame``.
+
+The publisher guards its own maths: a displacement that cannot be drawn (not finite once
+magnified) is skipped, a rotation beyond one turn is drawn as the same rotation within one
+(:func:`drawable`), and an error while drawing a frame is logged (at most once per
+:data:`~mount_analysis.ros.throttle.WARNING_PERIOD_S`) and skips only that frame.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, Callable, Optional, Sequence
 
 from geometry_msgs.msg import Point, Pose
@@ -35,6 +41,8 @@ from mount_analysis.output.scene import body_pose, build_scene, COLOURS, Element
 from mount_analysis.output.scene import mode_motion, ModeMotion, Scene
 from mount_analysis.output.scene import AXIS_LENGTH_FACTOR, MOUNT_LENGTH_FRACTION
 from mount_analysis.output.scene import TRA_LENGTH_FACTOR
+from mount_analysis.parameter_specs import finite_norm
+from mount_analysis.ros.throttle import Throttle
 
 DAMPER_WIDTH_FRACTION = 0.5
 LINE_WIDTH_FRACTION = 0.01
@@ -72,6 +80,36 @@ def axis_quaternion(axis: np.ndarray) -> np.ndarray:
         return np.array([1.0, 0.0, 0.0, 0.0])
     half = half / np.linalg.norm(half)
     return np.concatenate([np.cross(z, half), [np.dot(z, half)]])
+
+
+def drawable(displacement: np.ndarray) -> Optional[np.ndarray]:
+    """
+    Return a displacement q the scene can draw, or None when it has no finite pose.
+
+    Parameters
+    ----------
+    displacement : numpy.ndarray, shape (6,)
+        A (magnified) q: translation (m) and rotation vector (rad) of the CG.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        ``q`` with its rotation vector reduced to the same rotation by an angle within one
+        turn; None when a component or the rotation angle is not finite.
+
+    """
+    q = np.array(displacement, dtype=float)
+    if q.shape != (6,) or not np.isfinite(q).all():
+        return None
+    angle = finite_norm([float(v) for v in q[3:]])
+    if not math.isfinite(angle):
+        return None
+    if angle > 2.0 * math.pi:
+        scale = float(np.max(np.abs(q[3:])))
+        direction = q[3:] / scale
+        direction /= np.linalg.norm(direction)
+        q[3:] = direction * math.fmod(angle, 2.0 * math.pi)
+    return q
 
 
 def _marker(frame: str, stamp: Any, namespace: str, index: int, kind: int,
@@ -195,6 +233,7 @@ class MarkerPublisher:
         self._q = np.zeros(6)
         self._stamp_ns = 0
         self._pending = False
+        self._throttle = Throttle()
 
     def model_changed(self, analysis: Callable[[], Analysis]) -> None:
         """
@@ -218,19 +257,29 @@ class MarkerPublisher:
             self._scene = None
             return
         self._scale = settings.scale
-        if settings.rate_hz != self._rate_hz:
-            if self._timer is not None:
-                self._node.destroy_timer(self._timer)
-                self._timer = None
-            if settings.rate_hz > 0.0:
-                self._timer = self._node.create_timer(1.0 / settings.rate_hz, self._on_timer)
-            self._rate_hz = settings.rate_hz
+        self._set_rate(settings.rate_hz)
         now = self._node.get_clock().now()
         self._start_ns = now.nanoseconds
         displacement = self._scale * self._q if self._motion is None else \
             self._motion.displacement(0.0)
-        self._publish(scene_markers(self._scene, displacement, now.to_msg(), clear=True,
-                                    static=self._static))
+        self._draw(displacement, now.to_msg(), clear=True)
+
+    def _set_rate(self, rate_hz: float) -> None:
+        """Run the timer at ``rate_hz`` (0: none); a failure leaves no timer and is logged."""
+        if rate_hz == self._rate_hz and (self._timer is not None or rate_hz == 0.0):
+            return
+        if self._timer is not None:
+            self._node.destroy_timer(self._timer)
+            self._timer = None
+        self._rate_hz = 0.0
+        if rate_hz > 0.0:
+            try:
+                self._timer = self._node.create_timer(1.0 / rate_hz, self._on_timer)
+            except Exception as error:  # noqa: B902 - the markers must not stop the node
+                self._node.get_logger().error(f'cannot run ~/markers at {rate_hz:g} Hz: '
+                                              f'{error}')
+                return
+        self._rate_hz = rate_hz
 
     def step(self, stamp_ns: int, position: np.ndarray) -> None:
         """Keep the state of a simulated step, stamp in ns: it is published at the next tick."""
@@ -248,13 +297,24 @@ class MarkerPublisher:
         if self._motion is not None:
             now = self._node.get_clock().now()
             elapsed = (now.nanoseconds - self._start_ns) * 1e-9
-            self._publish(scene_markers(self._scene, self._motion.displacement(elapsed),
-                                        now.to_msg(), static=self._static))
+            self._draw(self._motion.displacement(elapsed), now.to_msg())
         elif self._pending:
             self._pending = False
-            stamp = Time(nanoseconds=self._stamp_ns).to_msg()
-            self._publish(scene_markers(self._scene, self._scale * self._q, stamp,
+            with np.errstate(over='ignore', invalid='ignore'):
+                displacement = self._scale * self._q
+            self._draw(displacement, Time(nanoseconds=self._stamp_ns).to_msg())
+
+    def _draw(self, displacement: np.ndarray, stamp: Any, clear: bool = False) -> None:
+        """Publish the scene at a displacement; skip (and log) one that cannot be drawn."""
+        try:
+            q = drawable(displacement)
+            if q is None:
+                raise ValueError('the displacement is not finite')
+            self._publish(scene_markers(self._scene, q, stamp, clear=clear,
                                         static=self._static))
+        except Exception as error:  # noqa: B902 - a frame must never stop the node
+            if self._throttle.due('frame'):
+                self._node.get_logger().warning(f'~/markers skipped a frame: {error}')
 
     def _publish(self, message: MarkerArray) -> None:
         self.publisher.publish(message)

@@ -44,11 +44,19 @@ def stop_on_signals() -> threading.Event:
 
 
 def _spin(executor: Executor, stop: threading.Event, poll_s: float,
-          failures: list[BaseException]) -> None:
+          failures: list[BaseException],
+          on_error: Callable[[Exception], None] | None = None) -> None:
     """Spin until ``stop`` is set (the executor thread); keep what ended it otherwise."""
     try:
         while not stop.is_set():
-            executor.spin_once(timeout_sec=poll_s)
+            try:
+                executor.spin_once(timeout_sec=poll_s)
+            except ExternalShutdownException:
+                raise
+            except Exception as error:  # noqa: B902 - a callback's failure, see on_error
+                if on_error is None or not executor.context.ok():
+                    raise
+                on_error(error)
     except ExternalShutdownException:
         pass
     except BaseException as error:  # noqa: B902 - handed to the main thread
@@ -59,7 +67,8 @@ def _spin(executor: Executor, stop: threading.Event, poll_s: float,
 
 def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
                        on_stuck: Callable[[], None],
-                       grace_s: float = SHUTDOWN_GRACE_S) -> None:
+                       grace_s: float = SHUTDOWN_GRACE_S,
+                       on_error: Callable[[Exception], None] | None = None) -> None:
     """
     Spin ``executor`` in a thread until ``stop`` is set; call from the main thread.
 
@@ -76,6 +85,9 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
         the recording there); the process then exits with status 0 at once.
     grace_s : float
         How long a running callback may take to finish after the stop request.
+    on_error : callable, optional
+        Called with an exception a callback raised; spinning then goes on. Without it, such
+        an exception ends the spinning and is raised here.
 
     Raises
     ------
@@ -84,7 +96,7 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
 
     """
     failures: list[BaseException] = []
-    spinner = threading.Thread(target=_spin, args=(executor, stop, poll_s, failures),
+    spinner = threading.Thread(target=_spin, args=(executor, stop, poll_s, failures, on_error),
                                name='executor', daemon=True)
     spinner.start()
     while not stop.wait(poll_s):
