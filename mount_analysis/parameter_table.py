@@ -22,6 +22,15 @@ MAX_MOUNTS = 64
 POSITION_M = (-100.0, 100.0)
 ANGLE_DEG = (-360.0, 360.0)
 MAX_BRANCHES = 16
+# The cost budget of a model and its analyses (see mount_analysis.state_bounds): at most this
+# many internal states (one per Maxwell branch, one or two per inertia track) in all, every
+# time constant of the augmented state space at least MIN_TIME_CONSTANT_S, at most
+# MAX_ANALYSIS_POINTS frequencies, and ~/markers off (0) or at least MIN_MARKER_RATE_HZ.
+MAX_INTERNAL_STATES = 128
+MIN_TIME_CONSTANT_S = 1e-9
+MAX_ANALYSIS_POINTS = 10000
+MIN_MARKER_RATE_HZ = 0.01
+MAX_MARKER_RATE_HZ = 1000.0
 DEFAULT_RECORD_DIRECTORY = '~/.ros/mount_analysis'
 
 GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
@@ -52,7 +61,7 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   bounds=(1e-3, 1e5)),
     ParameterSpec('analysis.points', 'integer', 400,
                   'Number of frequencies (log-spaced) in analysis.band_hz.',
-                  bounds=(2, 100000)),
+                  bounds=(2, MAX_ANALYSIS_POINTS)),
     ParameterSpec('analysis.evaluation_hz', 'double', 0.0,
                   'Frequency (Hz) at which frequency-dependent mounts enter the TRA residuals '
                   'and modes as K = Re K*, C = Im K* / w; 0: the static limit.', unit='Hz',
@@ -99,8 +108,9 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'Frame of ~/markers: fixed to the chassis, equal to the body frame at rest.',
                   pattern=r'\S+', max_chars=255, node_only=True),
     ParameterSpec('visualization.rate_hz', 'double', 30.0,
-                  'Rate of ~/markers while torque streams or a mode is animated (Hz); 0: off.',
-                  unit='Hz', bounds=(0.0, 1000.0), node_only=True),
+                  'Rate of ~/markers while torque streams or a mode is animated (Hz): 0 (off) '
+                  f'or {MIN_MARKER_RATE_HZ:g} to {MAX_MARKER_RATE_HZ:g}.',
+                  unit='Hz', bounds=(0.0, MAX_MARKER_RATE_HZ), node_only=True),
     ParameterSpec('visualization.scale', 'double', 50.0,
                   'Magnification of the simulated q in ~/markers: 50 shows the static response '
                   'of the example engines to 100 N m of crank torque (about 0.4 mm, 1.5 mrad) '
@@ -138,14 +148,17 @@ MOUNT_FIELDS: tuple[ParameterSpec, ...] = (
                   unit='deg', bounds=ANGLE_DEG, may_be_empty=True),
     ParameterSpec('maxwell_stiffness', 'double_array', [],
                   'Maxwell branches along the compression axis: spring rates k_j (N/m), each '
-                  'in series with the damper of maxwell_damping; empty: none.', unit='N/m',
+                  'in series with the damper of maxwell_damping; empty: none. Each time '
+                  f'constant c_j / k_j at least {MIN_TIME_CONSTANT_S:g} s.', unit='N/m',
                   bounds=(0.0, 1e10), max_items=MAX_BRANCHES),
     ParameterSpec('maxwell_damping', 'double_array', [],
                   'Maxwell branches: damper rates c_j (N s/m), as many as maxwell_stiffness.',
                   unit='N s/m', bounds=(0.0, 1e8), max_items=MAX_BRANCHES),
     ParameterSpec('track', 'double_array', [],
                   'Inertia-track branch [k_t (N/m), c_t (N s/m), m_t (kg)] along the '
-                  'compression axis: k_t in series with the fluid column; empty: none.', 3,
+                  'compression axis: k_t in series with the fluid column; empty: none. Its '
+                  f'time constants (c_t / k_t, m_t / c_t, sqrt(m_t / k_t)) at least '
+                  f'{MIN_TIME_CONSTANT_S:g} s.', 3,
                   bounds=((0.0, 1e10), (0.0, 1e8), (0.0, 1e5)), may_be_empty=True),
 )
 # The branches of a frequency-dependent mount: empty arrays (not None) when unused.

@@ -9,8 +9,9 @@ Every rule of a single parameter (type, default, unit, bounds, choices, lengths)
 once, in the table of :mod:`mount_analysis.parameter_table` (re-exported here); a new parameter
 is one more :class:`ParameterSpec` there (``node_only=True`` for a setting of the node, read
 back through ``Configuration.node[name]``). The rules that relate parameters to each other (a
-positive definite inertia, a band with low < high, a model with finite matrices and modes)
-follow in :func:`configuration_from_parameters`.
+positive definite inertia, a band with low < high, a model with finite matrices and modes, an
+augmented state space within the bounds of :mod:`mount_analysis.state_bounds`, a markers rate
+that is 0 or at least ``MIN_MARKER_RATE_HZ``) follow in :func:`configuration_from_parameters`.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ from mount_analysis.parameter_specs import finite_norm, ParameterError, Paramete
 from mount_analysis.parameter_table import DYNAMIC_MOUNT_FIELDS, GLOBAL_PARAMETERS, GLOBAL_SPECS
 from mount_analysis.parameter_table import MAX_MOUNTS, MOUNT_FIELDS, MOUNT_NAMES_SPEC, mount_of
 from mount_analysis.parameter_table import mount_parameter_name, mount_specs, spec_of
+from mount_analysis.parameter_table import MIN_MARKER_RATE_HZ
+from mount_analysis.state_bounds import check_state_space
 
 __all__ = [
     'AnalysisSettings', 'Configuration', 'DYNAMIC_MOUNT_FIELDS', 'configuration_from_parameters',
@@ -260,6 +263,9 @@ def check_model(system: MountingSystem, allow_rigid: bool) -> None:
     """
     Refuse a model whose matrices or modes are not finite, or (unless allowed) with rigid modes.
 
+    The augmented state space (the mounts' Maxwell branches and tracks) must also keep the
+    bounds of :func:`mount_analysis.state_bounds.check_state_space`.
+
     Raises
     ------
     ParameterError
@@ -270,6 +276,7 @@ def check_model(system: MountingSystem, allow_rigid: bool) -> None:
     for label, matrix in (('M', matrices.M), ('K', matrices.K), ('C', matrices.C)):
         if not np.all(np.isfinite(matrix)):
             raise ParameterError('mounts', f'the model\'s {label} matrix is not finite')
+    check_state_space(system)
     try:
         modes = undamped_modes(matrices.M[None], matrices.K[None])
         damped = complex_modes(matrices.M[None], matrices.K[None], matrices.C[None])
@@ -317,6 +324,10 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
     band = value['analysis.band_hz']
     if not band[0] < band[1]:
         raise ParameterError('analysis.band_hz', f'must be low < high, got {_fmt(band)}')
+    rate = value['visualization.rate_hz']
+    if 0.0 < rate < MIN_MARKER_RATE_HZ:
+        raise ParameterError('visualization.rate_hz', f'must be 0 (off) or at least '
+                             f'{MIN_MARKER_RATE_HZ:g} Hz, got {rate:g}')
     names = _mount_names(params)
     mounts = tuple(_mount(params, name, warnings) for name in names)
     warnings.extend(_other_parameter_warnings(params, names))

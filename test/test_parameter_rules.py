@@ -136,8 +136,8 @@ def test_a_model_with_non_finite_matrices_is_refused_not_a_linalg_error():
 
 def test_the_command_line_number_types_come_from_the_table():
     """--points and --f-min/--f-max follow analysis.points and analysis.band_hz."""
-    assert point_count('100000') == 100000
-    for text in ('1', '100001', '2.5', 'many'):
+    assert point_count('10000') == 10000
+    for text in ('1', '10001', '2.5', 'many'):
         with pytest.raises(argparse.ArgumentTypeError):
             point_count(text)
     with pytest.raises(argparse.ArgumentTypeError) as caught:
@@ -244,3 +244,96 @@ def test_yaml_reader_builds_what_safe_load_builds():
         text = path.read_text(encoding='utf-8')
         reference = yaml.safe_load(text)
         assert parameters_from_yaml(text) == parameters_from_yaml(yaml.safe_dump(reference))
+
+
+# The augmented state space and the cost budget -----------------------------------------------
+
+MAXWELL = {'mounts.m1.maxwell_stiffness': [1e10], 'mounts.m1.maxwell_damping': [1e-300]}
+
+
+@pytest.mark.parametrize('changes, parameter', [
+    (MAXWELL, 'mounts.m1.maxwell_damping'),
+    ({'mounts.m1.maxwell_stiffness': [1e10], 'mounts.m1.maxwell_damping': [1e-200]},
+     'mounts.m1.maxwell_damping'),
+    ({'mounts.m1.track': [1e10, 1e8, 1e-300]}, 'mounts.m1.track'),
+    ({'mounts.m1.track': [1e10, 1e-300, 0.0]}, 'mounts.m1.track'),
+])
+def test_branches_whose_state_space_is_not_finite_are_refused(changes, parameter):
+    """These branch parameters were accepted and made every response NaN."""
+    error = refused(changes)
+    assert error.parameter == parameter
+    assert '1e-09 s' in error.rule
+
+
+def test_branches_within_the_time_constant_bound_are_accepted_and_simulate_finitely():
+    """A Maxwell branch of time constant 1 ns exactly still makes a finite state space."""
+    from mount_analysis.simulation import Simulation
+
+    config = configuration_from_parameters({
+        **flat(), 'mounts.m1.maxwell_stiffness': [1e4], 'mounts.m1.maxwell_damping': [1e-5],
+        'mounts.m2.track': [4e5, 4e3, 100.0]})
+    simulation = Simulation(config.system.design(), 'powertrain')
+    for k in range(1, 50):
+        result = simulation.accept(k * 1_000_000, '', [0.0, 0.0, 0.0, 100.0, 0.0, 0.0])
+    assert np.isfinite(result.position).all() and np.any(result.position != 0.0)
+
+
+def test_the_internal_states_of_all_branches_are_capped():
+    """64 mounts with 16 Maxwell branches and a track each stalled the node for seconds."""
+    from mount_analysis.parameter_table import MAX_BRANCHES, MAX_INTERNAL_STATES
+
+    base = flat()
+
+    def engine(mounts: int) -> dict[str, Any]:
+        params = {key: value for key, value in base.items() if not key.startswith('mounts.')}
+        params['mount_names'] = [f'n{i}' for i in range(mounts)]
+        for i in range(mounts):
+            original = base['mount_names'][i % len(base['mount_names'])]
+            for field in ('position', 'stiffness', 'orientation_deg'):
+                params[f'mounts.n{i}.{field}'] = base[f'mounts.{original}.{field}']
+            params[f'mounts.n{i}.maxwell_stiffness'] = [1e5] * MAX_BRANCHES
+            params[f'mounts.n{i}.maxwell_damping'] = [1e2] * MAX_BRANCHES
+        return params
+
+    fits = MAX_INTERNAL_STATES // MAX_BRANCHES
+    configuration_from_parameters(engine(fits))
+    with pytest.raises(ParameterError) as caught:
+        configuration_from_parameters(engine(fits + 1))
+    assert caught.value.parameter == 'mounts'
+    assert f'{(fits + 1) * MAX_BRANCHES} internal states' in caught.value.rule
+    assert f'at most {MAX_INTERNAL_STATES}' in caught.value.rule
+
+
+@pytest.mark.parametrize('rate, accepted', [
+    (1e-300, False), (1e-10, False), (0.009, False), (0.0, True), (0.01, True),
+    (1000.0, True), (1000.5, False)])
+def test_the_markers_rate_is_off_or_within_its_bounds(rate, accepted):
+    """visualization.rate_hz 1e-300 was accepted and made an infinite timer period."""
+    changes = {'visualization.rate_hz': rate}
+    if accepted:
+        configuration_from_parameters({**flat(), **changes})
+    else:
+        assert refused(changes).parameter == 'visualization.rate_hz'
+
+
+def test_analysis_points_are_capped_by_the_budget():
+    """analysis.points 100000 with a track mount lost messages at every change."""
+    from mount_analysis.parameter_table import MAX_ANALYSIS_POINTS
+
+    assert MAX_ANALYSIS_POINTS <= 10000
+    assert refused({'analysis.points': MAX_ANALYSIS_POINTS + 1}).parameter == 'analysis.points'
+    assert point_count(str(MAX_ANALYSIS_POINTS)) == MAX_ANALYSIS_POINTS
+
+
+@pytest.mark.parametrize('command', ['tra', 'modes'])
+def test_cli_on_a_file_with_a_degenerate_branch_is_one_error_line(tmp_path, capsys, command):
+    """mount-analysis tra/modes printed a LinAlgError traceback for such a file."""
+    from mount_analysis.params import parameters_to_yaml
+
+    path = tmp_path / 'bad.yaml'
+    path.write_text(parameters_to_yaml({**flat(), **MAXWELL}))
+    status = cli.main([command, str(path)])
+    captured = capsys.readouterr()
+    assert status == 2 and captured.out == ''
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and 'error:' in lines[0] and 'maxwell_damping' in lines[0]
