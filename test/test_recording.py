@@ -613,3 +613,57 @@ def test_copy_of_open_recording_is_readable(tmp_path):
     recorder.close()
     log = read_log(copy)
     assert log.truncated and 400 < log.message_count < 500
+
+
+_SWAPPING_WRITER = textwrap.dedent('''
+    import os, resource, signal, sys
+    sys.path[:0] = [sys.argv[2], sys.argv[3]]
+    from mount_analysis.logs.writer import McapRecorder, RecordingError
+    from test_recording import encode_wrench, wrench_values
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (int(sys.argv[4]), int(sys.argv[4])))
+    path, outside = sys.argv[1], sys.argv[5]
+    recorder = McapRecorder(path, chunk_size=4096)
+    channel = recorder.add_channel('/torque', 'geometry_msgs/msg/WrenchStamped')
+    try:
+        for i in range(100000):
+            recorder.write(channel, encode_wrench(*wrench_values(i)), i)
+    except RecordingError:
+        pass
+    os.rename(path, path + '.moved')
+    os.symlink(outside, path)
+    recorder.close()
+''')
+
+
+def test_close_after_an_error_cuts_its_own_file_not_a_link_swapped_in(tmp_path):
+    """After a write error close() truncated by name: a swapped-in link cut an outside file."""
+    outside = tmp_path / 'outside' / 'precious.bin'
+    outside.parent.mkdir()
+    outside.write_bytes(b'x' * 5_000_000)
+    path = tmp_path / 'rec' / 'limited.mcap'
+    path.parent.mkdir()
+    limit = 64 * 1024
+    result = subprocess.run(
+        [sys.executable, '-c', _SWAPPING_WRITER, str(path), str(REPO), str(REPO / 'test'),
+         str(limit), str(outside)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert os.path.getsize(outside) == 5_000_000
+    moved = Path(str(path) + '.moved')
+    log = read_log(moved)
+    assert log.truncated and log.bytes_read == log.file_size == os.path.getsize(moved)
+    assert log.channels['/torque'].count > 0
+
+
+def test_a_removed_file_is_seen_through_the_descriptor(tmp_path):
+    """file_removed() asks the open file: True once its name is gone, False for a rename."""
+    recorder = McapRecorder(tmp_path / 'a.mcap')
+    try:
+        assert not recorder.file_removed()
+        os.rename(tmp_path / 'a.mcap', tmp_path / 'b.mcap')
+        assert not recorder.file_removed()
+        os.unlink(tmp_path / 'b.mcap')
+        assert recorder.file_removed()
+    finally:
+        recorder.close()
+    assert not recorder.file_removed()

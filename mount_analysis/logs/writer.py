@@ -103,7 +103,9 @@ class McapRecorder:
     every later :meth:`write`, :meth:`add_channel`, :meth:`add_metadata` or :meth:`flush`
     raises a :class:`RecordingError` at once, without touching the file.  :meth:`close` then
     cuts the file back to the end of the last chunk (or metadata record) that was written
-    completely, so that everything written before the error stays readable.
+    completely, so that everything written before the error stays readable.  After creating
+    it, the recorder never touches the file by name: writing, cutting back and closing all go
+    through the descriptor it opened.
 
     Parameters
     ----------
@@ -416,7 +418,7 @@ class McapRecorder:
         Finish the file (last chunk, summary, footer), fsync and close it; idempotent.
 
         After a failure it writes nothing more and cuts the file back to the last complete
-        record, leaving a truncated but readable log.
+        record (through its descriptor, not its name), leaving a truncated but readable log.
 
         Raises
         ------
@@ -439,14 +441,47 @@ class McapRecorder:
                     return
                 except OSError as exc:
                     new_error = self._fail(exc)
-            try:
-                self._stream.close()
-            except OSError:
-                pass
-            try:
-                if os.path.isfile(self._path):
-                    os.truncate(self._path, self._good_offset)
-            except OSError:
-                pass
+            _cut_and_close(self._stream, self._good_offset)
             if new_error is not None:
                 raise new_error
+
+    def file_removed(self) -> bool:
+        """
+        Whether the file being written no longer has a name (deleted, or its directory).
+
+        Asked of the open file itself (``fstat``: no link count), never of :attr:`path`.
+        """
+        with self._lock:
+            if self._closed:
+                return False
+            try:
+                return os.fstat(self._stream.fileno()).st_nlink == 0
+            except (OSError, AttributeError, ValueError):
+                return False
+
+
+def _cut_and_close(stream: BinaryIO, size: int) -> None:
+    """
+    Cut an open file back to ``size`` bytes through its descriptor, then close it.
+
+    Never by name: a link swapped in at the path meanwhile cannot lead the cut elsewhere.
+    Bytes still buffered (the write that failed) are dropped, not written after the cut.
+    """
+    try:
+        stream.flush()
+    except (OSError, ValueError):
+        pass
+    try:
+        os.ftruncate(stream.fileno(), size)
+    except (OSError, AttributeError, ValueError):
+        try:
+            stream.truncate(size)
+        except (OSError, ValueError):
+            pass
+    raw = getattr(stream, 'raw', None)
+    try:
+        if raw is not None:
+            raw.close()  # the buffer then closes without writing what it still holds
+        stream.close()
+    except (OSError, ValueError):
+        pass

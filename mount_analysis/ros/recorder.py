@@ -25,7 +25,11 @@ every accepted change, and the resets.  The last message of a transient-local pu
 Errors: a path that cannot be written, a full disk or any other I/O error is logged once as an
 error, kept for diagnostics (:attr:`NodeRecorder.last_error`, ``recording: failed``) and stops
 the recording; the file keeps everything written before the error, and the node goes on
-simulating.
+simulating.  A file that loses its name while recorded (deleted, or its directory) is found
+at the next :meth:`NodeRecorder.flush_if_due` (asked of the open file, never of its path) and
+stops the recording the same way.  :attr:`NodeRecorder.health` (``ok`` or ``error`` and a
+reason) is what ``/diagnostics`` reports of the recording; a stop message never names a file
+that no longer exists.
 """
 
 from __future__ import annotations
@@ -107,6 +111,7 @@ class NodeRecorder:
         self._latched: dict[str, tuple[Any, Any]] = {}
         self.files: list[str] = []
         self.last_error = ''
+        self._removed = False
 
     # -- state -----------------------------------------------------------------------------
 
@@ -122,8 +127,13 @@ class NodeRecorder:
 
     @property
     def path(self) -> str:
-        """Return the file being written, or the last one ('' before the first)."""
-        return self.files[-1] if self.files else ''
+        """Return the file being written, or the last one ('' before the first or removed)."""
+        return self.files[-1] if self.files and not self._removed else ''
+
+    @property
+    def health(self) -> tuple[str, str]:
+        """Return ('ok', '') or ('error', why): the recording's state for ``/diagnostics``."""
+        return ('error', self.last_error) if self.failed else ('ok', '')
 
     def diagnostic_values(self) -> dict[str, str]:
         """Return the recording's key-values for ``/diagnostics``."""
@@ -183,6 +193,7 @@ class NodeRecorder:
             raise
         self._recorder = recorder
         self._channels = {}
+        self._removed = False
         self.files.append(recorder.path)
         try:
             recorder.add_metadata(INFO_RECORD, info_metadata(
@@ -212,6 +223,8 @@ class NodeRecorder:
         if recorder is None:
             return 'not recording'
         self._recorder = None
+        if recorder.file_removed():
+            return self._lost(recorder)
         try:
             recorder.close()
         except RecordingError as error:
@@ -226,12 +239,30 @@ class NodeRecorder:
         self.stop()
 
     def flush_if_due(self) -> None:
-        """Write out the current chunk when it is old enough (call at 1 Hz)."""
-        if self._recorder is not None:
+        """Write out the current chunk when it is old enough (call at 1 Hz); check the file."""
+        recorder = self._recorder
+        if recorder is not None:
+            if recorder.file_removed():
+                self._recorder = None
+                self._lost(recorder)
+                return
             try:
-                self._recorder.flush_if_due()
+                recorder.flush_if_due()
             except RecordingError as error:
                 self._fail(error)
+
+    def _lost(self, recorder: McapRecorder) -> str:
+        """Close a recording whose file was removed; report it and return the stop message."""
+        self._removed = True
+        try:
+            recorder.close()
+        except RecordingError:
+            pass
+        text = (f'the recording file was removed while recording (deleted, or its '
+                f'directory): {recorder.message_count} messages lost')
+        self.last_error = text
+        self._logger().error(f'{text}; the node keeps simulating without recording')
+        return f'recording stopped: {text}'
 
     # -- content ---------------------------------------------------------------------------
 
