@@ -112,6 +112,7 @@ class MountAnalysisNode(NodeServices, Node):
                                       time_jump_reset_ns=jump_threshold_ns(self._config))
         self._gaps = SequenceGaps()
         self._throttle = Throttle()
+        self._callback_errors = 0
         self._torque_publishers = 1
         self._worker = AnalysisWorker(self)
         self._response_publisher = self.create_publisher(
@@ -173,6 +174,14 @@ class MountAnalysisNode(NodeServices, Node):
             f'a callback is still running {SHUTDOWN_GRACE_S:g} s after the stop request: '
             'closing the recording and exiting without waiting for it')
         self.close_recording()
+
+    def callback_failed(self, error: Exception) -> None:
+        """Count and log (throttled) an exception a callback raised; the node goes on."""
+        self._callback_errors += 1
+        if self._throttle.due('callback'):
+            self.get_logger().error(
+                f'a callback failed ({type(error).__name__}: {error}); the node goes on '
+                f'({self._callback_errors} callback errors in all)')
 
     # -- model ----------------------------------------------------------------------------
 
@@ -314,10 +323,15 @@ class MountAnalysisNode(NodeServices, Node):
         self._recording.record_serialized(self._torque_subscription, message, stamp_ns)
         jumps = simulation.time_jumps
         result = simulation.accept(stamp_ns, frame_id, wrench)
-        if simulation.time_jumps != jumps:
+        if simulation.time_jumps != jumps and self._throttle.due('time_jump'):
             self.get_logger().warning(
                 f'jump back in time by {simulation.last_time_jump_ns / NANOSECONDS:.9g} s: '
-                'simulation reset')
+                f'simulation reset ({simulation.time_jumps} resets in all)')
+        if isinstance(result, DropReason):  # the step itself would have left the range
+            if self._throttle.due(str(result)):
+                self.get_logger().warning(f'dropped a torque message ({result}): the '
+                                          'simulation restarts from rest')
+            return
         self._publish_step(sec, nanosec, result)
 
     def _publish_step(self, sec: int, nanosec: int, result: StepResult) -> None:
@@ -379,6 +393,7 @@ class MountAnalysisNode(NodeServices, Node):
                        for reason in DROP_REASONS})
         values['lost_in_transport'] = self._gaps.lost
         values['time_jump_resets'] = simulation.time_jumps
+        values['callback_errors'] = self._callback_errors
         self._torque_publishers = self._torque_subscription.get_publisher_count()
         values.update(self._recording.diagnostic_values())
         status = DiagnosticStatus(name=self.get_fully_qualified_name() + STATUS_SUFFIX,
@@ -401,6 +416,10 @@ class MountAnalysisNode(NodeServices, Node):
         except Exception as error:  # noqa: B902 - report, do not crash
             status.level = DiagnosticStatus.ERROR
             status.message = f'analysis failed: {error}'
+        health, reason = self._recording.health
+        if health != 'ok':
+            status.level = DiagnosticStatus.ERROR
+            status.message += f'; recording failed: {reason}'
         status.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
@@ -446,7 +465,8 @@ def main(args: list[str] | None = None) -> int:
             node.get_logger().warning(warning)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        spin_until_stopped(executor, stop, SIGNAL_POLL_S, node.stop_when_stuck)
+        spin_until_stopped(executor, stop, SIGNAL_POLL_S, node.stop_when_stuck,
+                           on_error=node.callback_failed)
     except ParameterError as error:
         rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {error}')
         code = 1

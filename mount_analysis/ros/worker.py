@@ -10,14 +10,25 @@ thread: a thread shares the interpreter lock with the executor, and a CPU-bound 
 holding it slows the torque stream until its queue overflows (measured: hundreds of
 messages lost at 2 kHz during a decouple in a thread), and on a machine with few cores a
 worker at normal priority takes the CPU the stream needs.  A process also ends at once when
-the node stops (it is terminated), whatever it is doing.  The job (a module-level function
+the node stops (it is killed), whatever it is doing.  The job (a module-level function
 and plain arguments) goes to the process pickled on its stdin, the answer comes back pickled
 on its stdout; the cost is starting an interpreter per job (about a second), small next to
 the analyses sent there.
+
+The process is started isolated (``python -I``: no working directory, script directory,
+``PYTHON*`` variables or user site on its path, so a ``pickle.py`` where the node runs is never
+imported), in a fixed working directory (:data:`WORKER_DIRECTORY`), with the module path of the
+node itself (absolute entries of its ``sys.path``, passed on the command line).  It dies with
+the node: between fork and exec it asks the kernel for SIGKILL when its parent goes
+(``prctl(PR_SET_PDEATHSIG)``, Linux, through ctypes; the kernel delivers it to a stopped
+process too), it exits at start when the node is already gone, and
+:meth:`AnalysisWorker.shutdown` kills it with SIGKILL, which also ends a stopped (SIGSTOP)
+process.
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 import pickle
 import signal
@@ -30,16 +41,60 @@ from rclpy.node import Node
 from rclpy.task import Future
 
 WORKER_NICENESS = 19
-_BOOT = ('import os, sys; os.nice({nice}); '
-         'from mount_analysis.ros.worker import serve_one_job; serve_one_job()')
+WORKER_DIRECTORY = '/'
+PR_SET_PDEATHSIG = 1
+_BOOT = ('import os, sys; sys.path[:] = {path!r}; os.nice({nice}); '
+         'from mount_analysis.ros.worker import serve_one_job; serve_one_job({parent})')
 
 
 class WorkerStopped(RuntimeError):
     """The job's process ended without an answer (the node is stopping, or it crashed)."""
 
 
-def serve_one_job() -> None:
-    """Run the job pickled on stdin and write (ok, result or error) pickled to stdout."""
+def _parent_death_signal() -> Callable[[], None] | None:
+    """Return a pre-exec function asking for SIGKILL at the parent's death (Linux), or None."""
+    if not sys.platform.startswith('linux'):
+        return None
+    prctl = ctypes.CDLL(None, use_errno=True).prctl  # resolved before the fork
+    option, number = PR_SET_PDEATHSIG, int(signal.SIGKILL)
+
+    def ask() -> None:
+        prctl(option, number, 0, 0, 0)
+
+    return ask
+
+
+def exit_if_orphaned(parent: int) -> None:
+    """
+    Exit at once when the process that started this one has already ended.
+
+    Parameters
+    ----------
+    parent : int
+        The pid of the process that started this one.
+
+    """
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+def worker_path() -> list[str]:
+    """Return the module path a worker gets: the absolute entries of this process's."""
+    return [entry for entry in sys.path if entry and os.path.isabs(entry)]
+
+
+def serve_one_job(parent: int | None = None) -> None:
+    """
+    Run the job pickled on stdin and write (ok, result or error) pickled to stdout.
+
+    Parameters
+    ----------
+    parent : int, optional
+        The node's pid: the process ends at once when the node already has.
+
+    """
+    if parent is not None:
+        exit_if_orphaned(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     output = sys.stdout.buffer
     sys.stdout = sys.stderr
@@ -72,6 +127,7 @@ class AnalysisWorker:
         self._lock = threading.Lock()
         self._running: set[Any] = set()
         self._stopped = False
+        self._before_exec = _parent_death_signal()
 
     def run(self, function: Callable[..., Any], *args: Any, **kwargs: Any) -> Future:
         """
@@ -92,9 +148,11 @@ class AnalysisWorker:
             if self._stopped:
                 future.set_exception(WorkerStopped('the node is shutting down'))
                 return future
+            boot = _BOOT.format(path=worker_path(), nice=WORKER_NICENESS, parent=os.getpid())
             process = subprocess.Popen(
-                [sys.executable, '-c', _BOOT.format(nice=WORKER_NICENESS)],
-                stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=dict(os.environ))
+                [sys.executable, '-I', '-c', boot], stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE, env=dict(os.environ), cwd=WORKER_DIRECTORY,
+                preexec_fn=self._before_exec)
             self._running.add(process)
         threading.Thread(target=self._collect, args=(process, job, future),
                          name='analysis-result', daemon=True).start()
@@ -119,9 +177,9 @@ class AnalysisWorker:
         self._done.trigger()
 
     def shutdown(self) -> None:
-        """Terminate the running jobs; later :meth:`run` calls fail at once."""
+        """Kill the running jobs (SIGKILL: stopped ones too); later :meth:`run` calls fail."""
         with self._lock:
             self._stopped = True
             running = list(self._running)
         for process in running:
-            process.terminate()
+            process.kill()
