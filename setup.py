@@ -12,6 +12,7 @@ PACKAGE_NAME = 'mount_analysis'
 PIP_SCRIPTS = [
     'mount-analysis = mount_analysis.cli.main:main',
     'mount-analysis-node = mount_analysis.ros.node:main',
+    'mount-analysis-lifecycle-node = mount_analysis.ros.lifecycle_node:main',
     'mount-analysis-torque-source = mount_analysis.ros.torque_source:main',
     'mount-analysis-replay = mount_analysis.cli.replay:main',
 ]
@@ -19,6 +20,7 @@ PIP_SCRIPTS = [
 # The short ROS executable names that `ros2 run mount_analysis <name>` expects.
 ROS_SCRIPTS = [
     'node = mount_analysis.ros.node:main',
+    'lifecycle_node = mount_analysis.ros.lifecycle_node:main',
     'torque_source = mount_analysis.ros.torque_source:main',
     'replay = mount_analysis.cli.replay:main',
     'demo = mount_analysis.ros.demo:main',

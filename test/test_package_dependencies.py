@@ -17,6 +17,7 @@ ROSDEP_KEYS = {
     'diagnostic_msgs': 'diagnostic_msgs',
     'geometry_msgs': 'geometry_msgs',
     'launch': 'launch',
+    'lifecycle_msgs': 'lifecycle_msgs',
     'launch_ros': 'launch_ros',
     'matplotlib': 'python3-matplotlib',
     'mpl_toolkits': 'python3-matplotlib',  # mplot3d ships with matplotlib
@@ -37,8 +38,9 @@ ROSDEP_KEYS = {
 }
 # Imported only by an opt-in feature (the dask-chunked tolerance study, `pip install .[dask]`).
 OPTIONAL = {'dask', 'distributed'}
-# Declared although nothing imports them (none at present).
-DECLARED_WITHOUT_IMPORT: set[str] = set()
+# Declared although nothing here imports them: rclpy.lifecycle (ros/lifecycle_node.py) imports
+# lifecycle_msgs, which rosdep must install as a package of its own.
+DECLARED_WITHOUT_IMPORT = {'lifecycle_msgs'}
 
 
 def installed_sources() -> list[Path]:

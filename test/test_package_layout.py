@@ -25,6 +25,7 @@ EXEC_DEPENDS = {
 TEST_DEPENDS = {'ament_flake8', 'ament_pep257', 'python3-pytest'}
 ROS_EXECUTABLES = {
     'node': 'mount_analysis.ros.node:main',
+    'lifecycle_node': 'mount_analysis.ros.lifecycle_node:main',
     'torque_source': 'mount_analysis.ros.torque_source:main',
     'replay': 'mount_analysis.cli.replay:main',
     'demo': 'mount_analysis.ros.demo:main',
@@ -32,6 +33,7 @@ ROS_EXECUTABLES = {
 PIP_SCRIPTS = {
     'mount-analysis': 'mount_analysis.cli.main:main',
     'mount-analysis-node': 'mount_analysis.ros.node:main',
+    'mount-analysis-lifecycle-node': 'mount_analysis.ros.lifecycle_node:main',
     'mount-analysis-torque-source': 'mount_analysis.ros.torque_source:main',
     'mount-analysis-replay': 'mount_analysis.cli.replay:main',
 }

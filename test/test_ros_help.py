@@ -11,6 +11,8 @@ HELP_TIMEOUT_S = 30.0
 MODULES = {
     'mount_analysis.ros.node': ('parameters:', 'topics:', 'services:', 'std_srvs/srv/Trigger',
                                 'body.mass (double)', '--ros-args'),
+    'mount_analysis.ros.lifecycle_node': ('parameters:', 'topics:', 'services:',
+                                          'body.mass (double)', '~/change_state', '--ros-args'),
     'mount_analysis.ros.torque_source': ('parameters:', 'topics:', 'rate_hz (double)',
                                          'geometry_msgs/msg/WrenchStamped', '--ros-args'),
     'mount_analysis.cli.replay': ('--publish', '--ros-args', 'Exit status'),

@@ -24,8 +24,8 @@ REPOSITORY_ROSDEP = REPO_ROOT / 'rosdep' / 'mount_analysis.yaml'
 # of ros/rosdistro's rosdep/base.yaml and python.yaml (mcap-ros2-support is a pip key there).
 UPSTREAM_ROS_PACKAGES = {
     'ament_flake8', 'ament_index_python', 'ament_pep257', 'diagnostic_msgs', 'geometry_msgs',
-    'launch', 'launch_ros', 'rcl_interfaces', 'rclpy', 'rosidl_runtime_py', 'sensor_msgs',
-    'std_msgs', 'std_srvs', 'visualization_msgs',
+    'launch', 'launch_ros', 'lifecycle_msgs', 'rcl_interfaces', 'rclpy', 'rosidl_runtime_py',
+    'sensor_msgs', 'std_msgs', 'std_srvs', 'visualization_msgs',
 }
 UPSTREAM_SYSTEM_KEYS = {
     'mcap-ros2-support': 'mcap-ros2-support',  # key: the PyPI package it installs, if pip

@@ -90,6 +90,9 @@ class MountAnalysisNode(Node):
         BLAS thread limits (``threadpoolctl`` info) to run the analyses and ``~/decouple``
         with, when the process limits BLAS to one thread for the stream (see :func:`main`):
         with the threads the process started with, their documents equal the CLI's.
+    start : bool
+        Build the model and start the stream at construction (the plain node); False leaves
+        both to the lifecycle transitions (:mod:`mount_analysis.ros.lifecycle_node`).
     **node_options
         Passed to :class:`rclpy.node.Node` (for example ``context``).
 
@@ -101,10 +104,18 @@ class MountAnalysisNode(Node):
     """
 
     def __init__(self, service_threads: list[dict[str, Any]] | None = None,
-                 **node_options: Any) -> None:
+                 start: bool = True, **node_options: Any) -> None:
         super().__init__(NODE_NAME, allow_undeclared_parameters=True,
                          automatically_declare_parameters_from_overrides=False, **node_options)
         self._service_threads = service_threads
+        self._torque_subscription: Any = None
+        self._diagnostics_timer: Any = None
+        if start:
+            self._configure_model()
+            self._start_stream()
+
+    def _configure_model(self) -> None:
+        """Declare and check the parameters, build the model, its publishers and services."""
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
         self._analysis: Analysis | None = None
@@ -121,16 +132,11 @@ class MountAnalysisNode(Node):
         self._refresh_outputs()
         self._modes_publisher = self._publisher('modes', latched_qos(), event_callbacks=QUIET)
         self._diagnostics_publisher = self._publisher('diagnostics', 10, event_callbacks=QUIET)
-        torque = NODE_TOPICS['torque']
-        self._torque_subscription = self.create_subscription(
-            interface_class(torque.msg_type), torque.name, self._on_torque,
-            stream_qos(self._config.node.torque_qos, self._config.node.stream.depth), raw=True)
         self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
         self._markers = MarkerPublisher(self, self._recording.record)
         self._services_by_name = create_services(self, self)
-        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.add_pre_set_parameters_callback(self._prepare_parameters)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -143,11 +149,28 @@ class MountAnalysisNode(Node):
             f'({", ".join(self._config.system.mount_names)}), '
             f'frame {self._config.node.frame_id!r}, '
             f'torque QoS {self._config.node.torque_qos}')
+
+    def _start_stream(self) -> None:
+        """Subscribe ``torque``, start ``/diagnostics`` and the recording of ``record.path``."""
+        torque = NODE_TOPICS['torque']
+        self._torque_subscription = self.create_subscription(
+            interface_class(torque.msg_type), torque.name, self._on_torque,
+            stream_qos(self._config.node.torque_qos, self._config.node.stream.depth), raw=True)
+        self._diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD_S,
+                                                    self._publish_diagnostics)
         if self._config.node.record.path:
             try:
                 self._recording.start(self._config.node.record.path)
             except RecordingError:
                 pass  # logged by the recorder and reported in /diagnostics
+
+    def _stop_stream(self) -> None:
+        """Undo :meth:`_start_stream`: no torque is taken after it and the recording is closed."""
+        self.destroy_subscription(self._torque_subscription)
+        self._torque_subscription = None
+        self.destroy_timer(self._diagnostics_timer)
+        self._diagnostics_timer = None
+        self._recording.stop()
 
     def _publisher(self, role: str, qos: Any, **options: Any) -> Any:
         """Create the publisher of the topic ``role`` of :data:`NODE_TOPICS`."""

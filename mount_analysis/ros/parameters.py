@@ -302,6 +302,9 @@ class NodeParameters:
         """Declare one parameter with its descriptor and value (no override lookup)."""
         if value is None:
             return  # a required field of a dormant mount not given yet: set it later
+        if spec.read_only and self._node.has_parameter(spec.name):
+            self.names.add(spec.name)  # fixed for the process: kept by a lifecycle cleanup
+            return
         self._node.declare_parameter(spec.name, value, descriptor(spec), ignore_override=True)
         if value == []:
             self._node.set_parameters([Parameter(spec.name, KIND_TYPES[spec.kind], [])])

@@ -97,3 +97,7 @@ class SequenceGaps:
         self._expected.insert(0, number + 1)
         self.lost += gap
         return gap
+
+    def restart(self) -> None:
+        """Forget the publishers' sequences (a new subscription); :attr:`lost` is kept."""
+        self._expected.clear()

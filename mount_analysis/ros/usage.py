@@ -70,16 +70,33 @@ def builtin_engine() -> dict[str, Any]:
         return {}
 
 
-def node_usage() -> str:
-    """Return the ``--help`` text of the mount_analysis node."""
+def node_usage(executable: str = 'node', pip_script: str = 'mount-analysis-node',
+               summary: Sequence[str] = ()) -> str:
+    """
+    Return the ``--help`` text of the mount_analysis node.
+
+    Parameters
+    ----------
+    executable, pip_script : str
+        The ``ros2 run`` executable and the pip console script it is for.
+    summary : sequence of str
+        Lines said after the first sentence (the lifecycle node's transitions).
+
+    Returns
+    -------
+    str
+        The usage text.
+
+    """
     builtin = builtin_engine()
     engine = (f'{builtin["body.mass"]:g} kg on {", ".join(builtin["mount_names"])}'
               if 'body.mass' in builtin and 'mount_names' in builtin else 'not installed')
     lines = [
-        'usage: ros2 run mount_analysis node [-h] [--ros-args ...]',
-        '       mount-analysis-node [-h] [--ros-args ...]      (installed with pip)',
+        f'usage: ros2 run mount_analysis {executable} [-h] [--ros-args ...]',
+        f'       {pip_script} [-h] [--ros-args ...]      (installed with pip)',
         '',
         'Simulate a powertrain on 3-6 mounts for streamed torque and answer analysis requests.',
+        *summary,
         f'Without a parameters file it runs the built-in V6 engine ({engine}); the defaults',
         'below fill in what the overrides leave out. Files keyed "/**:" apply under any name.',
         '',
@@ -96,7 +113,7 @@ def node_usage() -> str:
     lines += [_entry(spec.relative_name, spec.srv_type, spec.help)
               for spec in service_table.SERVICES]
     lines += ['', 'example:',
-              '  ros2 run mount_analysis node --ros-args -r __ns:=/left \\',
+              f'  ros2 run mount_analysis {executable} --ros-args -r __ns:=/left \\',
               '      --params-file $(ros2 pkg prefix mount_analysis)/share/mount_analysis/'
               'config/focalized.yaml -p torque_qos:=best_effort']
     return '\n'.join(lines)
