@@ -35,6 +35,7 @@ from threadpoolctl import ThreadpoolController
 
 from mount_analysis.params import ParameterError
 from mount_analysis.ros.node import MountAnalysisNode, SIGNAL_POLL_S
+from mount_analysis.ros.params_file_check import unused_params_file_warnings
 from mount_analysis.ros.service_handlers import ServiceError
 from mount_analysis.ros.spinning import shut_down, spin_until_stopped, stop_on_signals
 from mount_analysis.ros.usage import node_usage, print_usage_if_asked
@@ -44,6 +45,7 @@ LIFECYCLE_SUMMARY = (
     'the model) and `activate` (which subscribes torque and starts publishing and recording);',
     '`deactivate` stops the stream and closes the recording, `cleanup` releases the model.',
     'Drive it through ~/change_state: ros2 lifecycle set /mount_analysis configure',
+    '',
 )
 # The node's entity collections (rclpy properties) and how each kind is destroyed.
 ENTITY_KINDS = {
@@ -190,6 +192,9 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = MountAnalysisLifecycleNode(service_threads)
+        for warning in unused_params_file_warnings(sys.argv if args is None else args,
+                                                   node.get_fully_qualified_name()):
+            node.get_logger().warning(warning)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         spin_until_stopped(executor, stop, SIGNAL_POLL_S, node.stop_when_stuck)
