@@ -182,3 +182,25 @@ def test_invalid_parameters_make_configure_fail_with_the_reason() -> None:
         assert 'Traceback' not in managed.process.stderr()
     finally:
         managed.close()
+
+
+def test_shutdown_from_active_closes_the_recording_complete(tmp_path: Path) -> None:
+    managed = Managed(domain_id(85), ['-p', f'record.path:={tmp_path}',
+                                      '-p', f'record.directory:={tmp_path}'])
+    try:
+        assert managed.change(Transition.TRANSITION_CONFIGURE), managed.process.stderr()
+        assert managed.change(Transition.TRANSITION_ACTIVATE), managed.process.stderr()
+        managed.wait_subscribed(True)
+        managed.send(20)
+        assert managed.client.spin_until(lambda: len(managed.responses) >= 20, 20.0)
+        assert managed.change(Transition.TRANSITION_ACTIVE_SHUTDOWN), managed.process.stderr()
+        assert managed.state() == State.PRIMARY_STATE_FINALIZED
+        (path,) = tmp_path.glob('*.mcap')
+        log = read_log(path, topics=[])
+        assert not log.truncated and log.channels['/torque'].count == 20
+        assert check(log)['ok']
+        assert 'body.mass' not in managed.parameter_names()
+        assert managed.process.stop(signal.SIGINT) == 0, managed.process.stderr()
+        assert 'Traceback' not in managed.process.stderr()
+    finally:
+        managed.close()
