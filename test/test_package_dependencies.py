@@ -71,6 +71,28 @@ def third_party_imports() -> dict[str, set[str]]:
     return users
 
 
+def interface_packages() -> dict[str, set[str]]:
+    """
+    Return the packages of the message and service types the node's tables name.
+
+    The node loads those types by name (``ros/interfaces.py``), so no import statement shows
+    them: each table entry counts as an import of its type's package.
+    """
+    from mount_analysis import service_table, topic_table
+    names = {spec.srv_type for spec in service_table.SERVICES}
+    names |= {topic.msg_type for topic in topic_table.NODE_TOPICS.values()}
+    return {name.split('/')[0]: {'mount_analysis/service_table.py or topic_table.py'}
+            for name in names}
+
+
+def needed_modules() -> dict[str, set[str]]:
+    """Return every third-party module the installed code imports or loads by type name."""
+    users = third_party_imports()
+    for name, paths in interface_packages().items():
+        users.setdefault(name, set()).update(paths)
+    return users
+
+
 def exec_depends() -> set[str]:
     """Return the keys of package.xml's ``exec_depend`` and ``depend`` elements."""
     root = ET.parse(REPO_ROOT / 'package.xml').getroot()
@@ -87,14 +109,14 @@ def test_the_walk_sees_the_imports_it_must() -> None:
 
 def test_every_imported_module_has_a_known_rosdep_key() -> None:
     """A new third-party import must be given its rosdep key here and in package.xml."""
-    unknown = {name: sorted(paths) for name, paths in third_party_imports().items()
+    unknown = {name: sorted(paths) for name, paths in needed_modules().items()
                if name not in ROSDEP_KEYS and name not in OPTIONAL}
     assert not unknown, f'imports without a rosdep key in this test: {unknown}'
 
 
 def test_package_xml_declares_exactly_what_the_code_imports() -> None:
     """exec_depend == the keys of the imported modules (none missing, none stale)."""
-    needed = {ROSDEP_KEYS[name] for name in third_party_imports() if name in ROSDEP_KEYS}
+    needed = {ROSDEP_KEYS[name] for name in needed_modules() if name in ROSDEP_KEYS}
     declared = exec_depends()
     assert needed - declared == set(), f'missing in package.xml: {sorted(needed - declared)}'
     stale = declared - needed - DECLARED_WITHOUT_IMPORT

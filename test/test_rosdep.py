@@ -23,7 +23,8 @@ REPOSITORY_ROSDEP = REPO_ROOT / 'rosdep' / 'mount_analysis.yaml'
 # The upstream rosdep keys package.xml uses: ROS packages of the Jazzy distribution, and keys
 # of ros/rosdistro's rosdep/base.yaml and python.yaml (mcap-ros2-support is a pip key there).
 UPSTREAM_ROS_PACKAGES = {
-    'ament_flake8', 'ament_index_python', 'ament_pep257', 'diagnostic_msgs', 'geometry_msgs',
+    'ament_flake8', 'ament_index_python', 'ament_pep257', 'diagnostic_msgs', 'domain_coordinator',
+    'geometry_msgs',
     'launch', 'launch_ros', 'lifecycle_msgs', 'rcl_interfaces', 'rclpy', 'rosidl_runtime_py',
     'sensor_msgs', 'std_msgs', 'std_srvs', 'visualization_msgs',
 }

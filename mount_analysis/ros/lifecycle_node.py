@@ -27,18 +27,12 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
-from rclpy.signals import SignalHandlerOptions
-from threadpoolctl import ThreadpoolController
 
 from mount_analysis.params import ParameterError
-from mount_analysis.ros.node import MountAnalysisNode, SIGNAL_POLL_S
-from mount_analysis.ros.params_file_check import unused_params_file_warnings
+from mount_analysis.ros.node import MountAnalysisNode, run_node
 from mount_analysis.ros.service_handlers import ServiceError
-from mount_analysis.ros.spinning import shut_down, spin_until_stopped, stop_on_signals
-from mount_analysis.ros.usage import node_usage, print_usage_if_asked
+from mount_analysis.ros.usage import node_usage
 
 LIFECYCLE_SUMMARY = (
     'A managed node: nothing runs before `configure` (which checks the parameters and builds',
@@ -174,38 +168,10 @@ def main(args: list[str] | None = None) -> int:
     """
     Run the lifecycle node until SIGINT or SIGTERM; return the exit code.
 
-    Returns 0 after a clean shutdown (and for ``-h/--help``, without starting ROS) and 2 when
-    ROS cannot start (for example an unreadable parameters file). Invalid parameters do not
-    end the process: they make ``configure`` fail.
+    As the plain node's (:func:`mount_analysis.ros.node.run_node`), except that invalid
+    parameters do not end the process: they make ``configure`` fail.
     """
-    if print_usage_if_asked(args, lifecycle_usage):
-        return 0
-    blas = ThreadpoolController()
-    service_threads = blas.info()
-    blas.limit(limits=1)  # as the plain node: one BLAS thread for the stream
-    stop = stop_on_signals()
-    try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as error:  # noqa: B902 - rcl reports a bad --ros-args as RCLError
-        print(f'[mount_analysis] cannot start ROS: {error}', file=sys.stderr)
-        return 2
-    node = None
-    try:
-        node = MountAnalysisLifecycleNode(service_threads)
-        for warning in unused_params_file_warnings(sys.argv if args is None else args,
-                                                   node.get_fully_qualified_name()):
-            node.get_logger().warning(warning)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        spin_until_stopped(executor, stop, SIGNAL_POLL_S, node.stop_when_stuck)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: B902 - re-raised unless a signal stopped ROS
-        if rclpy.ok():
-            raise
-    finally:
-        shut_down(node)
-    return 0
+    return run_node(MountAnalysisLifecycleNode, lifecycle_usage, args)
 
 
 if __name__ == '__main__':

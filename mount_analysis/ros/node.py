@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
-from typing import Any
+from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import numpy as np
@@ -490,15 +490,19 @@ def jump_threshold_ns(config: Configuration) -> int:
     return int(round(config.node.stream.time_jump_reset_s * NANOSECONDS))
 
 
-def main(args: list[str] | None = None) -> int:
+def run_node(make_node: Callable[[Any], MountAnalysisNode], usage: Callable[[], str],
+             args: list[str] | None = None) -> int:
     """
-    Run the node until SIGINT or SIGTERM; return the exit code.
+    Run a node made by ``make_node`` until SIGINT or SIGTERM; return the exit code.
 
-    Returns 0 after a clean shutdown (and for ``-h/--help``, without starting ROS), 1 when
-    the parameters make no valid model and 2 when ROS cannot start (for example an unreadable
-    parameters file).
+    The plain and the lifecycle node share this runner. ``make_node`` is given the BLAS
+    thread settings the process started with (the services run with them).
+
+    Returns 0 after a clean shutdown (and for ``-h/--help``, printing ``usage()`` without
+    starting ROS), 1 when the parameters make no valid model and 2 when ROS cannot start
+    (for example an unreadable parameters file).
     """
-    if print_usage_if_asked(args, node_usage):
+    if print_usage_if_asked(args, usage):
         return 0
     # The stream's matrices are small: more BLAS threads only spin. The services keep the
     # threads the process started with (their documents then equal the CLI's).
@@ -517,7 +521,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     code = 0
     try:
-        node = MountAnalysisNode(service_threads)
+        node = make_node(service_threads)
         for warning in unused_params_file_warnings(sys.argv if args is None else args,
                                                    node.get_fully_qualified_name()):
             node.get_logger().warning(warning)
@@ -537,6 +541,11 @@ def main(args: list[str] | None = None) -> int:
     finally:
         shut_down(node)
     return code
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the ``mount_analysis`` node until SIGINT or SIGTERM; return the exit code."""
+    return run_node(MountAnalysisNode, node_usage, args)
 
 
 if __name__ == '__main__':
