@@ -13,18 +13,21 @@ worker at normal priority takes the CPU the stream needs.  A process also ends a
 the node stops (it is terminated), whatever it is doing.  The job (a module-level function
 and plain arguments) goes to the process pickled on its stdin, the answer comes back pickled
 on its stdout; the cost is starting an interpreter per job (about a second), small next to
-the analyses sent there.
+the analyses sent there.  :meth:`AnalysisWorker.activity` says what it is doing and how its
+last job ended (the ``decouple worker`` status of ``/diagnostics``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import os
 import pickle
 import signal
 import subprocess
 import sys
 import threading
-from typing import Any, Callable
+import time
+from typing import Any, Callable, Mapping, Optional
 
 from rclpy.node import Node
 from rclpy.task import Future
@@ -36,6 +39,66 @@ _BOOT = ('import os, sys; os.nice({nice}); '
 
 class WorkerStopped(RuntimeError):
     """The job's process ended without an answer (the node is stopping, or it crashed)."""
+
+
+@dataclass(frozen=True)
+class JobOutcome:
+    """
+    How one job ended.
+
+    Attributes
+    ----------
+    job : str
+        The job's function name, e.g. ``decouple_document``.
+    ok : bool
+        Whether it returned (False: it raised, or its process ended without an answer).
+    result : str
+        One line: the error, ``success: true|false; <message>`` for a document with a
+        ``success`` key (a decouple that found no design is a job that returned), else
+        ``done``.
+    duration_s : float
+        Wall time from the request to the answer.
+
+    """
+
+    job: str
+    ok: bool
+    result: str
+    duration_s: float
+
+
+@dataclass(frozen=True)
+class WorkerActivity:
+    """
+    What the worker is doing: the jobs running now, how many ended, how the last one ended.
+
+    Attributes
+    ----------
+    running : tuple of str
+        The function names of the jobs running now (empty: idle).
+    finished : int
+        Jobs ended since the start, whatever their outcome.
+    last : JobOutcome or None
+        The job that ended last (None before the first).
+
+    """
+
+    running: tuple[str, ...] = ()
+    finished: int = 0
+    last: Optional[JobOutcome] = None
+
+
+def outcome_line(ok: bool, value: Any) -> str:
+    """Return :attr:`JobOutcome.result` for a job's answer (see there)."""
+    if not ok:
+        text = f'{type(value).__name__}: {value}'
+    elif isinstance(value, Mapping) and 'success' in value:
+        success = 'true' if value['success'] else 'false'
+        message = value.get('message')
+        text = f'success: {success}' + (f'; {message}' if message else '')
+    else:
+        text = 'done'
+    return ' '.join(text.split())
 
 
 def serve_one_job() -> None:
@@ -70,8 +133,15 @@ class AnalysisWorker:
     def __init__(self, node: Node) -> None:
         self._done = node.create_guard_condition(lambda: None)
         self._lock = threading.Lock()
-        self._running: set[Any] = set()
+        self._running: dict[Any, str] = {}
+        self._finished = 0
+        self._last: Optional[JobOutcome] = None
         self._stopped = False
+
+    def activity(self) -> WorkerActivity:
+        """Return the jobs running now and how the last one ended (any thread)."""
+        with self._lock:
+            return WorkerActivity(tuple(self._running.values()), self._finished, self._last)
 
     def run(self, function: Callable[..., Any], *args: Any, **kwargs: Any) -> Future:
         """
@@ -95,12 +165,13 @@ class AnalysisWorker:
             process = subprocess.Popen(
                 [sys.executable, '-c', _BOOT.format(nice=WORKER_NICENESS)],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=dict(os.environ))
-            self._running.add(process)
-        threading.Thread(target=self._collect, args=(process, job, future),
+            self._running[process] = getattr(function, '__name__', type(function).__name__)
+        threading.Thread(target=self._collect, args=(process, job, future, time.monotonic()),
                          name='analysis-result', daemon=True).start()
         return future
 
-    def _collect(self, process: subprocess.Popen, job: bytes, future: Future) -> None:
+    def _collect(self, process: subprocess.Popen, job: bytes, future: Future,
+                 started_s: float) -> None:
         """Send one job and wait for its answer (a helper thread); complete its future."""
         try:
             output, _ = process.communicate(job)
@@ -111,7 +182,10 @@ class AnalysisWorker:
                 f'the analysis process ended without an answer (exit code '
                 f'{process.returncode})')
         with self._lock:
-            self._running.discard(process)
+            name = self._running.pop(process)
+            self._finished += 1
+            self._last = JobOutcome(name, ok, outcome_line(ok, value),
+                                    time.monotonic() - started_s)
         if ok:
             future.set_result(value)
         else:
