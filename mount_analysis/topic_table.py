@@ -66,7 +66,8 @@ NODE_TOPICS: dict[str, TopicSpec] = {topic.role: topic for topic in (
     TopicSpec('modes', '~/modes', 'std_msgs/msg/String', 'latched',
               'out: modes JSON (transient-local)', 'modes_topic'),
     TopicSpec('diagnostics', '/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
-              'diagnostics', 'out: "<node>: TRA decoupling", 1 Hz', 'diagnostics_topic'),
+              'diagnostics', 'out: 1 Hz, a status "<node>: <concern>" per concern: TRA '
+              'decoupling, torque stream, recording, decouple worker', 'diagnostics_topic'),
     TopicSpec('markers', '~/markers', 'visualization_msgs/msg/MarkerArray', 'latched',
               'out: 3-D scene of the body, mounts and axes (transient-local)'),
 )}

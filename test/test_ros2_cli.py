@@ -119,7 +119,8 @@ def test_topic_pub_with_stamps_drives_the_node_and_diagnostics_name_it(left) -> 
         assert any(r.position[3] != 0.0 for r in responses)  # it rolled
     finally:
         client.close()
-    assert {s.name for s in statuses} == {f'{LEFT}: TRA decoupling'}
+    assert {s.name for s in statuses} == {f'{LEFT}: {concern}' for concern in (
+        'TRA decoupling', 'torque stream', 'recording', 'decouple worker')}
     assert {s.hardware_id for s in statuses} == {'mount_analysis'}
 
 

@@ -10,7 +10,8 @@ built-in default engine. Interface (docs/ros_interface.md):
 - publishes ``~/response`` (sensor_msgs/JointState: q, dq/dt and the applied generalised force
   as effort), ``~/mounts/<name>/force`` (WrenchStamped: what mount <name> puts into the chassis,
   body frame; both reliable or best-effort per ``publish.reliability``), ``~/modes``
-  (std_msgs/String, the modes JSON, transient-local) and ``/diagnostics`` at 1 Hz, and
+  (std_msgs/String, the modes JSON, transient-local) and ``/diagnostics`` at 1 Hz (a status
+  per concern: :mod:`mount_analysis.ros.diagnostics`), and
   ``~/markers`` (visualization_msgs/MarkerArray, the 3-D scene of
   :mod:`mount_analysis.ros.markers`, transient-local);
 - services ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset`` (std_srvs/Trigger)
@@ -34,9 +35,10 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import time
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -52,6 +54,7 @@ from mount_analysis.documents import json_text, modes_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.ros.cdr import (decode_wrench_stamped, joint_state_encoder,
                                     wrench_stamped_encoder)
+from mount_analysis.ros.diagnostics import NodeDiagnostics
 from mount_analysis.ros.markers import MarkerPublisher
 from mount_analysis.ros.parameters import NodeParameters, normalise, range_refusals
 from mount_analysis.ros.params_file_check import unused_params_file_warnings
@@ -70,14 +73,13 @@ from mount_analysis.params import ParameterError
 from mount_analysis.logs.target import check_record_path
 from mount_analysis.logs.writer import RecordingError
 from mount_analysis.topic_table import MOUNT_FORCE_PREFIX_KEY, NODE_TOPICS
-from mount_analysis.simulation import DROP_REASONS, DropReason, NANOSECONDS, Simulation
+from mount_analysis.simulation import DropReason, NANOSECONDS, Simulation
 from mount_analysis.simulation import StepResult
 from mount_analysis.simulation import stamp_drop_reason
 
 DRAIN_LIMIT = 100
 DIAGNOSTICS_PERIOD_S = 1.0
 SIGNAL_POLL_S = 0.1
-STATUS_SUFFIX = ': TRA decoupling'  # after the node's fully qualified name
 
 
 class MountAnalysisNode(Node):
@@ -121,6 +123,8 @@ class MountAnalysisNode(Node):
         self._refresh_outputs()
         self._modes_publisher = self._publisher('modes', latched_qos(), event_callbacks=QUIET)
         self._diagnostics_publisher = self._publisher('diagnostics', 10, event_callbacks=QUIET)
+        self._diagnostics = NodeDiagnostics(self.get_fully_qualified_name(), self.get_name(),
+                                            time.monotonic())
         torque = NODE_TOPICS['torque']
         self._torque_subscription = self.create_subscription(
             interface_class(torque.msg_type), torque.name, self._on_torque,
@@ -405,39 +409,14 @@ class MountAnalysisNode(Node):
         self._recording.record(self._modes_publisher, message)
 
     def _publish_diagnostics(self) -> None:
-        """Publish the TRA decoupling status and the message counters on /diagnostics."""
-        simulation = self._simulation
-        values = {'messages_simulated': simulation.simulated,
-                  'messages_dropped': simulation.dropped_total,
-                  'simulation_stepping': simulation.stepping}
-        values.update({f'messages_dropped_{reason}': simulation.dropped[reason]
-                       for reason in DROP_REASONS})
-        values['lost_in_transport'] = self._gaps.lost
-        values['time_jump_resets'] = simulation.time_jumps
+        """Publish the statuses of :mod:`mount_analysis.ros.diagnostics` on /diagnostics."""
         self._torque_publishers = self._torque_subscription.get_publisher_count()
-        values.update(self._recording.diagnostic_values())
-        status = DiagnosticStatus(name=self.get_fully_qualified_name() + STATUS_SUFFIX,
-                                  hardware_id=self.get_name())
-        try:
-            tra = self.analysis().tra
-            frequencies = self.analysis().undamped.frequency_hz[0]
-            values.update({
-                'stiffness_residual': f'{tra.stiffness_residual[0]:.6g}',
-                'damping_residual': f'{tra.damping_residual[0]:.6g}',
-                'tra_etra_angle_deg': f'{tra.elastic.angle_deg[0]:.6g}',
-                'tolerance': f'{self._config.settings.tolerance:.6g}',
-                'first_natural_frequency_hz': f'{frequencies[0]:.6g}',
-                'last_natural_frequency_hz': f'{frequencies[-1]:.6g}',
-            })
-            decoupled = bool(tra.decoupled[0])
-            status.level = DiagnosticStatus.OK if decoupled else DiagnosticStatus.WARN
-            status.message = 'roll mode decoupled along the TRA' if decoupled else \
-                'roll mode not decoupled along the TRA'
-        except Exception as error:  # noqa: B902 - report, do not crash
-            status.level = DiagnosticStatus.ERROR
-            status.message = f'analysis failed: {error}'
-        status.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
-        array = DiagnosticArray(status=[status])
+        array = DiagnosticArray(status=self._diagnostics.statuses(
+            analysis=self.analysis, tolerance=self._config.settings.tolerance,
+            simulation=self._simulation, lost_in_transport=self._gaps.lost,
+            publishers=self._torque_publishers,
+            recording=self._recording.diagnostic_values(), worker=self._worker.activity(),
+            now_s=time.monotonic()))
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_publisher.publish(array)
         self._recording.record(self._diagnostics_publisher, array)
