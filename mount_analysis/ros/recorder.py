@@ -27,9 +27,8 @@ error, kept for diagnostics (:attr:`NodeRecorder.last_error`, ``recording: faile
 the recording; the file keeps everything written before the error, and the node goes on
 simulating.  A file that loses its name while recorded (deleted, or its directory) is found
 at the next :meth:`NodeRecorder.flush_if_due` (asked of the open file, never of its path) and
-stops the recording the same way.  :attr:`NodeRecorder.health` (``ok`` or ``error`` and a
-reason) is what ``/diagnostics`` reports of the recording; a stop message never names a file
-that no longer exists.
+stops the recording the same way: the ``recording`` status of ``/diagnostics`` is then ERROR
+with the reason; a stop message never names a file that no longer exists.
 """
 
 from __future__ import annotations
@@ -133,10 +132,6 @@ class NodeRecorder:
         return self.files[-1] if self.files and not self._removed else ''
 
     @property
-    def health(self) -> tuple[str, str]:
-        """Return ('ok', '') or ('error', why): the recording's state for ``/diagnostics``."""
-        return ('error', self.last_error) if self.failed else ('ok', '')
-
     def diagnostic_values(self) -> dict[str, str]:
         """Return the recording's key-values for ``/diagnostics``."""
         state = 'on' if self.active else ('failed' if self.failed else 'off')

@@ -24,18 +24,22 @@ the node: between fork and exec it asks the kernel for SIGKILL when its parent g
 process too), it exits at start when the node is already gone, and
 :meth:`AnalysisWorker.shutdown` kills it with SIGKILL, which also ends a stopped (SIGSTOP)
 process.
+:meth:`AnalysisWorker.activity` says what it is doing and how its last job ended (the
+``decouple worker`` status of ``/diagnostics``).
 """
 
 from __future__ import annotations
 
 import ctypes
+from dataclasses import dataclass
 import os
 import pickle
 import signal
 import subprocess
 import sys
 import threading
-from typing import Any, Callable
+import time
+from typing import Any, Callable, Mapping, Optional
 
 from rclpy.node import Node
 from rclpy.task import Future
@@ -49,6 +53,66 @@ _BOOT = ('import os, sys; sys.path[:] = {path!r}; os.nice({nice}); '
 
 class WorkerStopped(RuntimeError):
     """The job's process ended without an answer (the node is stopping, or it crashed)."""
+
+
+@dataclass(frozen=True)
+class JobOutcome:
+    """
+    How one job ended.
+
+    Attributes
+    ----------
+    job : str
+        The job's function name, e.g. ``decouple_document``.
+    ok : bool
+        Whether it returned (False: it raised, or its process ended without an answer).
+    result : str
+        One line: the error, ``success: true|false; <message>`` for a document with a
+        ``success`` key (a decouple that found no design is a job that returned), else
+        ``done``.
+    duration_s : float
+        Wall time from the request to the answer.
+
+    """
+
+    job: str
+    ok: bool
+    result: str
+    duration_s: float
+
+
+@dataclass(frozen=True)
+class WorkerActivity:
+    """
+    What the worker is doing: the jobs running now, how many ended, how the last one ended.
+
+    Attributes
+    ----------
+    running : tuple of str
+        The function names of the jobs running now (empty: idle).
+    finished : int
+        Jobs ended since the start, whatever their outcome.
+    last : JobOutcome or None
+        The job that ended last (None before the first).
+
+    """
+
+    running: tuple[str, ...] = ()
+    finished: int = 0
+    last: Optional[JobOutcome] = None
+
+
+def outcome_line(ok: bool, value: Any) -> str:
+    """Return :attr:`JobOutcome.result` for a job's answer (see there)."""
+    if not ok:
+        text = f'{type(value).__name__}: {value}'
+    elif isinstance(value, Mapping) and 'success' in value:
+        success = 'true' if value['success'] else 'false'
+        message = value.get('message')
+        text = f'success: {success}' + (f'; {message}' if message else '')
+    else:
+        text = 'done'
+    return ' '.join(text.split())
 
 
 def _parent_death_signal() -> Callable[[], None] | None:
@@ -125,9 +189,16 @@ class AnalysisWorker:
     def __init__(self, node: Node) -> None:
         self._done = node.create_guard_condition(lambda: None)
         self._lock = threading.Lock()
-        self._running: set[Any] = set()
+        self._running: dict[Any, str] = {}
+        self._finished = 0
+        self._last: Optional[JobOutcome] = None
         self._stopped = False
         self._before_exec = _parent_death_signal()
+
+    def activity(self) -> WorkerActivity:
+        """Return the jobs running now and how the last one ended (any thread)."""
+        with self._lock:
+            return WorkerActivity(tuple(self._running.values()), self._finished, self._last)
 
     def run(self, function: Callable[..., Any], *args: Any, **kwargs: Any) -> Future:
         """
@@ -153,12 +224,13 @@ class AnalysisWorker:
                 [sys.executable, '-I', '-c', boot], stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE, env=dict(os.environ), cwd=WORKER_DIRECTORY,
                 preexec_fn=self._before_exec)
-            self._running.add(process)
-        threading.Thread(target=self._collect, args=(process, job, future),
+            self._running[process] = getattr(function, '__name__', type(function).__name__)
+        threading.Thread(target=self._collect, args=(process, job, future, time.monotonic()),
                          name='analysis-result', daemon=True).start()
         return future
 
-    def _collect(self, process: subprocess.Popen, job: bytes, future: Future) -> None:
+    def _collect(self, process: subprocess.Popen, job: bytes, future: Future,
+                 started_s: float) -> None:
         """Send one job and wait for its answer (a helper thread); complete its future."""
         try:
             output, _ = process.communicate(job)
@@ -169,7 +241,10 @@ class AnalysisWorker:
                 f'the analysis process ended without an answer (exit code '
                 f'{process.returncode})')
         with self._lock:
-            self._running.discard(process)
+            name = self._running.pop(process)
+            self._finished += 1
+            self._last = JobOutcome(name, ok, outcome_line(ok, value),
+                                    time.monotonic() - started_s)
         if ok:
             future.set_result(value)
         else:
