@@ -91,7 +91,7 @@ def test_drops_warn_naming_their_reasons_and_an_idle_stream_is_ok():
     assert '3 dropped (2 wrong_frame, 1 not_later)' in status.message
     found = values(status)
     assert [found[f'window_dropped_{reason}'] for reason in REASONS] == \
-        ['2', '0', '0', '1', '0', '0', '0']
+        ['2', '0', '0', '1', '0', '0', '0', '0']
 
 
 def test_the_windows_partition_the_totals():
