@@ -15,6 +15,7 @@ import numpy as np
 
 from mount_analysis import __version__
 from mount_analysis.analysis import Analysis
+from mount_analysis.load_documents import screw_entry
 from mount_analysis.modal import mode_alignment
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.mount_dynamics import augmented_impulse_response
@@ -22,6 +23,7 @@ from mount_analysis.mount_dynamics import dynamic_frequency_response, dynamic_mo
 from mount_analysis.params import Configuration
 from mount_analysis.response import frequency_response, impulse_response
 from mount_analysis.response import mount_wrench_response
+from mount_analysis.static import twist_screw
 
 
 def json_ready(value: Any) -> Any:
@@ -118,7 +120,10 @@ def tra_document(analysis: Analysis) -> dict[str, Any]:
 
     Beside the TRA, ``etra_axis`` is the elastic torque roll axis (the unit rotation part of
     ``static_deflection`` = K^-1 T, m and rad per N m), ``tra_axis`` the unit rotation part of
-    q_TRA and ``tra_etra_angle_deg`` the angle between the two axes.
+    q_TRA and ``tra_etra_angle_deg`` the angle between the two axes. ``etra_screw`` is the
+    screw of that static twist (:func:`mount_analysis.static.twist_screw`): its axis
+    ``direction``, the ``point`` of the axis nearest the CG (m), its ``distance_m`` from the
+    CG and the ``pitch_m_per_rad``.
     """
     status = analysis.tra
     settings = analysis.config.settings
@@ -144,6 +149,7 @@ def tra_document(analysis: Analysis) -> dict[str, Any]:
         'etra_axis': _floats(status.elastic.axis[0]),
         'static_deflection': _floats(status.elastic.deflection[0]),
         'tra_etra_angle_deg': float(status.elastic.angle_deg[0]),
+        'etra_screw': screw_entry(twist_screw(status.elastic.deflection)),
     }
 
 

@@ -141,18 +141,22 @@ def _branch_parts(design: DesignArrays, omega: np.ndarray) -> tuple[np.ndarray, 
     return np.swapaxes(extra, 1, 2), compression_axes(design)
 
 
-def dynamic_frequency_response(design: DesignArrays, omega: np.ndarray) -> np.ndarray:
+def dynamic_frequency_response(design: DesignArrays, omega: np.ndarray,
+                               force: np.ndarray | None = None) -> np.ndarray:
     """
-    Return Q(w) to the unit torque with each mount's exact K*(w), shape (N, F, 6).
+    Return Q(w) with each mount's exact K*(w), shape (N, F, 6).
 
-    Solves (K - w^2 M + i w C + sum_i K*_branches,i(w) g_i g_i^T) Q = T at every frequency.
+    Solves (K - w^2 M + i w C + sum_i K*_branches,i(w) g_i g_i^T) Q = f at every frequency,
+    with f the unit torque T unless ``force`` ((N, 6) or (N, F, 6), complex allowed) is given.
     """
     omega = np.asarray(omega, dtype=float)
     matrices = design.matrices()
     extra, axes = _branch_parts(design, omega)
     matrix = dynamic_stiffness(matrices.M, matrices.K, matrices.C, omega)
     matrix = matrix + np.einsum('nfm,nmi,nmj->nfij', extra, axes, axes)
-    rhs = np.broadcast_to(matrices.T[:, None, :, None], matrix.shape[:-1] + (1,))
+    load = matrices.T if force is None else np.asarray(force)
+    load = load[:, None, :] if load.ndim == 2 else load
+    rhs = np.broadcast_to(load[..., None], matrix.shape[:-1] + (1,))
     return np.linalg.solve(matrix, rhs.astype(complex))[..., 0]
 
 

@@ -21,6 +21,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from mount_analysis.load_settings import load_settings, LoadSettings
 from mount_analysis.modal import complex_modes, RIGID_FRACTION, undamped_modes
 from mount_analysis.model import Body, Mount, MountingSystem
 from mount_analysis.parameter_files import default_config_path, load_parameters_file
@@ -102,6 +103,7 @@ class Configuration:
     settings: AnalysisSettings
     node: NodeSettings = field(default_factory=NodeSettings)
     warnings: tuple[str, ...] = field(default=())
+    loads: LoadSettings = field(default_factory=LoadSettings)
 
     @property
     def frame_id(self) -> str:
@@ -332,6 +334,7 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
                                   value['analysis.evaluation_hz']),
         node=NodeSettings({spec.name: value[spec.name] for spec in NODE_SPECS}),
         warnings=tuple(warnings),
+        loads=load_settings(value),
     )
 
 
@@ -351,6 +354,7 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
     }
     params.update({name: list(value) if isinstance(value, (list, tuple)) else value
                    for name, value in config.node.values.items()})
+    params.update(config.loads.parameters())
     params['mount_names'] = system.mount_names
     if settings.evaluation_hz:  # written only when used: documents of static mounts unchanged
         params['analysis.evaluation_hz'] = float(settings.evaluation_hz)

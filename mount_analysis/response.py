@@ -35,8 +35,9 @@ def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndar
     ----------
     mass, stiffness, damping : numpy.ndarray, shape (N, 6, 6)
         M, K and the viscous C of each design.
-    force : numpy.ndarray, shape (N, 6)
-        Generalised force amplitude (e.g. the unit torque vector T).
+    force : numpy.ndarray, shape (N, 6) or (N, F, 6)
+        Generalised force amplitude (e.g. the unit torque vector T), the same at every
+        frequency or one per frequency (complex allowed).
     omega : numpy.ndarray, shape (F,)
         Angular frequencies (rad/s).
     method : {'auto', 'solve', 'modal'}
@@ -54,34 +55,44 @@ def frequency_response(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndar
     omega = np.asarray(omega, dtype=float)
     if method not in ('auto', 'solve', 'modal'):
         raise ValueError(f'unknown method {method!r}: expected auto, solve or modal')
+    per_frequency = force[:, None, :] if force.ndim == 2 else force  # (N, 1 or F, 6)
     if method != 'modal' and omega.size and not np.any(omega):
-        # Only w = 0: the static response K^-1 f, one real solve (the damping plays no part).
-        static = np.linalg.solve(stiffness, force[..., None])[..., 0]
-        return np.repeat(static[:, None, :], omega.size, axis=1).astype(complex)
+        # Only w = 0: the static response K^-1 f, one solve (the damping plays no part).
+        static = np.linalg.solve(stiffness[:, None], per_frequency[..., None])[..., 0]
+        return np.broadcast_to(static, static.shape[:1] + (omega.size, 6)).astype(complex)
     if method == 'modal' or (method == 'auto' and omega.size >= MODAL_ROUTE_MIN_FREQUENCIES):
-        decomposition = _modal_decomposition(mass, stiffness, damping, force)
+        decomposition = _modal_decomposition(mass, stiffness, damping, per_frequency)
         if method == 'modal' or np.all(decomposition[2] < MODAL_ROUTE_MAX_CONDITION):
             return _modal_sum(decomposition, omega)
     matrix = dynamic_stiffness(mass, stiffness, damping, omega)
-    rhs = np.broadcast_to(force[:, None, :, None], matrix.shape[:-1] + (1,)).astype(complex)
+    rhs = np.broadcast_to(per_frequency[..., None], matrix.shape[:-1] + (1,)).astype(complex)
     return np.linalg.solve(matrix, rhs)[..., 0]
 
 
 def _modal_decomposition(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray,
                          force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                      np.ndarray]:
-    """Return the poles, displacement rows of V, the condition of V and V^-1 B f (batched)."""
+    """
+    Return the poles, displacement rows of V, the condition of V and V^-1 B f (batched).
+
+    ``force`` has shape (N, 1 or F, 6); the participations V^-1 B f come out (N, 1 or F, 12).
+    """
     system, inputs = state_space(mass, stiffness, damping)
     poles, vectors = np.linalg.eig(system)
-    participation = np.linalg.solve(vectors, (inputs @ force[..., None]).astype(complex))
-    return poles, vectors[:, :6, :], np.linalg.cond(vectors), participation[..., 0]
+    if force.shape[1] == 1:
+        participation = np.linalg.solve(vectors, (inputs @ force[:, 0, :, None]).astype(
+            complex))[:, None, :, 0]
+    else:
+        projection = np.linalg.solve(vectors, inputs.astype(complex))  # V^-1 B, (N, 12, 6)
+        participation = force @ np.swapaxes(projection, -1, -2)
+    return poles, vectors[:, :6, :], np.linalg.cond(vectors), participation
 
 
 def _modal_sum(decomposition: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
                omega: np.ndarray) -> np.ndarray:
     """Return sum_r V[:6, r] p_r / (j w - s_r) for every frequency, shape (N, F, 6)."""
     poles, displacement, _, participation = decomposition
-    weights = participation[:, None, :] / (1j * omega[None, :, None] - poles[:, None, :])
+    weights = participation / (1j * omega[None, :, None] - poles[:, None, :])
     return weights @ np.swapaxes(displacement, -1, -2)
 
 

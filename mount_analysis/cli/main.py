@@ -31,6 +31,8 @@ from mount_analysis.cli import call as cli_call
 from mount_analysis.cli import design as cli_design
 from mount_analysis.cli import fit_mount as cli_fit_mount
 from mount_analysis.cli import robustness as cli_robustness
+from mount_analysis.cli import runup as cli_runup
+from mount_analysis.cli import static as cli_static
 from mount_analysis.cli import replay
 from mount_analysis.cli import sweep as cli_sweep
 from mount_analysis.cli import tra_band
@@ -386,6 +388,8 @@ COMMANDS: tuple[Command, ...] = (
     Command('animate', cli_animate.HELP, cli_animate.add_arguments, cli_animate.run),
     Command('call', cli_call.HELP, cli_call.add_arguments, cli_call.run),
     Command('sweep', cli_sweep.HELP, cli_sweep.add_arguments, cli_sweep.run),
+    Command('static', cli_static.HELP, cli_static.add_arguments, cli_static.run),
+    Command('runup', cli_runup.HELP, cli_runup.add_arguments, cli_runup.run),
 )
 
 

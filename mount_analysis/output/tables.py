@@ -251,7 +251,23 @@ def tra_table(tra: dict[str, Any]) -> Table:
             ['TRA-eTRA angle (deg)', number(tra['tra_etra_angle_deg'], 3),
              '0 when the static twist is about the TRA'],
         ]
+    if 'etra_screw' in tra:
+        rows += screw_rows(tra['etra_screw'])
     return Table.build(['quantity', 'value', 'note'], rows, [False, True, False])
+
+
+def screw_rows(screw: dict[str, Any]) -> list[list[str]]:
+    """Return the (quantity, value, note) rows of an ``etra_screw`` entry."""
+    distance, pitch = screw['distance_m'], screw['pitch_m_per_rad']
+    return [
+        ['eTRA screw point (mm)',
+         '-' if None in screw['point'] else vector(screw['point'], 4, 1e3),
+         'point of the static screw axis nearest the CG'],
+        ['eTRA screw distance (mm)', '-' if distance is None else number(1e3 * distance, 4),
+         'from the CG; 0 and pitch 0: a pure rotation about the CG'],
+        ['eTRA screw pitch (mm/rad)', '-' if pitch is None else number(1e3 * pitch, 4),
+         'slide along the axis per radian'],
+    ]
 
 
 def tra_verdict(tra: dict[str, Any]) -> str:

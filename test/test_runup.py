@@ -1,0 +1,180 @@
+"""
+Tests of engine-order run-ups (``mount-analysis runup``) and their Campbell diagram.
+
+The references are independent: M, K, C from the strain-energy assembly of ``reference_model``,
+a direct complex solve at each excitation frequency, the inline four's second-order shaking
+force written out by hand (4 m r lambda w^2, vertical, on the crank axis), each mount's force
+as Theta^T (K_i + i w C_i) Q from its own element matrices, and the damped natural frequencies
+from the eigenvalues of the first-order state matrix.
+"""
+
+import json
+from pathlib import Path
+from typing import Any
+
+from mount_analysis.cli import main as cli
+from mount_analysis.model import rotation_matrix
+from mount_analysis.params import load_parameters_file
+import numpy as np
+import pytest
+from reference_model import element, reference_matrices
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+INLINE4 = REPO_ROOT / 'config' / 'inline4_focalized.yaml'
+V6 = REPO_ROOT / 'config' / 'v6_diesel.yaml'
+HYDRAULIC = REPO_ROOT / 'config' / 'focalized_hydraulic_dynamic.yaml'
+
+
+def run_json(capsys: pytest.CaptureFixture, *argv: str) -> dict[str, Any]:
+    """Run a ``--json`` command in-process; return the parsed document."""
+    status = cli.main([*argv, '--json'])
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    return json.loads(captured.out)
+
+
+def dynamic_stiffness(path: Path, omega: float) -> np.ndarray:
+    """Return K - w^2 M + i w C of the independent assembly."""
+    mass, stiffness, damping = reference_matrices(path)
+    return stiffness - omega ** 2 * mass + 1j * omega * damping
+
+
+def mount_local_forces(path: Path, response: np.ndarray, omega: float) -> dict[str, np.ndarray]:
+    """Return Theta_i^T (K_i + i w C_i) Q, the force of each mount along its p, q, r axes."""
+    params = load_parameters_file(path)
+    forces = {}
+    for name in params['mount_names']:
+        position = np.asarray(params[f'mounts.{name}.position'])
+        angles = np.asarray(params.get(f'mounts.{name}.orientation_deg', [0.0] * 3))
+        damper = np.asarray(params.get(f'mounts.{name}.damper_position') or position)
+        damper_angles = np.asarray(params.get(f'mounts.{name}.damper_orientation_deg')
+                                   or angles)
+        matrix = element(params[f'mounts.{name}.stiffness'], angles, position) + 1j * omega * \
+            element(params[f'mounts.{name}.damping'], damper_angles, damper)
+        forces[name] = rotation_matrix(angles).T @ (matrix @ response)[:3]
+    return forces
+
+
+def test_inline_four_second_order_shaking_is_frf_times_force(
+        capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    """With no crank torque, order 2 is H(w) [0, 0, 4 m r lambda W^2, c x F]; order 1 is 0."""
+    params = load_parameters_file(INLINE4)
+    # The torque map of the example would add crank torque: use a copy without it.
+    text = INLINE4.read_text(encoding='utf-8').replace(
+        'torque_map: inline4_torque_map.csv', 'torque_amplitude: [0.0]')
+    config = tmp_path / 'inline4_shaking.yaml'
+    config.write_text(text, encoding='utf-8')
+    document = run_json(capsys, 'runup', str(config), '--rpm', '600:6000', '--step', '100',
+                        '--orders', '1,2')
+    assert document['schema'] == 'mount_analysis/runup/1'
+    assert document['orders'] == [1.0, 2.0]
+    rpm = np.asarray(document['rpm'])
+    np.testing.assert_allclose(rpm, np.arange(600.0, 6000.1, 100.0))
+    radius = 0.5 * params['engine.stroke']
+    ratio = radius / params['engine.rod_length']
+    centre = np.asarray(params['engine.crank_center'])
+    response = np.asarray(document['response']['2'])
+    first = np.asarray(document['response']['1'])
+    assert np.abs(first).max() <= 1e-12 * np.abs(response).max()
+    for index, speed in enumerate(rpm):
+        crank = 2.0 * np.pi * speed / 60.0
+        force = np.array([0.0, 0.0, 4.0 * params['engine.reciprocating_mass'] * radius
+                          * ratio * crank ** 2])
+        load = np.concatenate([force, np.cross(centre, force)])
+        omega = 2.0 * crank
+        expected = np.linalg.solve(dynamic_stiffness(config, omega), load)
+        np.testing.assert_allclose(response[index], np.abs(expected), rtol=1e-9,
+                                   atol=1e-12 * np.abs(expected).max())
+        for name, local in mount_local_forces(config, expected, omega).items():
+            np.testing.assert_allclose(document['mount_forces_local']['2'][name][index],
+                                       np.abs(local), rtol=1e-9,
+                                       atol=1e-12 * np.abs(local).max())
+
+
+def test_torque_map_orders_are_the_torque_frf_times_the_map(
+        capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    """A torque-only run-up is A_k(rpm) H(k W) T, A_k interpolated linearly in the map."""
+    torque_map = tmp_path / 'map.csv'
+    torque_map.write_text('rpm,1.5,3\n800,10,40\n1600,30,20\n', encoding='utf-8')
+    document = run_json(capsys, 'runup', str(V6), '--rpm', '800:1600', '--step', '200',
+                        '--orders', '1.5,3', '--torque-map', str(torque_map))
+    amplitude = {'1.5': [10.0, 15.0, 20.0, 25.0, 30.0], '3': [40.0, 35.0, 30.0, 25.0, 20.0]}
+    torque = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0])
+    for key, order in (('1.5', 1.5), ('3', 3.0)):
+        for index, speed in enumerate(document['rpm']):
+            omega = 2.0 * np.pi * order * speed / 60.0
+            expected = amplitude[key][index] * np.linalg.solve(dynamic_stiffness(V6, omega),
+                                                               torque)
+            np.testing.assert_allclose(document['response'][key][index], np.abs(expected),
+                                       rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+
+
+def state_space_damped_frequencies(path: Path) -> np.ndarray:
+    """Return the damped natural frequencies (Hz) from the 12x12 state matrix, ascending."""
+    mass, stiffness, damping = reference_matrices(path)
+    inverse = np.linalg.inv(mass)
+    system = np.block([[np.zeros((6, 6)), np.eye(6)],
+                       [-inverse @ stiffness, -inverse @ damping]])
+    poles = np.linalg.eigvals(system)
+    return np.sort(poles.imag[poles.imag > 0.0]) / (2.0 * np.pi)
+
+
+@pytest.mark.parametrize('path, low, high, orders', [
+    (INLINE4, 600.0, 6000.0, (2.0, 4.0)), (V6, 300.0, 3000.0, (1.0, 2.0, 3.0))],
+    ids=['inline4', 'v6'])
+def test_campbell_crossings_are_sixty_f_over_the_order(
+        capsys: pytest.CaptureFixture, path: Path, low: float, high: float,
+        orders: tuple[float, ...]) -> None:
+    """Every crossing in the range, and only those, is at rpm = 60 f_d / k."""
+    document = run_json(capsys, 'runup', str(path), '--rpm', f'{low:g}:{high:g}', '--step',
+                        '50', '--orders', ','.join(f'{o:g}' for o in orders))
+    frequencies = state_space_damped_frequencies(path)
+    campbell = document['campbell']
+    np.testing.assert_allclose(campbell['damped_frequencies_hz'], frequencies, rtol=1e-9)
+    expected = sorted((order, mode + 1, 60.0 * f / order)
+                      for order in orders for mode, f in enumerate(frequencies)
+                      if low <= 60.0 * f / order <= high)
+    assert expected
+    found = sorted((c['order'], c['mode'], c['rpm']) for c in campbell['crossings'])
+    assert [(o, m) for o, m, _ in found] == [(o, m) for o, m, _ in expected]
+    np.testing.assert_allclose([r for _, _, r in found], [r for _, _, r in expected],
+                               rtol=1e-9)
+
+
+def test_frequency_dependent_mounts_use_their_exact_stiffness(
+        capsys: pytest.CaptureFixture) -> None:
+    """The run-up of a constant unit torque follows the exact FRF of ``frf`` at the same w."""
+    document = run_json(capsys, 'runup', str(HYDRAULIC), '--rpm', '600:3000', '--step', '600',
+                        '--orders', '2')
+    low, high = 2.0 * 600.0 / 60.0, 2.0 * 3000.0 / 60.0
+    frf = run_json(capsys, 'frf', str(HYDRAULIC), '--f-min', str(low), '--f-max', str(high),
+                   '--points', '2')
+    for index, response in ((0, document['response']['2'][0]),
+                            (1, document['response']['2'][-1])):
+        expected = np.abs(np.asarray(frf['real'][index]) + 1j * np.asarray(frf['imag'][index]))
+        np.testing.assert_allclose(response, expected, rtol=1e-9)
+
+
+def test_runup_text_and_plot(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    """The example's run-up prints the peak mount forces and crossings and draws the figure."""
+    plot = tmp_path / 'runup.png'
+    assert cli.main(['runup', str(INLINE4), '--rpm', '600:6000', '--plot', str(plot)]) == 0
+    out = capsys.readouterr().out
+    assert 'Campbell crossings' in out and '2 / m1' in out and '4 / m4' in out
+    assert plot.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+@pytest.mark.parametrize('argv, message', [
+    (['--rpm', '6000:600'], '--rpm'),
+    (['--rpm', '600:6000', '--step', '0'], '--step'),
+    (['--rpm', '600:6000', '--orders', '2,2'], '--orders'),
+    (['--rpm', '600:6000', '--orders', '1'], 'order 1'),
+    (['--rpm', '100:6000'], 'covers 600-6600 rpm'),
+    (['--rpm', '600:6000', '--torque-map', 'missing.csv'], 'cannot read'),
+])
+def test_runup_bad_input_is_one_error_line(capsys: pytest.CaptureFixture, argv: list[str],
+                                           message: str) -> None:
+    """Bad options exit with status 2 and one ``error:`` line saying what is wrong."""
+    assert cli.main(['runup', str(INLINE4), *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'error:' in err[0] and message in err[0], err
