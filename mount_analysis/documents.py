@@ -15,13 +15,13 @@ import numpy as np
 
 from mount_analysis import __version__
 from mount_analysis.analysis import Analysis
-from mount_analysis.load_documents import screw_entry
+from mount_analysis.load_documents import local_force_entries, screw_entry
 from mount_analysis.modal import mode_alignment
 from mount_analysis.model import DOF_NAMES
-from mount_analysis.mount_dynamics import augmented_impulse_response
+from mount_analysis.mount_dynamics import augmented_impulse_states
 from mount_analysis.mount_dynamics import dynamic_frequency_response, dynamic_mount_wrenches
 from mount_analysis.params import Configuration
-from mount_analysis.response import frequency_response, impulse_response
+from mount_analysis.response import frequency_response, impulse_response, TimeResponse
 from mount_analysis.response import mount_wrench_response
 from mount_analysis.static import twist_screw
 
@@ -158,7 +158,9 @@ def frf_document(config: Configuration, frequency_hz: np.ndarray) -> dict[str, A
     Return ``mount_analysis/frf/1``: response to a unit torque about the torque axis.
 
     ``real``/``imag`` hold Q (m, rad per N m) per frequency; ``mount_force_magnitude`` the
-    magnitude of each mount's force into the chassis (N per N m, body x, y, z).
+    magnitude of each mount's force into the chassis (N per N m, body x, y, z);
+    ``mount_force_local`` the same force along the mount's own p, q, r axes (Theta_i^T F_i:
+    ``real``, ``imag`` and ``magnitude`` per frequency).
     """
     design = config.system.design()
     matrices = design.matrices()
@@ -179,15 +181,27 @@ def frf_document(config: Configuration, frequency_hz: np.ndarray) -> dict[str, A
         'mount_force_magnitude': {
             name: _floats(np.abs(wrenches[0, :, i, :3]))
             for i, name in enumerate(design.mount_names)},
+        'mount_force_local': local_force_entries(design, wrenches[0]),
     }
 
 
 def impulse_document(config: Configuration, duration: float, dt: float) -> dict[str, Any]:
-    """Return ``mount_analysis/impulse/1``: response to a 1 N m s torque impulse."""
+    """
+    Return ``mount_analysis/impulse/1``: response to a 1 N m s torque impulse.
+
+    ``q`` holds the response per sample (m, rad); ``mount_force_local`` per mount the force it
+    puts into the chassis along its own p, q, r axes (``value`` [[p, q, r] per sample], N),
+    the Maxwell and inertia-track branches included.
+    """
     design = config.system.design()
     if design.has_internal_states:
-        response = augmented_impulse_response(design, duration, dt)
+        states, model = augmented_impulse_states(design, duration, dt)
+        response = TimeResponse(dt * np.arange(states.shape[0]), states[:, :6], states[:, 6:12])
+        wrenches = (states @ model.mount_map.T).reshape(states.shape[0], -1, 6)
     else:
         response = impulse_response(config.system.matrices(), duration, dt)
+        wrenches = np.einsum('mij,tj->tmi', design.mount_stiffness_matrices()[0], response.q) \
+            + np.einsum('mij,tj->tmi', design.mount_damping_matrices()[0], response.velocity)
     return {'schema': 'mount_analysis/impulse/1', 'dof_names': list(DOF_NAMES),
-            'impulse_n_m_s': 1.0, 't': _floats(response.t), 'q': _floats(response.q)}
+            'impulse_n_m_s': 1.0, 't': _floats(response.t), 'q': _floats(response.q),
+            'mount_force_local': local_force_entries(design, wrenches)}

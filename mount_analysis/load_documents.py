@@ -11,7 +11,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from mount_analysis import __version__
-from mount_analysis.model import DOF_NAMES
+from mount_analysis.model import DesignArrays, DOF_NAMES
+from mount_analysis.mount_axes import local_forces
 from mount_analysis.params import Configuration
 from mount_analysis.runup import damped_frequencies_hz, order_forces, order_frequencies_hz
 from mount_analysis.runup import run_up, RunUp
@@ -31,6 +32,27 @@ def screw_entry(screw: Screw, index: int = 0) -> dict[str, Any]:
     return {'direction': _floats(screw.direction[index]), 'point': _floats(screw.point[index]),
             'distance_m': float(screw.distance_m[index]),
             'pitch_m_per_rad': float(screw.pitch_m_per_rad[index])}
+
+
+def local_force_entries(design: DesignArrays, wrenches: np.ndarray) -> dict[str, Any]:
+    """
+    Return per mount its force along p, q, r: ``{name: {real, imag, magnitude}}``.
+
+    Parameters
+    ----------
+    design : DesignArrays
+        A batch of one design.
+    wrenches : numpy.ndarray, shape (P, n, 6), complex or real
+        Each mount's wrench into the chassis (body frame) at P frequencies or times; for a
+        real (time) response the entry has ``value`` [[p, q, r] per point] only.
+
+    """
+    local = local_forces(design, wrenches[None])[0]
+    if not np.iscomplexobj(local):
+        return {name: {'value': _floats(local[:, i])} for i, name in enumerate(design.mount_names)}
+    return {name: {'real': _floats(local[:, i].real), 'imag': _floats(local[:, i].imag),
+                   'magnitude': _floats(np.abs(local[:, i]))}
+            for i, name in enumerate(design.mount_names)}
 
 
 def _case_entry(case: LoadCase, names: Sequence[str]) -> dict[str, Any]:

@@ -81,3 +81,20 @@ def local_deflections(design: DesignArrays, displacement: np.ndarray) -> np.ndar
     transfer = transfer.reshape(transfer.shape[:1] + (1,) * extra + transfer.shape[1:])
     points = np.einsum('...mij,...j->...mi', transfer, displacement)
     return to_local(mount_frames(design), points)
+
+
+def local_force_maps(design: DesignArrays) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the maps from q and dq/dt to each mount's force along its axes.
+
+    Theta_i^T K_i[:3] and Theta_i^T C_i[:3] (the force rows of the mount's matrices, turned
+    into its axes), stacked as (N, 3 n, 6): rows 3 i .. 3 i + 2 are mount i's p, q, r, so that
+    the local forces of a response Q(w) are (A_K + i w A_C) Q.
+    """
+    frames = mount_frames(design)
+
+    def turned(matrices: np.ndarray) -> np.ndarray:
+        rows = np.einsum('nmji,nmjk->nmik', frames, matrices[:, :, :3, :])
+        return rows.reshape(design.size, -1, 6)
+
+    return turned(design.mount_stiffness_matrices()), turned(design.mount_damping_matrices())

@@ -31,7 +31,7 @@ import numpy as np
 from mount_analysis.model import DesignArrays, point_transfer_matrix, rotation_matrix
 from mount_analysis.model import SystemMatrices
 from mount_analysis.response import dynamic_stiffness, mount_wrench_response, state_space
-from mount_analysis.response import TimeResponse, zoh_discretise
+from mount_analysis.response import zoh_discretise
 
 
 def branch_stiffness(stiffness: np.ndarray, impedance: np.ndarray) -> np.ndarray:
@@ -290,13 +290,14 @@ def state_space_model(design: DesignArrays) -> StateSpaceModel:
     return StateSpaceModel(augmented, full_inputs, wrench, tuple(labels))
 
 
-def augmented_impulse_response(design: DesignArrays, duration: float, dt: float,
-                               impulse: float = 1.0) -> TimeResponse:
+def augmented_impulse_states(design: DesignArrays, duration: float, dt: float,
+                             impulse: float = 1.0) -> tuple[np.ndarray, StateSpaceModel]:
     """
-    Respond to a torque impulse ``impulse`` * T (N m s) at t = 0, internal states included.
+    Return every state of the response to a torque impulse, (S + 1, states), and the model.
 
-    The impulse sets dq/dt(0+) = M^-1 T impulse with every internal state at rest; the free
-    response is then exact at every sample.
+    The impulse ``impulse`` * T (N m s) at t = 0 sets dq/dt(0+) = M^-1 T impulse with every
+    internal state at rest; the free response is then exact at every sample, and
+    ``model.mount_map`` of the returned model maps each state to the mounts' wrenches.
     """
     model = state_space_model(design)
     matrices = design.matrices().single()
@@ -307,4 +308,4 @@ def augmented_impulse_response(design: DesignArrays, duration: float, dt: float,
     states[0, 6:12] = np.linalg.solve(matrices.M, matrices.T) * impulse
     for k in range(steps):
         states[k + 1] = phi @ states[k]
-    return TimeResponse(dt * np.arange(steps + 1), states[:, :6], states[:, 6:12])
+    return states, model

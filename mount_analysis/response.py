@@ -84,7 +84,8 @@ def _modal_decomposition(mass: np.ndarray, stiffness: np.ndarray, damping: np.nd
             complex))[:, None, :, 0]
     else:
         projection = np.linalg.solve(vectors, inputs.astype(complex))  # V^-1 B, (N, 12, 6)
-        participation = force @ np.swapaxes(projection, -1, -2)
+        # One 2-D product per design: a stacked matmul does not reach BLAS.
+        participation = np.stack([f @ p.T for f, p in zip(force, projection)])
     return poles, vectors[:, :6, :], np.linalg.cond(vectors), participation
 
 

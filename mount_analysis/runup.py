@@ -21,9 +21,9 @@ from mount_analysis.dynamic_analysis import augmented_modes
 from mount_analysis.engine_orders import EngineGeometry, shaking_amplitude
 from mount_analysis.modal import complex_modes
 from mount_analysis.model import DesignArrays
-from mount_analysis.mount_axes import local_forces
+from mount_analysis.mount_axes import local_force_maps, local_forces
 from mount_analysis.mount_dynamics import dynamic_frequency_response, dynamic_mount_wrenches
-from mount_analysis.response import frequency_response, mount_wrench_response
+from mount_analysis.response import frequency_response
 
 SECONDS_PER_MINUTE = 60.0
 
@@ -50,8 +50,6 @@ class RunUp:
         Generalised force of each order at each speed.
     response : numpy.ndarray, shape (O, R, 6), complex
         Steady-state response Q (m, rad).
-    wrenches : numpy.ndarray, shape (O, R, n, 6), complex
-        Each mount's wrench into the chassis (body frame; moment about the CG).
     local_forces : numpy.ndarray, shape (O, R, n, 3), complex
         Each mount's force into the chassis along its p, q, r axes (N).
     damped_frequency_hz : numpy.ndarray, shape (6,)
@@ -64,7 +62,6 @@ class RunUp:
     orders: tuple[float, ...]
     force: np.ndarray
     response: np.ndarray
-    wrenches: np.ndarray
     local_forces: np.ndarray
     damped_frequency_hz: np.ndarray
     crossings: tuple[Crossing, ...]
@@ -154,16 +151,15 @@ def run_up(design: DesignArrays, rpm: np.ndarray, orders: Sequence[float],
     flat_force = force.reshape(1, -1, 6)
     if design.has_internal_states:
         response = dynamic_frequency_response(design, omega, flat_force)
-        wrenches = dynamic_mount_wrenches(design, response, omega)
+        local = local_forces(design, dynamic_mount_wrenches(design, response, omega))[0]
     else:
         matrices = design.matrices()
         response = frequency_response(matrices.M, matrices.K, matrices.C, flat_force, omega)
-        wrenches = mount_wrench_response(design.mount_stiffness_matrices(),
-                                         design.mount_damping_matrices(), response, omega)
-    local = local_forces(design, wrenches)[0]
+        spring, damper = (rows[0] for rows in local_force_maps(design))
+        local = (response[0] @ spring.T + 1j * omega[:, None] * (response[0] @ damper.T)
+                 ).reshape(omega.size, -1, 3)
     frequencies = np.sort(np.asarray(damped_frequency_hz, dtype=float))
     shape = (count, rpm.size)
     return RunUp(rpm, tuple(float(o) for o in orders), force, response[0].reshape(shape + (6,)),
-                 wrenches[0].reshape(shape + wrenches.shape[2:]),
                  local.reshape(shape + local.shape[1:]), frequencies,
                  campbell_crossings(frequencies, orders, float(rpm.min()), float(rpm.max())))

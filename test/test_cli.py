@@ -252,23 +252,25 @@ def test_frf_and_impulse_plots_are_pngs(capsys: pytest.CaptureFixture, tmp_path:
 
 def test_report_writes_markdown_html_and_figures(capsys: pytest.CaptureFixture,
                                                  tmp_path: Path) -> None:
-    """``report`` writes report.md/html, three plots and six mode stills; names mounts, status."""
+    """``report`` writes report.md/html, four plots and six mode stills; names mounts, status."""
     out_dir = tmp_path / 'review'
     status, out, err = run(capsys, 'report', HYDRAULIC, '--out', str(out_dir),
                            '--points', '150', '--duration', '0.5')
     assert status == 0, err
     assert str(out_dir / 'report.md') in out
-    images = ['frf.png', 'impulse.png', 'ked.png'] + [f'mode_{n}.png' for n in range(1, 7)]
+    images = ['frf.png', 'impulse.png', 'ked.png', 'mount_forces.png'] + [
+        f'mode_{n}.png' for n in range(1, 7)]
     for name in images:
         assert_good_png(out_dir / name)
     markdown = (out_dir / 'report.md').read_text()
     for mount in MOUNTS:
         assert f'| {mount} |' in markdown
     assert 'COUPLED' in markdown and 'DECOUPLED' not in markdown
+    assert '## Static load cases' in markdown and 'weight share (%)' in markdown
     for image in images:
         assert f']({image})' in markdown
     page = (out_dir / 'report.html').read_text()
-    assert page.startswith('<!DOCTYPE html>') and page.count('<img src="data:image/png') == 9
+    assert page.startswith('<!DOCTYPE html>') and page.count('<img src="data:image/png') == 10
     assert all(f'>{mount}<' in page for mount in MOUNTS)
 
 

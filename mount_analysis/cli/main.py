@@ -90,6 +90,9 @@ def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
                         help='overlay other designs in the plot: CONFIG dashed, OTHER solid '
                              '(several: one colour each)')
     parser.add_argument('--title', help='title of the figure (default: what and which designs)')
+    parser.add_argument('--mount-plot', metavar='FILE.png',
+                        help='write each mount\'s force along its p, q, r axes in dB re 1 N, '
+                             'one panel per mount (PNG)')
     add_floor_argument(parser)
 
 
@@ -291,12 +294,29 @@ def _print_response(args: argparse.Namespace, config: Configuration, document: d
     print('\n'.join(text()))
     if args.plot:
         print(f'plot written to {args.plot}')
+    if args.mount_plot:
+        print(f'mount force plot written to {args.mount_plot}')
     return EXIT_OK
 
 
 def _plot_title(args: argparse.Namespace, what: str, series: Sequence[Any]) -> str:
     """Return --title, or what is drawn and the designs' labels."""
     return args.title or f'{what}: ' + ' vs '.join(s.label for s in series)
+
+
+def _write_mount_plot(args: argparse.Namespace, document: dict[str, Any], what: str,
+                      x: Sequence[float], xlabel: str, component: str) -> None:
+    """Write ``--mount-plot``: each mount's local force (``component`` of each entry)."""
+    if not args.mount_plot:
+        return
+    from mount_analysis.output.force_plots import local_force_figure
+
+    forces = {name: entry[component] for name, entry in document['mount_force_local'].items()}
+    title = args.title or f'{what}: force of each mount along its p, q, r axes, ' \
+        f'{Path(args.config).stem}'
+    write_plot(local_force_figure(np.asarray(x), forces, title, xlabel,
+                                  log_x=component == 'magnitude'), args.mount_plot,
+               '--mount-plot')
 
 
 def run_frf(args: argparse.Namespace) -> int:
@@ -313,6 +333,8 @@ def run_frf(args: argparse.Namespace) -> int:
                   for label, c, frf in designs]
         write_plot(frf_figure(series, _plot_title(args, 'Response to a unit crank torque',
                                                   series), args.floor), args.plot)
+    _write_mount_plot(args, document, 'Unit crank torque', frequency, 'frequency (Hz)',
+                      'magnitude')
     return _print_response(args, config, document, lambda: [
         f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, {frequency.size} points:',
         tables.frf_peaks_table(document).text('  '),
@@ -333,6 +355,8 @@ def run_impulse(args: argparse.Namespace) -> int:
         series = [TimeSeries.from_document(label, impulse) for label, _, impulse in designs]
         write_plot(time_figure(series, _plot_title(args, 'Response to a 1 N m s torque impulse',
                                                    series), args.floor), args.plot)
+    _write_mount_plot(args, document, '1 N m s torque impulse', document['t'], 'time (s)',
+                      'value')
     return _print_response(args, config, document, lambda: [
         f'Impulse response (1 N m s), {args.duration:g} s in steps of {args.dt:g} s:',
         tables.impulse_peaks_table(document).text('  ')])

@@ -28,8 +28,7 @@ def load_case_table(case: dict[str, Any]) -> Table:
                      *(number(v, 4) for v in mount['force_local']),
                      number(100.0 * mount['weight_share'], 4)])
     total = np.sum([m['weight_share'] for m in case['mounts'].values()])
-    rows.append(['sum', '', '', '', *(number(v, 4) for v in case['mount_wrench_sum'][:3]),
-                 number(100.0 * total, 4)])
+    rows.append(['sum', '', '', '', '', '', '', number(100.0 * total, 4)])
     return Table.build(['mount', 'd_p (mm)', 'd_q (mm)', 'd_r (mm)', 'F_p (N)', 'F_q (N)',
                         'F_r (N)', 'weight share (%)'], rows)
 

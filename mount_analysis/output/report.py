@@ -20,7 +20,10 @@ from mount_analysis import __version__
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import frf_document, impulse_document
 from mount_analysis.documents import modes_document, tra_document
+from mount_analysis.load_documents import static_document
 from mount_analysis.params import Configuration
+from mount_analysis.output.force_plots import local_force_figure
+from mount_analysis.output.load_tables import displacement_text, load_case_table
 from mount_analysis.output.plots import ked_figure, save_figure, time_figure, TimeSeries
 from mount_analysis.output.animation import mode_file, mode_stills
 from mount_analysis.output.plots import DEFAULT_FLOOR, frf_figure, FrfSeries
@@ -30,6 +33,7 @@ from mount_analysis.output.tables import Table
 FRF_FILE = 'frf.png'
 IMPULSE_FILE = 'impulse.png'
 KED_FILE = 'ked.png'
+MOUNT_FORCES_FILE = 'mount_forces.png'
 MARKDOWN_FILE = 'report.md'
 HTML_FILE = 'report.html'
 STYLE = ('body{font-family:sans-serif;max-width:70em;margin:2em auto;padding:0 1em;'
@@ -104,6 +108,24 @@ def _model_blocks(config: Configuration) -> list[Block]:
     ]
 
 
+def _static_blocks(static: dict[str, Any] | None) -> list[Block]:
+    if static is None:
+        return [Heading(2, 'Static load cases'),
+                Paragraph('None: K is singular (rigid-body modes), there is no static '
+                          'equilibrium.')]
+    blocks: list[Block] = [
+        Heading(2, 'Static load cases'),
+        Paragraph(f'Weight {static["weight_n"]:.5g} N. Each mount\'s deflection d and force F '
+                  'on the chassis along its own p, q, r axes (r: compression), and its share '
+                  'of the weight (its force along gravity over the weight).')]
+    for case in static['load_cases']:
+        blocks += [Paragraph(f'{case["name"]}: CG {displacement_text(case["displacement"])}; '
+                             f'the mounts balance the load to '
+                             f'{case["equilibrium_residual"]:.2g}.'),
+                   load_case_table(case)]
+    return blocks
+
+
 def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[str, Any]]
             ) -> list[Block]:
     modes, tra, frf, impulse = docs['modes'], docs['tra'], docs['frf'], docs['impulse']
@@ -147,6 +169,7 @@ def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[
                   'at most 1).'),
         Heading(2, 'Torque roll axis decoupling'),
         tables.tra_table(tra),
+        *_static_blocks(docs['static']),
         Heading(2, 'Frequency response to a unit crank torque'),
         Paragraph('Magnitude of the response per dof; dotted vertical lines: undamped '
                   'natural frequencies.'),
@@ -154,6 +177,8 @@ def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[
         tables.frf_peaks_table(frf),
         Paragraph('Peak force each mount transmits to the chassis (body axes):'),
         tables.mount_force_table(frf),
+        Paragraph('Force of each mount along its own p, q, r axes, dB re 1 N per N m:'),
+        Image(MOUNT_FORCES_FILE, 'Mount forces along their own axes'),
         Heading(2, 'Response to a 1 N m s torque impulse'),
         Paragraph(f'Free response after the impulse, {impulse["t"][-1]:g} s in steps of '
                   f'{impulse["t"][1] - impulse["t"][0]:g} s (exact at the steps).'),
@@ -243,11 +268,21 @@ def write_report(config: Configuration, source: str, directory: str | Path,
     docs = {'modes': modes_document(analysis), 'tra': tra_document(analysis),
             'frf': frf_document(config, frequency_hz),
             'impulse': impulse_document(config, duration, dt)}
+    try:
+        docs['static'] = static_document(config)
+    except ValueError:  # K singular: no static equilibrium (said in the report)
+        docs['static'] = None
     figures = {
         FRF_FILE: frf_figure([FrfSeries.from_documents(name, docs['frf'], docs['modes'])],
                              f'{name}: response to a unit crank torque', floor),
         IMPULSE_FILE: time_figure([TimeSeries.from_document(name, docs['impulse'])],
                                   f'{name}: response to a 1 N m s torque impulse', floor),
+        MOUNT_FORCES_FILE: local_force_figure(
+            np.asarray(docs['frf']['frequency_hz']),
+            {mount: entry['magnitude']
+             for mount, entry in docs['frf']['mount_force_local'].items()},
+            f'{name}: force of each mount along its p, q, r axes per N m of crank torque',
+            'frequency (Hz)', log_x=True),
         KED_FILE: ked_figure(analysis.undamped.ked_percent[0],
                              analysis.undamped.frequency_hz[0],
                              f'{name}: kinetic-energy distribution (%)'),
