@@ -15,6 +15,9 @@ Usage (also as ``mount-analysis replay FILE.mcap ...``)::
   messages has nothing to check (a warning, exit 0);
 - ``--frf PLOT.png`` estimates the torque-to-response FRF (H1 with coherence) and compares it
   with the model's FRF in a six-panel plot;
+- ``--spectrogram PLOT.png`` draws the time-frequency map (short-time PSD) of the response and
+  of each mount's force, with the model's damped natural frequencies marked
+  (:mod:`mount_analysis.logs.spectrogram`);
 - ``--publish`` (needs ROS) republishes the recorded topics, CDR bytes as recorded, with their
   recorded QoS and their original timing scaled by ``--rate``.
 
@@ -39,6 +42,7 @@ from mount_analysis.documents import json_ready
 from mount_analysis.logs.check import check
 from mount_analysis.logs.format import ReplayError
 from mount_analysis.logs.frf_estimate import estimate_frf
+from mount_analysis.logs.spectrogram import log_spectrogram
 from mount_analysis.logs.summary import summary
 from mount_analysis.output.summaries import replay_check_text, replay_frf_text
 from mount_analysis.output.summaries import replay_summary_text
@@ -86,7 +90,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_floor_argument(parser)
     parser.add_argument('--segment', type=int, metavar='N',
                         help='samples per Welch segment of --frf (default: a power of two '
-                             'giving at least four segments)')
+                             'giving at least four segments) and per segment of '
+                             '--spectrogram (default 256, fewer for a short log)')
+    parser.add_argument('--spectrogram', metavar='PLOT.png',
+                        help='draw the time-frequency map of the response and of each mount\'s '
+                             'force, the model\'s damped natural frequencies marked')
     parser.add_argument('--publish', action='store_true',
                         help='republish the recorded topics with their timing (needs ROS)')
     parser.add_argument('--rate', type=positive_float, default=1.0, metavar='R',
@@ -156,7 +164,8 @@ def run(args: argparse.Namespace) -> int:
         _error('--topics is an option of --publish')
         return EXIT_UNUSABLE
     try:
-        log = _read(args.file, bool(args.frf or args.publish), not args.no_progress)
+        log = _read(args.file, bool(args.frf or args.publish or args.spectrogram),
+                    not args.no_progress)
     except (LogError, OSError) as error:
         _error(f'{args.file}: {getattr(error, "strerror", None) or error}')
         return EXIT_UNUSABLE
@@ -183,6 +192,8 @@ def run(args: argparse.Namespace) -> int:
                 status = EXIT_MISMATCH
     if args.frf:
         status = max(status, _frf(args, log, document))
+    if args.spectrogram:
+        status = max(status, _spectrogram(args, log, document))
     if args.json:
         json.dump(json_ready(document), sys.stdout, allow_nan=False)
         sys.stdout.write('\n')
@@ -229,6 +240,31 @@ def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
     document['frf'] = estimate.document()
     if not args.json:
         print(replay_frf_text(document['frf'], args.frf))
+    return EXIT_OK
+
+
+def _spectrogram(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
+    """Run ``--spectrogram``: compute and draw the time-frequency map; return the status."""
+    from mount_analysis.output.force_plots import spectrogram_figure
+    from mount_analysis.output.plots import save_figure
+
+    try:
+        result = log_spectrogram(log, args.segment)
+    except ReplayError as error:
+        _error(f'--spectrogram: {error}')
+        return EXIT_UNUSABLE
+    figure = spectrogram_figure(result, f'{os.path.basename(args.file)}: spectrogram')
+    try:
+        save_figure(figure, args.spectrogram)
+    except OSError as error:
+        _error(f'--spectrogram {args.spectrogram}: cannot write: {error.strerror or error}')
+        return EXIT_UNUSABLE
+    document['spectrogram'] = {'file': args.spectrogram, 'segment': result.segment,
+                               'sample_rate_hz': result.sample_rate_hz,
+                               'mounts': list(result.mount_forces)}
+    if not args.json:
+        print(f'spectrogram ({result.segment} samples per segment, '
+              f'{result.frequency_hz[1]:.3g} Hz resolution) written to {args.spectrogram}')
     return EXIT_OK
 
 

@@ -1,5 +1,5 @@
 """
-Figures of run-ups and of mount forces: the Campbell diagram, response and forces against rpm.
+Figures of run-ups and forces: the Campbell diagram, forces per mount, a log's spectrogram.
 
 Drawn on :class:`matplotlib.figure.Figure` with the Agg canvas only, like
 :mod:`mount_analysis.output.plots` (whose :func:`save_figure` writes them). Forces are drawn
@@ -8,12 +8,15 @@ in dB re 1 N: 20 log10(|F| / 1 N).
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Sequence, TYPE_CHECKING
 
 from matplotlib.figure import Figure
 import numpy as np
 
 from mount_analysis.output.plots import DPI, MORE_COLOURS
+
+if TYPE_CHECKING:
+    from mount_analysis.logs.spectrogram import Spectrogram
 
 LINE_STYLES = ('-', '--', ':', '-.')
 LOCAL_AXES = ('p', 'q', 'r')
@@ -132,6 +135,36 @@ def local_force_figure(x: np.ndarray, forces: dict[str, Any], title: str,
         axis.grid(True, which='both', lw=0.3)
         axis.legend(fontsize=7, loc='upper right')
     axes[-1].set_xlabel(xlabel)
+    figure.suptitle(title)
+    figure.tight_layout()
+    return figure
+
+
+def spectrogram_figure(spectrogram: 'Spectrogram', title: str) -> Figure:
+    """
+    Return the time-frequency maps of a recorded run, in dB, one panel per signal.
+
+    Panels: the CG's translation (dB re 1 m^2/Hz), its rotation (dB re 1 rad^2/Hz) and each
+    mount's force (dB re 1 N^2/Hz); dashed lines mark the recorded model's damped natural
+    frequencies.
+    """
+    panels = [('translation (dB re 1 m^2/Hz)', spectrogram.translation),
+              ('rotation (dB re 1 rad^2/Hz)', spectrogram.rotation)]
+    panels += [(f'{name} force (dB re 1 N^2/Hz)', power)
+               for name, power in spectrogram.mount_forces.items()]
+    figure = Figure(figsize=(9.0, 2.0 * len(panels) + 1.0), dpi=DPI)
+    axes = np.atleast_1d(figure.subplots(len(panels), 1, sharex=True))
+    for axis, (label, power) in zip(axes, panels):
+        level = 10.0 * np.log10(np.maximum(power, np.finfo(float).tiny))
+        top = float(level.max())
+        mesh = axis.pcolormesh(spectrogram.time_s, spectrogram.frequency_hz, level,
+                               shading='nearest', vmin=top - 80.0, vmax=top, cmap='viridis')
+        for frequency in spectrogram.damped_frequency_hz:
+            axis.axhline(frequency, color='white', ls='--', lw=0.7)
+        axis.set_ylabel('Hz')
+        axis.set_title(label, fontsize=9)
+        figure.colorbar(mesh, ax=axis, pad=0.01)
+    axes[-1].set_xlabel('time from the first sample (s)')
     figure.suptitle(title)
     figure.tight_layout()
     return figure
