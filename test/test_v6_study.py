@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+import re
+import subprocess
+import sys
 
 from mount_analysis.cli import main as cli
+from mount_analysis.params import load_parameters_file
 from mount_analysis.output.tables import table3_entries
 import numpy as np
 import pytest
@@ -75,3 +79,34 @@ def test_sigma_of_the_highly_damped_designs_in_the_papers_normalisation(
         sigma = json_of(capsys, 'modes', str(CONFIG_DIR / f'{stem}.yaml'))[
             'nonproportionality_index']
         assert sigma / largest == pytest.approx(expected, rel=1e-3)
+
+
+def residual(matrix: np.ndarray, mass: np.ndarray, direction: np.ndarray) -> float:
+    """Return the sine between M^-1/2 X q and M^1/2 q (independent of the package)."""
+    root = np.real(scipy.linalg.sqrtm(mass))
+    image = np.linalg.solve(root, matrix @ direction)
+    target = root @ direction
+    cosine = abs(image @ target) / (np.linalg.norm(image) * np.linalg.norm(target))
+    return float(np.sqrt(max(0.0, 1.0 - cosine ** 2)))
+
+
+def test_cn_dampers_satisfy_eq_30b_and_the_springs_stay_coupled() -> None:
+    """Table 5 C_N: the dampers meet Eq. (30b) (below 0.01); Eq. (30a) stays at 0.15."""
+    path = CONFIG_DIR / 'v6_decoupled_cn.yaml'
+    mass, stiffness, damping = reference_matrices(path)
+    direction = np.linalg.solve(mass, np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0]))
+    assert residual(damping, mass, direction) < 1e-4
+    assert 0.1 < residual(stiffness, mass, direction) < 0.2
+
+
+def test_cn_rates_are_those_the_derivation_script_prints() -> None:
+    """docs/scripts/v6_cn_damping.py prints the damping rates the config holds."""
+    script = CONFIG_DIR.parent / 'docs' / 'scripts' / 'v6_cn_damping.py'
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120, check=True, cwd=CONFIG_DIR.parent)
+    printed = dict(re.findall(r'(m\d): damping: (\[[^\]]*\])', done.stdout))
+    params = load_parameters_file(CONFIG_DIR / 'v6_decoupled_cn.yaml')
+    assert sorted(printed) == ['m1', 'm2', 'm3', 'm4']
+    for name, text in printed.items():
+        np.testing.assert_allclose(params[f'mounts.{name}.damping'], json.loads(text),
+                                   rtol=1e-5)
