@@ -90,7 +90,9 @@ class LoadSettings:
 def _engine(value: Mapping[str, Any]) -> EngineGeometry:
     cylinders = int(value['engine.cylinders'])
     layout = value['engine.layout']
-    angles = tuple(float(v) for v in value['engine.crank_angles_deg'])
+    # Without cylinders the crank angles are not used (and a file or a node may clear the
+    # cylinders before the angles).
+    angles = tuple(float(v) for v in value['engine.crank_angles_deg']) if cylinders else ()
     if cylinders and not angles:
         if layout != 'inline' or cylinders not in STANDARD_INLINE_CRANKS:
             raise ParameterError('engine.crank_angles_deg', f'give one throw angle per '
@@ -105,7 +107,7 @@ def _engine(value: Mapping[str, Any]) -> EngineGeometry:
         raise ParameterError('engine.rod_length', f'must exceed half the stroke '
                              f'({0.5 * stroke:g} m), got {rod:g} m')
     return EngineGeometry(cylinders, layout, value['engine.bank_angle_deg'],
-                          angles if cylinders else (), value['engine.reciprocating_mass'],
+                          angles, value['engine.reciprocating_mass'],
                           stroke, rod, value['engine.cylinder_spacing'],
                           tuple(value['engine.crank_center']))
 
