@@ -50,15 +50,20 @@ class LoadSettings:
         Raises
         ------
         ValueError
-            When the amplitudes are given per order and ``order`` is not one of ``orders``.
+            When the amplitudes are neither one value nor one per order of ``orders``, or
+            ``order`` is not one of ``orders``.
 
         """
-        if len(self.torque_amplitude) == 1:
-            return self.torque_amplitude[0]
+        amplitudes = self.torque_amplitude
+        if len(amplitudes) == 1:
+            return amplitudes[0]
+        if len(amplitudes) != len(self.orders):
+            raise ValueError(f'{len(amplitudes)} values for the {len(self.orders)} orders of '
+                             'excitation.orders: give one value, or one per order')
         if order not in self.orders:
-            raise ValueError(f'excitation.torque_amplitude gives one amplitude per order of '
-                             f'excitation.orders, and {order:g} is not one of them')
-        return self.torque_amplitude[self.orders.index(order)]
+            raise ValueError(f'one amplitude per order of excitation.orders, and {order:g} is '
+                             'not one of them')
+        return amplitudes[self.orders.index(order)]
 
     def default_orders(self) -> tuple[float, ...]:
         """Return ``orders``, or 1, 2 and the firing order of the engine when none are set."""
@@ -124,8 +129,10 @@ def load_settings(value: Mapping[str, Any]) -> LoadSettings:
     Raises
     ------
     ParameterError
-        For zero gravity, torque amplitudes that do not match the orders, or an engine
-        geometry that cannot be built.
+        For zero gravity, an order listed twice, no torque amplitude, or an engine geometry
+        that cannot be built. (Amplitudes that do not match the orders are refused when they
+        are used, :meth:`LoadSettings.amplitude_of`: a node loads a file one parameter at a
+        time, and the orders and their amplitudes cannot change together.)
 
     """
     gravity = value['static.gravity']
@@ -136,9 +143,8 @@ def load_settings(value: Mapping[str, Any]) -> LoadSettings:
     if len(set(orders)) != len(orders):
         raise ParameterError('excitation.orders', 'lists an order twice')
     amplitudes = tuple(float(v) for v in value['excitation.torque_amplitude'])
-    if not amplitudes or (len(amplitudes) != 1 and len(amplitudes) != len(orders)):
-        raise ParameterError('excitation.torque_amplitude', f'needs one value, or one per '
-                             f'order ({len(orders)}), got {len(amplitudes)}')
+    if not amplitudes:
+        raise ParameterError('excitation.torque_amplitude', 'needs one value, or one per order')
     return LoadSettings(tuple(float(v) for v in gravity),
                         tuple(float(v) for v in value['static.torques']), orders, amplitudes,
                         value['excitation.torque_map'], _engine(value))

@@ -178,3 +178,24 @@ def test_runup_bad_input_is_one_error_line(capsys: pytest.CaptureFixture, argv: 
     assert cli.main(['runup', str(INLINE4), *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and 'error:' in err[0] and message in err[0], err
+
+
+def test_per_order_torque_amplitudes(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    """One amplitude per order scales each order; a count that fits no order is one error."""
+    text = V6.read_text(encoding='utf-8')
+    good = tmp_path / 'per_order.yaml'
+    good.write_text(text.replace('      torque_axis: [1.0, 0.0, 0.0]', '      torque_axis: [1.0, '
+                                 '0.0, 0.0]\n      orders: [1.5, 3.0]\n      torque_amplitude: '
+                                 '[10.0, 0.0]'), encoding='utf-8')
+    document = run_json(capsys, 'runup', str(good), '--rpm', '800:1600', '--step', '400')
+    unit = run_json(capsys, 'runup', str(V6), '--rpm', '800:1600', '--step', '400', '--orders',
+                    '1.5')
+    np.testing.assert_allclose(document['response']['1.5'],
+                               10.0 * np.asarray(unit['response']['1.5']), rtol=1e-12)
+    assert not np.any(document['response']['3'])
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(good.read_text(encoding='utf-8').replace('[10.0, 0.0]', '[1.0, 2.0, 3.0]'),
+                   encoding='utf-8')
+    assert cli.main(['runup', str(bad), '--rpm', '800:1600']) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and 'excitation.torque_amplitude: 3 values for the 2 orders' in err[0]
