@@ -131,6 +131,11 @@ class Configuration:
         return bool(self.node['publish.mount_forces'])
 
     @property
+    def publish_local_forces(self) -> bool:
+        """Return the node setting ``publish.local_forces``."""
+        return bool(self.node['publish.local_forces'])
+
+    @property
     def decouple_variables(self) -> tuple[str, ...]:
         """Return the node setting ``decouple.variables``."""
         return tuple(self.node['decouple.variables'])

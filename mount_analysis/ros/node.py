@@ -9,11 +9,14 @@ built-in default engine. Interface (the README's "The ROS 2 node" section):
   frame; reliable or best-effort per ``torque_qos``, keep-last ``stream.depth``, default 1000);
 - publishes ``~/response`` (sensor_msgs/JointState: q, dq/dt and the applied generalised force
   as effort), ``~/mounts/<name>/force`` (WrenchStamped: what mount <name> puts into the chassis,
-  body frame; both reliable or best-effort per ``publish.reliability``), ``~/modes``
+  body frame), ``~/mounts/<name>/local_force`` (the same force along the mount's own p, q, r
+  axes, zero moment, frame ``<frame_id>/<name>``; all three reliable or best-effort per
+  ``publish.reliability``), ``~/modes``
   (std_msgs/String, the modes JSON, transient-local) and ``/diagnostics`` at 1 Hz, and
   ``~/markers`` (visualization_msgs/MarkerArray, the 3-D scene of
   :mod:`mount_analysis.ros.markers`, transient-local);
-- services ``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset`` (std_srvs/Trigger)
+- services ``~/get_modes``, ``~/get_tra_status``, ``~/get_static``, ``~/decouple``, ``~/reset``
+  (std_srvs/Trigger)
   and ``~/record`` (std_srvs/SetBool), each with a request queue of 100 (a burst of requests
   from one client is answered in full).
 
@@ -52,9 +55,11 @@ from threadpoolctl import ThreadpoolController
 from mount_analysis.analysis import analyse, Analysis
 from mount_analysis.documents import json_text, modes_document
 from mount_analysis.model import DOF_NAMES
+from mount_analysis.mount_axes import mount_frames
 from mount_analysis.ros.cdr import (decode_wrench_stamped, joint_state_encoder,
                                     wrench_stamped_encoder)
 from mount_analysis.ros.markers import MarkerPublisher
+from mount_analysis.ros.parameters import LOCAL_FORCE_TOPIC, MOUNT_FORCE_TOPIC
 from mount_analysis.ros.parameters import NodeParameters, normalise, range_refusals
 from mount_analysis.ros.params_file_check import unused_params_file_warnings
 from mount_analysis.ros.node_services import NodeServices
@@ -118,6 +123,7 @@ class MountAnalysisNode(NodeServices, Node):
             JointState, '~/response', stream_qos(self._config.publish_reliability))
         self._steps_to_publication = 0
         self._mount_publishers: dict[str, Any] = {}
+        self._local_force_publishers: dict[str, Any] = {}
         self._refresh_outputs()
         self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos(),
                                                       event_callbacks=QUIET)
@@ -251,21 +257,28 @@ class MountAnalysisNode(NodeServices, Node):
         """
         Fit the outputs to the model: the encoders of its frame id, and the mount publishers.
 
-        ``~/mounts/<name>/force`` is created for new mounts and dropped for removed ones.
+        ``~/mounts/<name>/force`` and ``~/mounts/<name>/local_force`` are created for new
+        mounts and dropped for removed ones.
         """
-        names = self._config.system.mount_names
-        for name in list(self._mount_publishers):
-            if name not in names:
-                self.destroy_publisher(self._mount_publishers.pop(name))
-        for name in names:
-            if name not in self._mount_publishers:
-                publisher = self.create_publisher(
-                    WrenchStamped, f'~/mounts/{name}/force',
-                    stream_qos(self._config.publish_reliability), event_callbacks=QUIET)
-                self._mount_publishers[name] = publisher
+        config = self._config
+        names = config.system.mount_names
+        for publishers, topic in ((self._mount_publishers, MOUNT_FORCE_TOPIC),
+                                  (self._local_force_publishers, LOCAL_FORCE_TOPIC)):
+            for name in list(publishers):
+                if name not in names:
+                    self.destroy_publisher(publishers.pop(name))
+            for name in names:
+                if name not in publishers:
+                    publishers[name] = self.create_publisher(
+                        WrenchStamped, topic.format(name),
+                        stream_qos(config.publish_reliability), event_callbacks=QUIET)
         self._mount_outputs = [self._mount_publishers[name] for name in names]
-        self._response_encoder = joint_state_encoder(self._config.frame_id, DOF_NAMES)
-        self._mount_force_encoder = wrench_stamped_encoder(self._config.frame_id)
+        self._local_force_outputs = [(self._local_force_publishers[name],
+                                      wrench_stamped_encoder(f'{config.frame_id}/{name}').encode)
+                                     for name in names]
+        self._mount_frames = mount_frames(config.system.design())[0]
+        self._response_encoder = joint_state_encoder(config.frame_id, DOF_NAMES)
+        self._mount_force_encoder = wrench_stamped_encoder(config.frame_id)
 
     # -- streaming ------------------------------------------------------------------------
 
@@ -322,10 +335,12 @@ class MountAnalysisNode(NodeServices, Node):
 
     def _publish_step(self, sec: int, nanosec: int, result: StepResult) -> None:
         """
-        Publish ``~/response`` and every ``~/mounts/<name>/force`` for one step.
+        Publish ``~/response`` and every mount's ``force`` and ``local_force`` for one step.
 
         Only every ``publish.decimation``-th step is published, the mount forces only with
-        ``publish.mount_forces``; a running recording still gets every step and every force.
+        ``publish.mount_forces`` (the local ones also with ``publish.local_forces``); a running
+        recording still gets every step and every force
+        (the body-frame forces: the local ones follow from them and the recorded model).
         The messages go out as CDR bytes (:mod:`mount_analysis.ros.cdr`).
         """
         published = self._publication_due()
@@ -346,6 +361,12 @@ class MountAnalysisNode(NodeServices, Node):
                 if forces:
                     publisher.publish(output)
                 recording.record_serialized(publisher, output, stamp_ns)
+        if forces and self._config.publish_local_forces:
+            local = np.zeros(6)
+            for (publisher, encode), frame, wrench in zip(
+                    self._local_force_outputs, self._mount_frames, result.mount_wrenches):
+                local[:3] = wrench[:3] @ frame  # Theta^T f: along the mount's p, q, r
+                publisher.publish(encode(sec, nanosec, local))
         self._markers.step(stamp_ns, result.position)
 
     def _publication_due(self) -> bool:

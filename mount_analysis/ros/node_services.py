@@ -1,7 +1,8 @@
 """
 The services of the ``mount_analysis`` node (a mixin of its node class).
 
-``~/get_modes``, ``~/get_tra_status``, ``~/decouple``, ``~/reset`` (std_srvs/Trigger) and
+``~/get_modes``, ``~/get_tra_status``, ``~/get_static``, ``~/decouple``, ``~/reset``
+(std_srvs/Trigger) and
 ``~/record`` (std_srvs/SetBool), each with a request queue of 100. Every answer is
 ``success`` and, in ``message``, strict JSON (a ``schema`` key) or a sentence; a request that
 fails is answered with success false and the reason, never by the node dying.
@@ -17,6 +18,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.documents import json_text, modes_document, tra_document
+from mount_analysis.load_documents import static_document
 from mount_analysis.ros.qos import service_qos
 
 
@@ -28,9 +30,11 @@ class NodeServices:
     """The node's services; the node provides the model, the simulation and the recording."""
 
     def _create_services(self) -> None:
-        """Create the five services."""
+        """Create the six services."""
         self.create_service(Trigger, '~/get_modes', self._on_get_modes, qos_profile=service_qos())
         self.create_service(Trigger, '~/get_tra_status', self._on_get_tra_status,
+                            qos_profile=service_qos())
+        self.create_service(Trigger, '~/get_static', self._on_get_static,
                             qos_profile=service_qos())
         # Its own callback group: while a decouple is awaited, the default (mutually
         # exclusive) group stays free for the torque subscription.
@@ -59,6 +63,10 @@ class NodeServices:
                            response: Trigger.Response) -> Any:
         """Answer ``~/get_tra_status`` with ``mount_analysis/tra/1``."""
         return self._answer(response, lambda: tra_document(self.analysis()))
+
+    def _on_get_static(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        """Answer ``~/get_static`` with ``mount_analysis/static/1`` (static.* of the node)."""
+        return self._answer(response, lambda: static_document(self._config))
 
     async def _on_decouple(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         """

@@ -62,6 +62,7 @@ ARRAY_TYPES = (Parameter.Type.BYTE_ARRAY, Parameter.Type.BOOL_ARRAY,
                Parameter.Type.INTEGER_ARRAY, Parameter.Type.DOUBLE_ARRAY,
                Parameter.Type.STRING_ARRAY)
 MOUNT_FORCE_TOPIC = '~/mounts/{}/force'
+LOCAL_FORCE_TOPIC = '~/mounts/{}/local_force'
 MAX_LIST_TEXT_CHARS = 10000
 NUMBER_TEXT = re.compile(r'^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$')
 
@@ -298,8 +299,8 @@ class NodeParameters:
         config = configuration_from_parameters(listed_only(values))
         for name in config.system.mount_names:
             try:
-                validate_full_topic_name(
-                    self._node.resolve_topic_name(MOUNT_FORCE_TOPIC.format(name)))
+                for topic in (MOUNT_FORCE_TOPIC, LOCAL_FORCE_TOPIC):
+                    validate_full_topic_name(self._node.resolve_topic_name(topic.format(name)))
             except (InvalidTopicNameException, RuntimeError) as error:
                 raise ParameterError('mount_names', f'mount {name!r} makes no valid topic '
                                      f'name ({error})') from None

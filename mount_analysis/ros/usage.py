@@ -63,6 +63,8 @@ NODE_TOPICS = (
     ('~/response', 'sensor_msgs/msg/JointState', 'out: q, dq/dt, applied force per step'),
     ('~/mounts/<name>/force', 'geometry_msgs/msg/WrenchStamped', 'out: force of each mount '
      'into the chassis'),
+    ('~/mounts/<name>/local_force', 'geometry_msgs/msg/WrenchStamped', 'out: the same along '
+     'the mount\'s p, q, r axes'),
     ('~/modes', 'std_msgs/msg/String', 'out: modes JSON (transient-local)'),
     ('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'out: "<node>: TRA decoupling", '
      '1 Hz'),
@@ -70,6 +72,7 @@ NODE_TOPICS = (
 NODE_SERVICES = (
     ('~/get_modes', 'std_srvs/srv/Trigger', 'modes JSON (mount_analysis/modes/1)'),
     ('~/get_tra_status', 'std_srvs/srv/Trigger', 'TRA status JSON (mount_analysis/tra/1)'),
+    ('~/get_static', 'std_srvs/srv/Trigger', 'static load cases JSON (mount_analysis/static/1)'),
     ('~/decouple', 'std_srvs/srv/Trigger', 'design synthesis for decouple.variables'),
     ('~/reset', 'std_srvs/srv/Trigger', 'simulation back to rest'),
     ('~/record', 'std_srvs/srv/SetBool', 'start (true) or stop (false) recording'),
