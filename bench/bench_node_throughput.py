@@ -24,12 +24,14 @@ import subprocess
 import sys
 import time
 
+from benchtools import BenchRun
 import numpy as np
 
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.params import default_config_path, load_configuration
-from mount_analysis.response import state_space, zoh_discretise
+from mount_analysis.response import state_space
 from mount_analysis.simulation import Simulation
+from mount_analysis.zoh import zoh_discretise
 from node_in_process import in_process_node
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -64,7 +66,7 @@ def per_call_us(function, repeats: int) -> float:
 def compute_figures(path: Path) -> dict[str, float]:
     """Time the simulation step, its matmul, a naive expm step and the node callback."""
     config = load_configuration(path)
-    simulation = Simulation(config.system.design(), config.frame_id)
+    simulation = Simulation(config.system.design(), config.node.frame_id)
     wrench = (0.0, 0.0, 0.0, 10.0, 0.0, 0.0)
     clock = {'ns': 1}
 
@@ -162,6 +164,7 @@ def main() -> int:
     parser.add_argument('--window', type=int, default=200)
     parser.add_argument('--params-file')
     arguments = parser.parse_args()
+    run = BenchRun(__file__)
     path = params_file(arguments.params_file)
     print(f'engine: {path}')
     figures = compute_figures(path)
@@ -178,6 +181,8 @@ def main() -> int:
           f'{result["messages_per_s"]:.0f} msgs/s; every stamp back once and in order: '
           f'{result["in_order_none_lost"]}; node CPU {result["node_cpu_us_per_message"]:.0f} us '
           'per message')
+    run.figures.update(figures, dds=result, engine=str(path))
+    run.write()
     return 0 if result['in_order_none_lost'] else 1
 
 

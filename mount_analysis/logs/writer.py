@@ -23,8 +23,6 @@ Typical use in a node::
 
 from __future__ import annotations
 
-import datetime
-import io
 import os
 import sys
 import threading
@@ -75,18 +73,6 @@ def unique_metadata_name(name: str, counts: dict[str, int]) -> str:
     return name if count == 1 else f'{name}#{count}'
 
 
-def _timestamped_file(directory: str) -> tuple[str, io.BufferedWriter]:
-    """Create a new ``mount_analysis_YYYYmmdd_HHMMSS[_N].mcap`` in a directory."""
-    stem = datetime.datetime.now().strftime('mount_analysis_%Y%m%d_%H%M%S')
-    for suffix in ['', *(f'_{n}' for n in range(2, 1000))]:
-        path = os.path.join(directory, f'{stem}{suffix}.mcap')
-        try:
-            return path, open(path, 'xb')
-        except FileExistsError:
-            continue
-    raise FileExistsError(f'too many recordings named {stem}_N.mcap in {directory}')
-
-
 class McapRecorder:
     """
     Write ROS 2 messages (CDR bytes) to an MCAP file that rosbag2, Foxglove and mcap read.
@@ -103,14 +89,16 @@ class McapRecorder:
     every later :meth:`write`, :meth:`add_channel`, :meth:`add_metadata` or :meth:`flush`
     raises a :class:`RecordingError` at once, without touching the file.  :meth:`close` then
     cuts the file back to the end of the last chunk (or metadata record) that was written
-    completely, so that everything written before the error stays readable.
+    completely, so that everything written before the error stays readable.  After creating
+    it, the recorder never touches the file by name: writing, cutting back and closing all go
+    through the descriptor it opened.
 
     Parameters
     ----------
     path : str or os.PathLike
-        The file to write (an existing file is replaced), or an existing directory in which a
-        new ``mount_analysis_YYYYmmdd_HHMMSS.mcap`` (local time; ``_2``, ``_3``, ... appended
-        if taken) is created.  :attr:`path` tells the file.
+        The file to write (an existing file is replaced).  Where the node may record, and
+        the time-stamped names in a directory, are
+        :func:`mount_analysis.logs.target.create_recording_file`'s job.
     profile : str
         The MCAP profile, ``'ros2'`` for ROS 2 logs.
     compression : {'zstd', 'lz4', 'none'}
@@ -160,9 +148,7 @@ class McapRecorder:
         self._good_offset = 0
         target = os.fspath(path)
         try:
-            if stream is None and os.path.isdir(target):
-                target, stream = _timestamped_file(target)
-            elif stream is None:
+            if stream is None:
                 stream = open(target, 'wb')
         except OSError as exc:
             raise RecordingError(exc.errno, f'cannot create the recording {target}: '
@@ -416,7 +402,7 @@ class McapRecorder:
         Finish the file (last chunk, summary, footer), fsync and close it; idempotent.
 
         After a failure it writes nothing more and cuts the file back to the last complete
-        record, leaving a truncated but readable log.
+        record (through its descriptor, not its name), leaving a truncated but readable log.
 
         Raises
         ------
@@ -439,14 +425,47 @@ class McapRecorder:
                     return
                 except OSError as exc:
                     new_error = self._fail(exc)
-            try:
-                self._stream.close()
-            except OSError:
-                pass
-            try:
-                if os.path.isfile(self._path):
-                    os.truncate(self._path, self._good_offset)
-            except OSError:
-                pass
+            _cut_and_close(self._stream, self._good_offset)
             if new_error is not None:
                 raise new_error
+
+    def file_removed(self) -> bool:
+        """
+        Whether the file being written no longer has a name (deleted, or its directory).
+
+        Asked of the open file itself (``fstat``: no link count), never of :attr:`path`.
+        """
+        with self._lock:
+            if self._closed:
+                return False
+            try:
+                return os.fstat(self._stream.fileno()).st_nlink == 0
+            except (OSError, AttributeError, ValueError):
+                return False
+
+
+def _cut_and_close(stream: BinaryIO, size: int) -> None:
+    """
+    Cut an open file back to ``size`` bytes through its descriptor, then close it.
+
+    Never by name: a link swapped in at the path meanwhile cannot lead the cut elsewhere.
+    Bytes still buffered (the write that failed) are dropped, not written after the cut.
+    """
+    try:
+        stream.flush()
+    except (OSError, ValueError):
+        pass
+    try:
+        os.ftruncate(stream.fileno(), size)
+    except (OSError, AttributeError, ValueError):
+        try:
+            stream.truncate(size)
+        except (OSError, ValueError):
+            pass
+    raw = getattr(stream, 'raw', None)
+    try:
+        if raw is not None:
+            raw.close()  # the buffer then closes without writing what it still holds
+        stream.close()
+    except (OSError, ValueError):
+        pass

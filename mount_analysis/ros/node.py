@@ -3,7 +3,7 @@ The ``mount_analysis`` ROS 2 node: torque in, simulated response and mount force
 
 Run it as ``ros2 run mount_analysis node [--ros-args --params-file FILE]`` or
 ``python -m mount_analysis.ros.node [--ros-args ...]``. Without a parameters file it runs the
-built-in default engine. Interface (the README's "The ROS 2 node" section):
+built-in default engine. Interface (docs/ros_interface.md):
 
 - subscribes ``torque`` (geometry_msgs/WrenchStamped, [force; torque] about the CG in the body
   frame; reliable or best-effort per ``torque_qos``, keep-last ``stream.depth``, default 1000);
@@ -40,7 +40,6 @@ import sys
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import WrenchStamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -48,7 +47,6 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
-from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from threadpoolctl import ThreadpoolController
 
@@ -59,10 +57,10 @@ from mount_analysis.mount_axes import mount_frames
 from mount_analysis.ros.cdr import (decode_wrench_stamped, joint_state_encoder,
                                     wrench_stamped_encoder)
 from mount_analysis.ros.markers import MarkerPublisher
-from mount_analysis.ros.parameters import LOCAL_FORCE_TOPIC, MOUNT_FORCE_TOPIC
 from mount_analysis.ros.parameters import NodeParameters, normalise, range_refusals
 from mount_analysis.ros.params_file_check import unused_params_file_warnings
-from mount_analysis.ros.node_services import NodeServices
+from mount_analysis.ros.interfaces import interface_class
+from mount_analysis.ros.service_server import create_services
 from mount_analysis.ros.qos import latched_qos, QUIET, stream_qos
 from mount_analysis.ros.recorder import NodeRecorder
 from mount_analysis.ros.spinning import (shut_down, SHUTDOWN_GRACE_S, spin_until_stopped,
@@ -75,6 +73,7 @@ from mount_analysis.params import Configuration, NODE_NAME
 from mount_analysis.params import ParameterError
 from mount_analysis.logs.target import check_record_path
 from mount_analysis.logs.writer import RecordingError
+from mount_analysis.topic_table import MOUNT_FORCE_PREFIX_KEY, NODE_TOPICS
 from mount_analysis.simulation import DROP_REASONS, DropReason, NANOSECONDS, Simulation
 from mount_analysis.simulation import StepResult
 from mount_analysis.simulation import stamp_drop_reason
@@ -85,7 +84,7 @@ SIGNAL_POLL_S = 0.1
 STATUS_SUFFIX = ': TRA decoupling'  # after the node's fully qualified name
 
 
-class MountAnalysisNode(NodeServices, Node):
+class MountAnalysisNode(Node):
     """
     Simulate the mounting system for streamed torque and answer analysis requests.
 
@@ -113,30 +112,30 @@ class MountAnalysisNode(NodeServices, Node):
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
         self._analysis: Analysis | None = None
-        self._simulation = Simulation(self._config.system.design(), self._config.frame_id,
+        self._simulation = Simulation(self._config.system.design(), self._config.node.frame_id,
                                       time_jump_reset_ns=jump_threshold_ns(self._config))
         self._gaps = SequenceGaps()
         self._throttle = Throttle()
+        self._callback_errors = 0
         self._torque_publishers = 1
         self._worker = AnalysisWorker(self)
-        self._response_publisher = self.create_publisher(
-            JointState, '~/response', stream_qos(self._config.publish_reliability))
+        self._response_publisher = self._publisher(
+            'response', stream_qos(self._config.node.publish.reliability))
         self._steps_to_publication = 0
         self._mount_publishers: dict[str, Any] = {}
         self._local_force_publishers: dict[str, Any] = {}
         self._refresh_outputs()
-        self._modes_publisher = self.create_publisher(String, '~/modes', latched_qos(),
-                                                      event_callbacks=QUIET)
-        self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10,
-                                                            event_callbacks=QUIET)
+        self._modes_publisher = self._publisher('modes', latched_qos(), event_callbacks=QUIET)
+        self._diagnostics_publisher = self._publisher('diagnostics', 10, event_callbacks=QUIET)
+        torque = NODE_TOPICS['torque']
         self._torque_subscription = self.create_subscription(
-            WrenchStamped, 'torque', self._on_torque,
-            stream_qos(self._config.torque_qos, self._config.stream_depth), raw=True)
+            interface_class(torque.msg_type), torque.name, self._on_torque,
+            stream_qos(self._config.node.torque_qos, self._config.node.stream.depth), raw=True)
         self._recording = NodeRecorder(self, self._simulation, lambda: self._config,
                                        self.analysis, self._recorded_topics())
         self.create_timer(1.0, self._recording.flush_if_due)
         self._markers = MarkerPublisher(self, self._recording.record)
-        self._create_services()
+        self._services_by_name = create_services(self, self)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics)
         self.add_pre_set_parameters_callback(self._prepare_parameters)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -147,21 +146,27 @@ class MountAnalysisNode(NodeServices, Node):
         self._markers.model_changed(self.analysis)
         self.get_logger().info(
             f'simulating {len(self._config.system.mounts)} mounts '
-            f'({", ".join(self._config.system.mount_names)}), frame {self._config.frame_id!r}, '
-            f'torque QoS {self._config.torque_qos}')
-        if self._config.record_path:
+            f'({", ".join(self._config.system.mount_names)}), '
+            f'frame {self._config.node.frame_id!r}, '
+            f'torque QoS {self._config.node.torque_qos}')
+        if self._config.node.record.path:
             try:
-                self._recording.start(self._config.record_path)
+                self._recording.start(self._config.node.record.path)
             except RecordingError:
                 pass  # logged by the recorder and reported in /diagnostics
 
+    def _publisher(self, role: str, qos: Any, **options: Any) -> Any:
+        """Create the publisher of the topic ``role`` of :data:`NODE_TOPICS`."""
+        topic = NODE_TOPICS[role]
+        return self.create_publisher(interface_class(topic.msg_type), topic.name, qos, **options)
+
     def _recorded_topics(self) -> dict[str, str]:
         """Return the resolved topic names by role, for the recording's metadata."""
-        return {'torque_topic': self._torque_subscription.topic_name,
-                'response_topic': self._response_publisher.topic_name,
-                'mount_force_prefix': self.resolve_topic_name('~/mounts') + '/',
-                'modes_topic': self._modes_publisher.topic_name,
-                'diagnostics_topic': self._diagnostics_publisher.topic_name}
+        topics = {topic.info_key: self.resolve_topic_name(topic.name)
+                  for topic in NODE_TOPICS.values() if topic.info_key}
+        mounts = NODE_TOPICS['mount_force'].name.partition('/{}')[0]
+        topics[MOUNT_FORCE_PREFIX_KEY] = self.resolve_topic_name(mounts) + '/'
+        return topics
 
     def destroy_node(self) -> None:
         """Close the recording (SIGINT, SIGTERM, shutdown), then destroy the node."""
@@ -180,6 +185,14 @@ class MountAnalysisNode(NodeServices, Node):
             'closing the recording and exiting without waiting for it')
         self.close_recording()
 
+    def callback_failed(self, error: Exception) -> None:
+        """Count and log (throttled) an exception a callback raised; the node goes on."""
+        self._callback_errors += 1
+        if self._throttle.due('callback'):
+            self.get_logger().error(
+                f'a callback failed ({type(error).__name__}: {error}); the node goes on '
+                f'({self._callback_errors} callback errors in all)')
+
     # -- model ----------------------------------------------------------------------------
 
     @property
@@ -193,6 +206,33 @@ class MountAnalysisNode(NodeServices, Node):
             with self._full_threads():
                 self._analysis = analyse(self._config)
         return self._analysis
+
+    # -- what the service handlers may ask (service_handlers.ServedNode) ------------------
+
+    def run_in_worker(self, function: Any, *args: Any, **kwargs: Any) -> Any:
+        """Run ``function(*args, **kwargs)`` in the analysis worker; await the future."""
+        return self._worker.run(function, *args, **kwargs)
+
+    def apply_parameters(self, values: dict[str, Any]) -> str | None:
+        """Set parameters atomically; return None, or the reason they were rejected."""
+        result = self.set_parameters_atomically(
+            [Parameter(name, value=value) for name, value in values.items()])
+        return None if result.successful else result.reason
+
+    def reset_simulation(self) -> None:
+        """Return the simulation, its publication count, recording and markers to rest."""
+        self._simulation.reset()
+        self._steps_to_publication = 0
+        self._recording.reset()
+        self._markers.reset()
+
+    def start_recording(self) -> str:
+        """Start recording to ``record.path``; return the file's path."""
+        return self._recording.start()
+
+    def stop_recording(self) -> str:
+        """Stop recording; return what was written."""
+        return self._recording.stop()
 
     def _prepare_parameters(self, parameters: list[Parameter]) -> list[Parameter]:
         """Give a change the declared types; log what rclpy's range check will refuse."""
@@ -216,7 +256,7 @@ class MountAnalysisNode(NodeServices, Node):
             self._parameter_set.validate(parameters)
             for parameter in parameters:
                 if parameter.name == 'record.path' and isinstance(parameter.value, str):
-                    check_record_path(parameter.value, self._config.record_directory)
+                    check_record_path(parameter.value, self._config.node.record.directory)
         except RecordingError as error:
             return SetParametersResult(successful=False, reason=f'record.path: {error.strerror}')
         except ParameterError as error:
@@ -242,9 +282,10 @@ class MountAnalysisNode(NodeServices, Node):
     def _rebuild(self, config: Configuration) -> None:
         """Switch to the model ``config`` (after a change)."""
         self._config = config
-        self._steps_to_publication = min(self._steps_to_publication, config.publish_decimation - 1)
+        self._steps_to_publication = min(self._steps_to_publication,
+                                         config.node.publish.decimation - 1)
         self._analysis = None
-        self._simulation.rebuild(config.system.design(), config.frame_id)
+        self._simulation.rebuild(config.system.design(), config.node.frame_id)
         self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
         self._recording.model_changed()
         self._refresh_outputs()
@@ -262,23 +303,24 @@ class MountAnalysisNode(NodeServices, Node):
         """
         config = self._config
         names = config.system.mount_names
-        for publishers, topic in ((self._mount_publishers, MOUNT_FORCE_TOPIC),
-                                  (self._local_force_publishers, LOCAL_FORCE_TOPIC)):
+        for publishers, role in ((self._mount_publishers, 'mount_force'),
+                                 (self._local_force_publishers, 'mount_local_force')):
+            topic = NODE_TOPICS[role]
             for name in list(publishers):
                 if name not in names:
                     self.destroy_publisher(publishers.pop(name))
             for name in names:
                 if name not in publishers:
                     publishers[name] = self.create_publisher(
-                        WrenchStamped, topic.format(name),
-                        stream_qos(config.publish_reliability), event_callbacks=QUIET)
+                        interface_class(topic.msg_type), topic.name.format(name),
+                        stream_qos(config.node.publish.reliability), event_callbacks=QUIET)
         self._mount_outputs = [self._mount_publishers[name] for name in names]
-        self._local_force_outputs = [(self._local_force_publishers[name],
-                                      wrench_stamped_encoder(f'{config.frame_id}/{name}').encode)
-                                     for name in names]
+        self._local_force_outputs = [
+            (self._local_force_publishers[name],
+             wrench_stamped_encoder(f'{config.node.frame_id}/{name}').encode) for name in names]
         self._mount_frames = mount_frames(config.system.design())[0]
-        self._response_encoder = joint_state_encoder(config.frame_id, DOF_NAMES)
-        self._mount_force_encoder = wrench_stamped_encoder(config.frame_id)
+        self._response_encoder = joint_state_encoder(config.node.frame_id, DOF_NAMES)
+        self._mount_force_encoder = wrench_stamped_encoder(config.node.frame_id)
 
     # -- streaming ------------------------------------------------------------------------
 
@@ -322,15 +364,21 @@ class MountAnalysisNode(NodeServices, Node):
         if reason is not None:
             simulation.drop(reason)
             if self._throttle.due(str(reason)):
-                self.get_logger().warning(f'dropped a torque message ({reason})')
+                self.get_logger().warning(
+                    f'dropped a torque message ({simulation.drop_description(reason, frame_id)})')
             return
         self._recording.record_serialized(self._torque_subscription, message, stamp_ns)
         jumps = simulation.time_jumps
         result = simulation.accept(stamp_ns, frame_id, wrench)
-        if simulation.time_jumps != jumps:
+        if simulation.time_jumps != jumps and self._throttle.due('time_jump'):
             self.get_logger().warning(
                 f'jump back in time by {simulation.last_time_jump_ns / NANOSECONDS:.9g} s: '
-                'simulation reset')
+                f'simulation reset ({simulation.time_jumps} resets in all)')
+        if isinstance(result, DropReason):  # the step itself would have left the range
+            if self._throttle.due(str(result)):
+                self.get_logger().warning(f'dropped a torque message ({result}): the '
+                                          'simulation restarts from rest')
+            return
         self._publish_step(sec, nanosec, result)
 
     def _publish_step(self, sec: int, nanosec: int, result: StepResult) -> None:
@@ -353,7 +401,7 @@ class MountAnalysisNode(NodeServices, Node):
         if published:
             self._response_publisher.publish(response)
         recording.record_serialized(self._response_publisher, response, stamp_ns)
-        forces = published and self._config.publish_mount_forces
+        forces = published and self._config.node.publish.mount_forces
         if forces or recording.active:
             encode = self._mount_force_encoder.encode
             for publisher, wrench in zip(self._mount_outputs, result.mount_wrenches):
@@ -361,7 +409,7 @@ class MountAnalysisNode(NodeServices, Node):
                 if forces:
                     publisher.publish(output)
                 recording.record_serialized(publisher, output, stamp_ns)
-        if forces and self._config.publish_local_forces:
+        if forces and self._config.node.publish.local_forces:
             local = np.zeros(6)
             for (publisher, encode), frame, wrench in zip(
                     self._local_force_outputs, self._mount_frames, result.mount_wrenches):
@@ -373,7 +421,7 @@ class MountAnalysisNode(NodeServices, Node):
         """Count one simulated step; return whether it is published (publish.decimation)."""
         due = self._steps_to_publication == 0
         if due:
-            self._steps_to_publication = self._config.publish_decimation
+            self._steps_to_publication = self._config.node.publish.decimation
         self._steps_to_publication -= 1
         return due
 
@@ -400,6 +448,7 @@ class MountAnalysisNode(NodeServices, Node):
                        for reason in DROP_REASONS})
         values['lost_in_transport'] = self._gaps.lost
         values['time_jump_resets'] = simulation.time_jumps
+        values['callback_errors'] = self._callback_errors
         self._torque_publishers = self._torque_subscription.get_publisher_count()
         values.update(self._recording.diagnostic_values())
         status = DiagnosticStatus(name=self.get_fully_qualified_name() + STATUS_SUFFIX,
@@ -422,6 +471,10 @@ class MountAnalysisNode(NodeServices, Node):
         except Exception as error:  # noqa: B902 - report, do not crash
             status.level = DiagnosticStatus.ERROR
             status.message = f'analysis failed: {error}'
+        health, reason = self._recording.health
+        if health != 'ok':
+            status.level = DiagnosticStatus.ERROR
+            status.message += f'; recording failed: {reason}'
         status.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
@@ -431,7 +484,7 @@ class MountAnalysisNode(NodeServices, Node):
 
 def jump_threshold_ns(config: Configuration) -> int:
     """Return ``stream.time_jump_reset_s`` in integer nanoseconds."""
-    return int(round(config.time_jump_reset_s * NANOSECONDS))
+    return int(round(config.node.stream.time_jump_reset_s * NANOSECONDS))
 
 
 def main(args: list[str] | None = None) -> int:
@@ -467,7 +520,8 @@ def main(args: list[str] | None = None) -> int:
             node.get_logger().warning(warning)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        spin_until_stopped(executor, stop, SIGNAL_POLL_S, node.stop_when_stuck)
+        spin_until_stopped(executor, stop, SIGNAL_POLL_S, node.stop_when_stuck,
+                           on_error=node.callback_failed)
     except ParameterError as error:
         rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {error}')
         code = 1

@@ -49,6 +49,7 @@ from mount_analysis.params import Configuration, configuration_from_parameters
 from mount_analysis.params import default_config_path, GLOBAL_PARAMETERS, load_parameters_file
 from mount_analysis.params import mount_of, mount_specs, ParameterError, ParameterSpec
 from mount_analysis.params import spec_of as _package_spec_of
+from mount_analysis.topic_table import NODE_TOPICS
 
 KIND_TYPES = {
     'double': Parameter.Type.DOUBLE,
@@ -61,8 +62,6 @@ KIND_TYPES = {
 ARRAY_TYPES = (Parameter.Type.BYTE_ARRAY, Parameter.Type.BOOL_ARRAY,
                Parameter.Type.INTEGER_ARRAY, Parameter.Type.DOUBLE_ARRAY,
                Parameter.Type.STRING_ARRAY)
-MOUNT_FORCE_TOPIC = '~/mounts/{}/force'
-LOCAL_FORCE_TOPIC = '~/mounts/{}/local_force'
 MAX_LIST_TEXT_CHARS = 10000
 NUMBER_TEXT = re.compile(r'^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$')
 
@@ -142,8 +141,14 @@ def normalise(parameters: list[Parameter]) -> list[Parameter]:
 
 
 def _number(value: Any) -> float | None:
-    """Return a number, or a number written as text (``'1e3'``), as a float; else None."""
-    if isinstance(value, str) and NUMBER_TEXT.match(value):
+    """
+    Return a number, or a number ``ros2 param`` sent as text (``'1e3'``), as a float; else None.
+
+    ``ros2 param set`` and ``load`` read values as YAML 1.1, which makes text of ``1e3`` and
+    ``5.05e1``; text that YAML 1.1 reads as a number (``'50'``) was quoted, a string on
+    purpose, and stays one (to be refused for a number, as the CLI refuses it).
+    """
+    if isinstance(value, str) and NUMBER_TEXT.match(value) and _yaml11_text(value):
         return float(value)
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
@@ -168,6 +173,14 @@ def _number_list(text: str) -> list[float] | None:
         return None
     numbers = [_number(item) for item in value]
     return None if any(number is None for number in numbers) else numbers
+
+
+def _yaml11_text(text: str) -> bool:
+    """Tell whether YAML 1.1 (PyYAML, as ``ros2 param`` uses it) reads ``text`` as a string."""
+    try:
+        return isinstance(load_yaml(text), str)
+    except ParameterError:
+        return False
 
 
 def range_refusals(parameters: Iterable[Parameter]) -> list[str]:
@@ -299,8 +312,9 @@ class NodeParameters:
         config = configuration_from_parameters(listed_only(values))
         for name in config.system.mount_names:
             try:
-                for topic in (MOUNT_FORCE_TOPIC, LOCAL_FORCE_TOPIC):
-                    validate_full_topic_name(self._node.resolve_topic_name(topic.format(name)))
+                for role in ('mount_force', 'mount_local_force'):
+                    validate_full_topic_name(self._node.resolve_topic_name(
+                        NODE_TOPICS[role].name.format(name)))
             except (InvalidTopicNameException, RuntimeError) as error:
                 raise ParameterError('mount_names', f'mount {name!r} makes no valid topic '
                                      f'name ({error})') from None

@@ -25,7 +25,11 @@ every accepted change, and the resets.  The last message of a transient-local pu
 Errors: a path that cannot be written, a full disk or any other I/O error is logged once as an
 error, kept for diagnostics (:attr:`NodeRecorder.last_error`, ``recording: failed``) and stops
 the recording; the file keeps everything written before the error, and the node goes on
-simulating.
+simulating.  A file that loses its name while recorded (deleted, or its directory) is found
+at the next :meth:`NodeRecorder.flush_if_due` (asked of the open file, never of its path) and
+stops the recording the same way.  :attr:`NodeRecorder.health` (``ok`` or ``error`` and a
+reason) is what ``/diagnostics`` reports of the recording; a stop message never names a file
+that no longer exists.
 """
 
 from __future__ import annotations
@@ -40,7 +44,8 @@ from mount_analysis import __version__
 from mount_analysis.analysis import Analysis
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.logs.format import INFO_RECORD, info_metadata, MODEL_RECORD
-from mount_analysis.logs.format import model_metadata, RESET_RECORD
+from mount_analysis.logs.format import MODEL_PARAMETERS_KEY, model_metadata
+from mount_analysis.logs.format import model_parameters, RESET_RECORD
 from mount_analysis.params import Configuration
 from mount_analysis.logs.target import create_recording_file
 from mount_analysis.logs.writer import McapRecorder, RecordingError
@@ -107,6 +112,8 @@ class NodeRecorder:
         self._latched: dict[str, tuple[Any, Any]] = {}
         self.files: list[str] = []
         self.last_error = ''
+        self._recorded_parameters = ''  # the model of the last model record, as recorded
+        self._removed = False
 
     # -- state -----------------------------------------------------------------------------
 
@@ -122,8 +129,13 @@ class NodeRecorder:
 
     @property
     def path(self) -> str:
-        """Return the file being written, or the last one ('' before the first)."""
-        return self.files[-1] if self.files else ''
+        """Return the file being written, or the last one ('' before the first or removed)."""
+        return self.files[-1] if self.files and not self._removed else ''
+
+    @property
+    def health(self) -> tuple[str, str]:
+        """Return ('ok', '') or ('error', why): the recording's state for ``/diagnostics``."""
+        return ('error', self.last_error) if self.failed else ('ok', '')
 
     def diagnostic_values(self) -> dict[str, str]:
         """Return the recording's key-values for ``/diagnostics``."""
@@ -174,15 +186,16 @@ class NodeRecorder:
         if self._recorder is not None:
             return self._recorder.path
         config = self._configuration()
-        target = config.record_path if path is None else path
+        target = config.node.record.path if path is None else path
         try:
-            target, stream = create_recording_file(target, config.record_directory)
+            target, stream = create_recording_file(target, config.node.record.directory)
             recorder = McapRecorder(target, max_chunk_age_s=MAX_CHUNK_AGE_S, stream=stream)
         except RecordingError as error:
             self._report(error, target)
             raise
         self._recorder = recorder
         self._channels = {}
+        self._removed = False
         self.files.append(recorder.path)
         try:
             recorder.add_metadata(INFO_RECORD, info_metadata(
@@ -212,6 +225,8 @@ class NodeRecorder:
         if recorder is None:
             return 'not recording'
         self._recorder = None
+        if recorder.file_removed():
+            return self._lost(recorder)
         try:
             recorder.close()
         except RecordingError as error:
@@ -226,12 +241,30 @@ class NodeRecorder:
         self.stop()
 
     def flush_if_due(self) -> None:
-        """Write out the current chunk when it is old enough (call at 1 Hz)."""
-        if self._recorder is not None:
+        """Write out the current chunk when it is old enough (call at 1 Hz); check the file."""
+        recorder = self._recorder
+        if recorder is not None:
+            if recorder.file_removed():
+                self._recorder = None
+                self._lost(recorder)
+                return
             try:
-                self._recorder.flush_if_due()
+                recorder.flush_if_due()
             except RecordingError as error:
                 self._fail(error)
+
+    def _lost(self, recorder: McapRecorder) -> str:
+        """Close a recording whose file was removed; report it and return the stop message."""
+        self._removed = True
+        try:
+            recorder.close()
+        except RecordingError:
+            pass
+        text = (f'the recording file was removed while recording (deleted, or its '
+                f'directory): {recorder.message_count} messages lost')
+        self.last_error = text
+        self._logger().error(f'{text}; the node keeps simulating without recording')
+        return f'recording stopped: {text}'
 
     # -- content ---------------------------------------------------------------------------
 
@@ -294,8 +327,15 @@ class NodeRecorder:
         recorder.write(channel, data, log_time, log_time if stamp_ns is None else stamp_ns)
 
     def model_changed(self) -> None:
-        """Record the model after an accepted parameter change (no-op when not recording)."""
-        if self._recorder is not None:
+        """
+        Record the model after an accepted parameter change, when it differs from the last.
+
+        A change that leaves every model parameter as it was (``ros2 param load`` sets each
+        parameter of a file, most to their current value) writes nothing; no-op when not
+        recording.
+        """
+        if self._recorder is not None and \
+                model_parameters(self._configuration()) != self._recorded_parameters:
             try:
                 self._write_model('parameter_change', with_state=False)
             except RecordingError as error:
@@ -321,6 +361,7 @@ class NodeRecorder:
                                 reason, __version__,
                                 self._simulation if with_state else None)
         self._recorder.add_metadata(MODEL_RECORD, record)
+        self._recorded_parameters = record[MODEL_PARAMETERS_KEY]
 
     # -- errors ----------------------------------------------------------------------------
 

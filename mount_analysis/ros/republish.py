@@ -15,14 +15,18 @@ from typing import Any, Callable, Optional, Sequence
 
 import rclpy
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_full_topic_name import validate_full_topic_name
 import yaml
 
 from mount_analysis.logs.reader import Log
 
 NODE_NAME = 'mount_analysis_replay'
 DEFAULT_DEPTH = 1000
+#: Largest recorded history depth republished (a deeper one is refused).
+MAX_DEPTH = 100_000
 ACK_TIMEOUT_S = 2.0
 DISCOVERY_SETTLE_S = 0.5
 
@@ -79,6 +83,11 @@ def qos_from_yaml(text: str) -> QoSProfile:
     rclpy.qos.QoSProfile
         Keep-last; reliable and volatile unless the profile says otherwise.
 
+    Raises
+    ------
+    ValueError
+        When the recorded depth is not an integer in 1..MAX_DEPTH.
+
     """
     try:
         profiles = yaml.safe_load(text) if text else None
@@ -86,9 +95,12 @@ def qos_from_yaml(text: str) -> QoSProfile:
         profiles = None
     profile = profiles[0] if isinstance(profiles, list) and profiles else {}
     profile = profile if isinstance(profile, dict) else {}
+    depth = profile.get('depth') or DEFAULT_DEPTH
+    if isinstance(depth, bool) or not isinstance(depth, int) or not 1 <= depth <= MAX_DEPTH:
+        raise ValueError(f'recorded QoS depth {depth!r} is not an integer in 1..{MAX_DEPTH}')
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=max(int(profile.get('depth') or DEFAULT_DEPTH), 1),
+        depth=depth,
         reliability=ReliabilityPolicy.BEST_EFFORT
         if profile.get('reliability') == 'best_effort' else ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL
@@ -146,6 +158,16 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
     missing = [topic for topic in wanted if topic not in log.channels]
     if missing:
         raise RepublishError(f'not in the log: {", ".join(missing)}')
+    for topic in wanted:  # before any ROS call: names and QoS ROS would refuse
+        try:
+            validate_full_topic_name(topic)
+        except InvalidTopicNameException as error:
+            raise RepublishError(f'{topic!r} is not a valid topic name: '
+                                 f'{str(error).splitlines()[0]}') from None
+        try:
+            qos_from_yaml(log.channels[topic].qos)
+        except ValueError as error:
+            raise RepublishError(f'{topic}: {error}') from None
     rclpy.init(args=['replay', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(NODE_NAME)
     sent = 0
@@ -160,11 +182,19 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
         settle = time.monotonic() + min(DISCOVERY_SETTLE_S, max(end - time.monotonic(), 0.0))
         while time.monotonic() < settle:
             rclpy.spin_once(node, timeout_sec=0.05)
-        sent = _send(log, publishers, rate)
+        silent = [topic for topic, publisher in publishers.items()
+                  if publisher.get_subscription_count() == 0]
+        if silent:
+            warn(f'no subscriber after --delay {delay:g} s on {", ".join(sorted(silent))}: '
+                 'their messages are published until one matches')
+        per_topic, unheard = _send(log, publishers, rate)
+        sent = sum(per_topic.values())
         for publisher in publishers.values():
             publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
-        print(f'republished {sent} messages on {len(publishers)} topics at rate {rate:g}',
-              file=sys.stderr)
+        for topic in sorted(topic for topic, count in unheard.items() if count):
+            warn(f'{unheard[topic]} of the {per_topic[topic]} messages on {topic} were '
+                 'published before any subscriber existed')
+        print('\n'.join(sent_report(per_topic, unheard, rate)), file=sys.stderr)
     except KeyboardInterrupt:
         warn('interrupted')
     finally:
@@ -173,11 +203,22 @@ def publish(log: Log, rate: float, topics: Optional[Sequence[str]], delay: float
     return sent
 
 
-def _send(log: Log, publishers: dict[str, Any], rate: float) -> int:
-    """Publish the kept messages of the given topics in log-time order, in real time."""
-    start_wall, first, sent = time.monotonic(), None, 0
+def _send(log: Log, publishers: dict[str, Any], rate: float) -> tuple[dict[str, int],
+                                                                      dict[str, int]]:
+    """
+    Publish the kept messages of the given topics in log-time order, in real time.
+
+    Returns the messages sent per topic, and per topic those sent while it had no subscriber
+    (a topic is checked until its first subscriber has matched).
+    """
+    start_wall, first = time.monotonic(), None
+    sent = dict.fromkeys(publishers, 0)
+    unheard = dict.fromkeys(publishers, 0)
+    waiting = {topic for topic, publisher in publishers.items()
+               if publisher.get_subscription_count() == 0}
     for message in log.iter_messages():
-        publisher = publishers.get(message.channel.topic)
+        topic = message.channel.topic
+        publisher = publishers.get(topic)
         if publisher is None:
             continue
         if first is None:
@@ -186,6 +227,26 @@ def _send(log: Log, publishers: dict[str, Any], rate: float) -> int:
         wait = due - time.monotonic()
         if wait > 0:
             time.sleep(wait)
+        if topic in waiting:
+            if publisher.get_subscription_count() == 0:
+                unheard[topic] += 1
+            else:
+                waiting.discard(topic)
         publisher.publish(message.data)
-        sent += 1
-    return sent
+        sent[topic] += 1
+    return sent, unheard
+
+
+def sent_report(sent: dict[str, int], unheard: dict[str, int], rate: float) -> list[str]:
+    """
+    Return the lines that say what was republished: the total, then one line per topic.
+
+    A topic some of whose messages went out before any subscriber existed says how many.
+    """
+    lines = [f'republished {sum(sent.values())} messages on {len(sent)} topics at rate '
+             f'{rate:g}']
+    for topic in sorted(sent):
+        before = f' ({unheard[topic]} before any subscriber existed: not received)' \
+            if unheard[topic] else ''
+        lines.append(f'  {topic}: {sent[topic]}{before}')
+    return lines

@@ -12,11 +12,24 @@ import os
 from typing import Any
 
 import rclpy
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_full_topic_name import validate_full_topic_name
 
+from mount_analysis import service_table
 from mount_analysis.ros.client import MountAnalysisClient, MountAnalysisClientError
 
-SERVICES = ('get_modes', 'get_tra_status', 'decouple', 'reset')
+
+def node_name_problem(target: str) -> str | None:
+    """Return why ``target`` is not a fully qualified node name, or None when it is one."""
+    if not target.startswith('/'):
+        return 'not a fully qualified node name (it starts with /)'
+    try:
+        validate_full_topic_name(target)  # the prefix of the node's service names
+    except InvalidTopicNameException as error:
+        rule = str(error).splitlines()[0].removeprefix('Invalid topic name: ').rstrip(': ')
+        return f'not a valid node name: {rule.replace("topic name", "the name")}'
+    return None
 
 
 def call_service(service: str, target: str, timeout_s: float) -> Any:
@@ -26,7 +39,7 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
     Parameters
     ----------
     service : str
-        One of :data:`SERVICES`.
+        One of :func:`mount_analysis.service_table.shell_services`.
     target : str
         Fully qualified name of the node, e.g. ``/left/mount_analysis``.
     timeout_s : float
@@ -43,8 +56,9 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
         When no node answers within the timeout or the answer is success=false.
 
     """
-    if service not in SERVICES:
-        raise ValueError(f'unknown service {service!r}; expected one of {", ".join(SERVICES)}')
+    services = service_table.shell_services()
+    if service not in services:
+        raise ValueError(f'unknown service {service!r}; expected one of {", ".join(services)}')
     context = rclpy.Context()
     rclpy.init(args=[], context=context, signal_handler_options=SignalHandlerOptions.NO)
     try:
@@ -52,7 +66,7 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
                                  start_parameter_services=False)
         client = MountAnalysisClient(node, target, timeout_s)
         try:
-            return getattr(client, service)()
+            return client.call(service)
         finally:
             client.destroy()
             node.destroy_node()
@@ -60,4 +74,4 @@ def call_service(service: str, target: str, timeout_s: float) -> Any:
         rclpy.try_shutdown(context=context)
 
 
-__all__ = ['call_service', 'MountAnalysisClientError', 'SERVICES']
+__all__ = ['call_service', 'MountAnalysisClientError', 'node_name_problem']

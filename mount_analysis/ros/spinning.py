@@ -4,7 +4,8 @@ Spinning a node so that SIGINT and SIGTERM always stop it, even under a busy cal
 The executor spins in its own thread while the main thread (where Python runs signal handlers)
 waits for the stop request.  A callback running at the request gets a grace period to finish
 (so a step publishes all its outputs and the recording stays consistent); after that the
-process is ended without waiting for it, whatever the callback is doing.
+process is ended without waiting for it, whatever the callback is doing, with exit status
+:data:`EXIT_STUCK` (not 0: a supervisor or a test sees that the stop was not clean).
 
 A signal only asks for the stop (:func:`stop_on_signals`); once shutting down, further
 SIGINT and SIGTERM are ignored (:func:`shut_down`).  Ctrl-C in the terminal of ``ros2 launch``
@@ -26,6 +27,7 @@ from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 
 SHUTDOWN_GRACE_S = 2.0
+EXIT_STUCK = 3  # the exit status when a callback outlived the stop request and its grace
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
@@ -44,11 +46,19 @@ def stop_on_signals() -> threading.Event:
 
 
 def _spin(executor: Executor, stop: threading.Event, poll_s: float,
-          failures: list[BaseException]) -> None:
+          failures: list[BaseException],
+          on_error: Callable[[Exception], None] | None = None) -> None:
     """Spin until ``stop`` is set (the executor thread); keep what ended it otherwise."""
     try:
         while not stop.is_set():
-            executor.spin_once(timeout_sec=poll_s)
+            try:
+                executor.spin_once(timeout_sec=poll_s)
+            except ExternalShutdownException:
+                raise
+            except Exception as error:  # noqa: B902 - a callback's failure, see on_error
+                if on_error is None or not executor.context.ok():
+                    raise
+                on_error(error)
     except ExternalShutdownException:
         pass
     except BaseException as error:  # noqa: B902 - handed to the main thread
@@ -59,7 +69,8 @@ def _spin(executor: Executor, stop: threading.Event, poll_s: float,
 
 def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
                        on_stuck: Callable[[], None],
-                       grace_s: float = SHUTDOWN_GRACE_S) -> None:
+                       grace_s: float = SHUTDOWN_GRACE_S,
+                       on_error: Callable[[Exception], None] | None = None) -> None:
     """
     Spin ``executor`` in a thread until ``stop`` is set; call from the main thread.
 
@@ -73,9 +84,13 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
         Longest wait of one spin and of the main thread between looks at ``stop``.
     on_stuck : callable
         Called when a callback is still running ``grace_s`` after the stop request (close
-        the recording there); the process then exits with status 0 at once.
+        the recording there); the process then exits with status :data:`EXIT_STUCK` at
+        once.
     grace_s : float
         How long a running callback may take to finish after the stop request.
+    on_error : callable, optional
+        Called with an exception a callback raised; spinning then goes on. Without it, such
+        an exception ends the spinning and is raised here.
 
     Raises
     ------
@@ -84,7 +99,7 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
 
     """
     failures: list[BaseException] = []
-    spinner = threading.Thread(target=_spin, args=(executor, stop, poll_s, failures),
+    spinner = threading.Thread(target=_spin, args=(executor, stop, poll_s, failures, on_error),
                                name='executor', daemon=True)
     spinner.start()
     while not stop.wait(poll_s):
@@ -94,7 +109,7 @@ def spin_until_stopped(executor: Executor, stop: threading.Event, poll_s: float,
         on_stuck()
         sys.stdout.flush()
         sys.stderr.flush()
-        os._exit(0)
+        os._exit(EXIT_STUCK)
     if failures:
         raise failures[0]
 

@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import sys
 import textwrap
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
-from mount_analysis.params import GLOBAL_PARAMETERS, MOUNT_FIELDS, ParameterSpec
+from mount_analysis import service_table, topic_table
+from mount_analysis.params import default_config_path, GLOBAL_PARAMETERS, load_parameters_file
+from mount_analysis.params import MOUNT_FIELDS, ParameterError, ParameterSpec
 
 HELP_FLAGS = ('-h', '--help')
 WIDTH = 30
@@ -51,53 +53,48 @@ def _entry(name: str, kind: str, text: str) -> str:
     return '\n'.join(lines + [' ' * WIDTH + line for line in body[1:]])
 
 
-def _default(spec: ParameterSpec) -> str:
-    if spec.default is None:
-        return ' Required.'
-    return f' Default: {spec.default!r}.'
+def _default(spec: ParameterSpec, builtin: Mapping[str, Any] | None = None) -> str:
+    """Say a parameter's default: the built-in engine's value where it has one."""
+    own = ' Required.' if spec.default is None else f' Default: {spec.default!r}.'
+    if builtin is None or spec.name not in builtin or builtin[spec.name] == spec.default:
+        return own
+    return (f' Default: {builtin[spec.name]!r} (the built-in engine;{own.rstrip(".")} when the '
+            'overrides set mount_names).')
 
 
-NODE_TOPICS = (
-    ('torque', 'geometry_msgs/msg/WrenchStamped', 'in: [force; torque] about the CG, body '
-     'frame, stamped'),
-    ('~/response', 'sensor_msgs/msg/JointState', 'out: q, dq/dt, applied force per step'),
-    ('~/mounts/<name>/force', 'geometry_msgs/msg/WrenchStamped', 'out: force of each mount '
-     'into the chassis'),
-    ('~/mounts/<name>/local_force', 'geometry_msgs/msg/WrenchStamped', 'out: the same along '
-     'the mount\'s p, q, r axes'),
-    ('~/modes', 'std_msgs/msg/String', 'out: modes JSON (transient-local)'),
-    ('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', 'out: "<node>: TRA decoupling", '
-     '1 Hz'),
-)
-NODE_SERVICES = (
-    ('~/get_modes', 'std_srvs/srv/Trigger', 'modes JSON (mount_analysis/modes/1)'),
-    ('~/get_tra_status', 'std_srvs/srv/Trigger', 'TRA status JSON (mount_analysis/tra/1)'),
-    ('~/get_static', 'std_srvs/srv/Trigger', 'static load cases JSON (mount_analysis/static/1)'),
-    ('~/decouple', 'std_srvs/srv/Trigger', 'design synthesis for decouple.variables'),
-    ('~/reset', 'std_srvs/srv/Trigger', 'simulation back to rest'),
-    ('~/record', 'std_srvs/srv/SetBool', 'start (true) or stop (false) recording'),
-)
+def builtin_engine() -> dict[str, Any]:
+    """Return the built-in engine's parameters (empty when it is not installed)."""
+    try:
+        return load_parameters_file(default_config_path())
+    except (FileNotFoundError, ParameterError):
+        return {}
 
 
 def node_usage() -> str:
     """Return the ``--help`` text of the mount_analysis node."""
+    builtin = builtin_engine()
+    engine = (f'{builtin["body.mass"]:g} kg on {", ".join(builtin["mount_names"])}'
+              if 'body.mass' in builtin and 'mount_names' in builtin else 'not installed')
     lines = [
         'usage: ros2 run mount_analysis node [-h] [--ros-args ...]',
         '       mount-analysis-node [-h] [--ros-args ...]      (installed with pip)',
         '',
         'Simulate a powertrain on 3-6 mounts for streamed torque and answer analysis requests.',
-        'Without a parameters file it runs the built-in V6 engine; the defaults below fill in',
-        'what a parameters file leaves out. Files keyed "/**:" apply under any name.',
+        f'Without a parameters file it runs the built-in V6 engine ({engine}); the defaults',
+        'below fill in what the overrides leave out. Files keyed "/**:" apply under any name.',
         '',
         'parameters:',
     ]
-    lines += [_entry(s.name, s.kind, s.description + _default(s)) for s in GLOBAL_PARAMETERS]
+    lines += [_entry(s.name, s.kind, s.description + _default(s, builtin))
+              for s in GLOBAL_PARAMETERS]
     lines += [_entry(f'mounts.<name>.{s.name}', s.kind, s.description + _default(s))
               for s in MOUNT_FIELDS]
     lines += ['', 'topics:']
-    lines += [_entry(name, kind, text) for name, kind, text in NODE_TOPICS]
+    lines += [_entry(topic.usage_name, topic.msg_type, topic.help)
+              for topic in topic_table.NODE_TOPICS.values()]
     lines += ['', 'services:']
-    lines += [_entry(name, kind, text) for name, kind, text in NODE_SERVICES]
+    lines += [_entry(spec.relative_name, spec.srv_type, spec.help)
+              for spec in service_table.SERVICES]
     lines += ['', 'example:',
               '  ros2 run mount_analysis node --ros-args -r __ns:=/left \\',
               '      --params-file $(ros2 pkg prefix mount_analysis)/share/mount_analysis/'
