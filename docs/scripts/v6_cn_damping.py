@@ -26,11 +26,12 @@ Run: ``python docs/scripts/v6_cn_damping.py`` (prints each step and the config's
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from mount_analysis.model import element_basis
+from mount_analysis.model import element_basis, MountingSystem
 from mount_analysis.params import load_configuration
 from mount_analysis.tra import eigen_residual, nonproportionality, tra_direction
 
@@ -85,10 +86,17 @@ def damping_matrix(rates: np.ndarray) -> np.ndarray:
                for i in range(4))
 
 
+def with_mount(system: MountingSystem, index: int, **changes) -> MountingSystem:
+    """Return ``system`` with mount ``index`` changed (``dataclasses.replace`` of it)."""
+    mounts = list(system.mounts)
+    mounts[index] = replace(mounts[index], **changes)
+    return replace(system, mounts=tuple(mounts))
+
+
 def sigma_reference(config) -> float:
     """Return sigma of the C_p design with mount 1's damping x10 (Fig. 9's largest)."""
     mount = config.system.mounts[0]
-    system = config.system.with_mount(0, damping=10.0 * np.asarray(mount.damping))
+    system = with_mount(config.system, 0, damping=10.0 * np.asarray(mount.damping))
     matrices = system.design().matrices()
     return float(nonproportionality(matrices.M, matrices.K, matrices.C).sigma[0])
 
@@ -127,10 +135,10 @@ def main() -> None:
     system = config.system
     for index in range(4):
         shear_rate = rates[4 + index]
-        system = system.with_mount(index, damping=np.array([rates[index], shear_rate,
-                                                            shear_rate]),
-                                   damper_position=CN_ROW[index],
-                                   damper_orientation_deg=damper_angles()[index])
+        system = with_mount(system, index,
+                            damping=np.array([rates[index], shear_rate, shear_rate]),
+                            damper_position=CN_ROW[index],
+                            damper_orientation_deg=damper_angles()[index])
     final = system.design().matrices()
     sigma = float(nonproportionality(final.M, final.K, final.C).sigma[0])
     factor = TARGET_SIGMA * sigma_reference(config) / sigma

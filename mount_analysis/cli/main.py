@@ -246,7 +246,7 @@ def _write_mount_plot(args: argparse.Namespace, document: dict[str, Any], what: 
     forces = {name: entry[component] for name, entry in document['mount_force_local'].items()}
     title = args.title or f'{what}: force of each mount along its p, q, r axes, ' \
         f'{Path(args.config).stem}'
-    write_plot(local_force_figure(np.asarray(x), forces, title, xlabel,
+    write_plot(local_force_figure(x, forces, title, xlabel,
                                   log_x=component == 'magnitude'), args.mount_plot,
                '--mount-plot')
 

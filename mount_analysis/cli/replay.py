@@ -46,7 +46,6 @@ from mount_analysis.documents import json_ready
 from mount_analysis.logs.check import check
 from mount_analysis.logs.format import ReplayError
 from mount_analysis.logs.frf_estimate import estimate_frf
-from mount_analysis.logs.spectrogram import log_spectrogram
 from mount_analysis.logs.summary import summary
 from mount_analysis.output.summaries import replay_check_text, replay_frf_text
 from mount_analysis.output.summaries import replay_summary_text
@@ -251,6 +250,7 @@ def _frf(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
 
 def _spectrogram(args: argparse.Namespace, log: Log, document: dict[str, Any]) -> int:
     """Run ``--spectrogram``: compute and draw the time-frequency map; return the status."""
+    from mount_analysis.logs.spectrogram import log_spectrogram  # scipy.signal: only here
     from mount_analysis.output.force_plots import spectrogram_figure
     from mount_analysis.output.plots import save_figure
 

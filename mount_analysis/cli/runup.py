@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
-from mount_analysis.cli.common import EXIT_OK, print_json, print_warnings
+from mount_analysis.cli.common import EXIT_OK, print_json, print_warnings, write_plot
 from mount_analysis.load_documents import config_run_up, runup_document
 from mount_analysis.output.load_tables import crossings_table, runup_peaks_table
 from mount_analysis.params import Configuration, load_configuration
@@ -122,7 +122,6 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f'{where}: {error}') from None
     document = runup_document(config, result, source)
     if args.plot:
-        from mount_analysis.cli.main import write_plot
         from mount_analysis.output.force_plots import runup_figure
 
         title = args.title or f'Run-up of {Path(args.config).stem}'

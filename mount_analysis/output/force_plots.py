@@ -99,7 +99,7 @@ def runup_figure(document: dict[str, Any], title: str) -> Figure:
     return figure
 
 
-def local_force_figure(x: np.ndarray, forces: dict[str, Any], title: str,
+def local_force_figure(x: Sequence[float], forces: dict[str, Any], title: str,
                        xlabel: str, log_x: bool = False,
                        labels: Sequence[str] = LOCAL_AXES) -> Figure:
     """
@@ -107,7 +107,7 @@ def local_force_figure(x: np.ndarray, forces: dict[str, Any], title: str,
 
     Parameters
     ----------
-    x : numpy.ndarray, shape (P,)
+    x : array_like, shape (P,)
         Frequency (Hz) or time (s) of each point.
     forces : dict of str to array_like, shape (P, 3)
         Per mount, the force magnitude along its p, q, r axes (N).
@@ -121,6 +121,7 @@ def local_force_figure(x: np.ndarray, forces: dict[str, Any], title: str,
         Legend of the three components.
 
     """
+    x = np.asarray(x, dtype=float)
     names = list(forces)
     figure = Figure(figsize=(9.0, 2.2 * len(names) + 1.0), dpi=DPI)
     axes = np.atleast_1d(figure.subplots(len(names), 1, sharex=True))
