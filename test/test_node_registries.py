@@ -54,7 +54,7 @@ def test_a_new_service_is_listed_by_the_usage_and_the_command_line(dummy_service
     offered = next(line for line in capsys.readouterr().out.splitlines()
                    if line.strip().startswith('SERVICE'))
     assert offered.split('one of ')[1].split(', ') == [
-        'get_modes', 'get_tra_status', 'decouple', 'reset', 'get_mass']
+        'get_modes', 'get_tra_status', 'get_static', 'decouple', 'reset', 'get_mass']
 
 
 def test_the_node_serves_a_new_service_and_the_client_calls_it(dummy_service) -> None:
