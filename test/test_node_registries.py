@@ -51,9 +51,9 @@ def test_a_new_service_is_listed_by_the_usage_and_the_command_line(dummy_service
     assert '~/get_mass (std_srvs/srv/Trigger)' in node_usage()
     assert DUMMY.help in node_usage()
     assert main(['call', '--help']) == 0
-    offered = next(line for line in capsys.readouterr().out.splitlines()
-                   if line.strip().startswith('SERVICE'))
-    assert offered.split('one of ')[1].split(', ') == [
+    text = ' '.join(capsys.readouterr().out.split())  # argparse wraps a long list
+    offered = text.split('SERVICE one of ')[1].split(' options')[0].split(' -')[0]
+    assert offered.split(', ') == [
         'get_modes', 'get_tra_status', 'get_static', 'decouple', 'reset', 'get_mass']
 
 
