@@ -31,7 +31,6 @@ import numpy as np
 from mount_analysis.model import DesignArrays, point_transfer_matrix, rotation_matrix
 from mount_analysis.model import SystemMatrices
 from mount_analysis.response import dynamic_stiffness, mount_wrench_response, state_space
-from mount_analysis.response import TimeResponse
 from mount_analysis.zoh import zoh_discretise
 
 
@@ -142,18 +141,22 @@ def _branch_parts(design: DesignArrays, omega: np.ndarray) -> tuple[np.ndarray, 
     return np.swapaxes(extra, 1, 2), compression_axes(design)
 
 
-def dynamic_frequency_response(design: DesignArrays, omega: np.ndarray) -> np.ndarray:
+def dynamic_frequency_response(design: DesignArrays, omega: np.ndarray,
+                               force: np.ndarray | None = None) -> np.ndarray:
     """
-    Return Q(w) to the unit torque with each mount's exact K*(w), shape (N, F, 6).
+    Return Q(w) with each mount's exact K*(w), shape (N, F, 6).
 
-    Solves (K - w^2 M + i w C + sum_i K*_branches,i(w) g_i g_i^T) Q = T at every frequency.
+    Solves (K - w^2 M + i w C + sum_i K*_branches,i(w) g_i g_i^T) Q = f at every frequency,
+    with f the unit torque T unless ``force`` ((N, 6) or (N, F, 6), complex allowed) is given.
     """
     omega = np.asarray(omega, dtype=float)
     matrices = design.matrices()
     extra, axes = _branch_parts(design, omega)
     matrix = dynamic_stiffness(matrices.M, matrices.K, matrices.C, omega)
     matrix = matrix + np.einsum('nfm,nmi,nmj->nfij', extra, axes, axes)
-    rhs = np.broadcast_to(matrices.T[:, None, :, None], matrix.shape[:-1] + (1,))
+    load = matrices.T if force is None else np.asarray(force)
+    load = load[:, None, :] if load.ndim == 2 else load
+    rhs = np.broadcast_to(load[..., None], matrix.shape[:-1] + (1,))
     return np.linalg.solve(matrix, rhs.astype(complex))[..., 0]
 
 
@@ -287,13 +290,14 @@ def state_space_model(design: DesignArrays) -> StateSpaceModel:
     return StateSpaceModel(augmented, full_inputs, wrench, tuple(labels))
 
 
-def augmented_impulse_response(design: DesignArrays, duration: float, dt: float,
-                               impulse: float = 1.0) -> TimeResponse:
+def augmented_impulse_states(design: DesignArrays, duration: float, dt: float,
+                             impulse: float = 1.0) -> tuple[np.ndarray, StateSpaceModel]:
     """
-    Respond to a torque impulse ``impulse`` * T (N m s) at t = 0, internal states included.
+    Return every state of the response to a torque impulse, (S + 1, states), and the model.
 
-    The impulse sets dq/dt(0+) = M^-1 T impulse with every internal state at rest; the free
-    response is then exact at every sample.
+    The impulse ``impulse`` * T (N m s) at t = 0 sets dq/dt(0+) = M^-1 T impulse with every
+    internal state at rest; the free response is then exact at every sample, and
+    ``model.mount_map`` of the returned model maps each state to the mounts' wrenches.
     """
     model = state_space_model(design)
     matrices = design.matrices().single()
@@ -304,4 +308,4 @@ def augmented_impulse_response(design: DesignArrays, duration: float, dt: float,
     states[0, 6:12] = np.linalg.solve(matrices.M, matrices.T) * impulse
     for k in range(steps):
         states[k + 1] = phi @ states[k]
-    return TimeResponse(dt * np.arange(steps + 1), states[:, :6], states[:, 6:12])
+    return states, model

@@ -68,6 +68,52 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   bounds=(0.0, 1e5)),
     ParameterSpec('analysis.allow_rigid_body_modes', 'bool', False,
                   'Accept a stiffness matrix with zero-frequency modes (they are reported).'),
+    ParameterSpec('static.gravity', 'double_array', [0.0, 0.0, -9.81],
+                  'Gravity in the body frame for the static load case (m/s^2).', 3,
+                  unit='m/s^2', bounds=(-1e3, 1e3)),
+    ParameterSpec('static.torques', 'double_array', [200.0, -60.0],
+                  'Static crank torques about the torque axis, one load case each (N m); '
+                  'default: drive 200 N m and coast (engine braking) -60 N m.', unit='N m',
+                  bounds=(-1e7, 1e7), max_items=64, may_be_empty=True),
+    ParameterSpec('excitation.orders', 'double_array', [],
+                  'Engine orders of a run-up (multiples of the crank speed); empty: 1, 2 '
+                  'and the firing order (cylinders / 2) of engine.cylinders, else none.',
+                  bounds=(1e-3, 1e3), max_items=64, may_be_empty=True),
+    ParameterSpec('excitation.torque_amplitude', 'double_array', [1.0],
+                  'Crank-torque amplitude of each engine order (N m): one value for all or '
+                  'one per order; used when excitation.torque_map is empty.', unit='N m',
+                  bounds=(0.0, 1e7), max_items=64),
+    ParameterSpec('excitation.torque_map', 'string', '',
+                  'CSV file of crank-torque amplitudes: a header "rpm,<order>,...", then rpm '
+                  'and the amplitude (N m) of each order; relative paths from the parameters '
+                  'file; empty: excitation.torque_amplitude.', max_chars=4096),
+    ParameterSpec('engine.cylinders', 'integer', 0,
+                  'Number of cylinders of the reciprocating engine (0: no shaking forces).',
+                  bounds=(0, 24)),
+    ParameterSpec('engine.layout', 'string', 'inline',
+                  'Cylinder layout: inline, or v (cylinders alternate between the banks).',
+                  choices=('inline', 'v')),
+    ParameterSpec('engine.bank_angle_deg', 'double', 90.0,
+                  'Angle between the banks of a V engine (deg).', unit='deg',
+                  bounds=(0.0, 180.0)),
+    ParameterSpec('engine.crank_angles_deg', 'double_array', [],
+                  'Throw angle of each cylinder behind throw 1 (deg); empty: the usual '
+                  'crank of an inline engine of 1 to 6 cylinders.', unit='deg',
+                  bounds=ANGLE_DEG, max_items=24, may_be_empty=True),
+    ParameterSpec('engine.reciprocating_mass', 'double', 0.0,
+                  'Reciprocating mass per cylinder: piston, pin, small end of the rod (kg).',
+                  unit='kg', bounds=(0.0, 1e3)),
+    ParameterSpec('engine.stroke', 'double', 0.09, 'Piston stroke (m).', unit='m',
+                  bounds=(1e-3, 10.0)),
+    ParameterSpec('engine.rod_length', 'double', 0.15,
+                  'Connecting-rod length, centre to centre (m); more than half the stroke.',
+                  unit='m', bounds=(1e-3, 20.0)),
+    ParameterSpec('engine.cylinder_spacing', 'double', 0.09,
+                  'Distance between neighbouring cylinders along the crank (m).', unit='m',
+                  bounds=(0.0, 10.0)),
+    ParameterSpec('engine.crank_center', 'double_array', [0.0, 0.0, 0.0],
+                  'Midpoint of the crank axis in the body frame (m).', 3, unit='m',
+                  bounds=POSITION_M),
     ParameterSpec('frame_id', 'string', 'powertrain',
                   'Body frame of the published messages; incoming torque must use it or none.',
                   max_chars=255, node_only=True),
@@ -94,6 +140,10 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   node_only=True),
     ParameterSpec('publish.mount_forces', 'bool', True,
                   'Publish ~/mounts/<name>/force (false: ~/response only).', node_only=True),
+    ParameterSpec('publish.local_forces', 'bool', True,
+                  'With publish.mount_forces, also publish ~/mounts/<name>/local_force (the '
+                  'force along the mount\'s p, q, r axes; false saves the node one message per '
+                  'mount and step).', node_only=True),
     ParameterSpec('publish.reliability', 'string', 'reliable',
                   'QoS reliability of ~/response and the mount forces: reliable or '
                   'best_effort (sensor-style, cheaper at kHz rates; needs best-effort '

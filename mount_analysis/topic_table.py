@@ -63,6 +63,8 @@ NODE_TOPICS: dict[str, TopicSpec] = {topic.role: topic for topic in (
               'out: q, dq/dt, applied force per step', 'response_topic'),
     TopicSpec('mount_force', '~/mounts/{}/force', 'geometry_msgs/msg/WrenchStamped', 'stream',
               'out: force of each mount into the chassis'),
+    TopicSpec('mount_local_force', '~/mounts/{}/local_force', 'geometry_msgs/msg/WrenchStamped',
+              'stream', 'out: the same along the mount\'s p, q, r axes (frame <frame_id>/<name>)'),
     TopicSpec('modes', '~/modes', 'std_msgs/msg/String', 'latched',
               'out: modes JSON (transient-local)', 'modes_topic'),
     TopicSpec('diagnostics', '/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',

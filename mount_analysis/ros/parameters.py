@@ -315,8 +315,9 @@ class NodeParameters:
         config = configuration_from_parameters(listed_only(values))
         for name in config.system.mount_names:
             try:
-                validate_full_topic_name(
-                    self._node.resolve_topic_name(NODE_TOPICS['mount_force'].name.format(name)))
+                for role in ('mount_force', 'mount_local_force'):
+                    validate_full_topic_name(self._node.resolve_topic_name(
+                        NODE_TOPICS[role].name.format(name)))
             except (InvalidTopicNameException, RuntimeError) as error:
                 raise ParameterError('mount_names', f'mount {name!r} makes no valid topic '
                                      f'name ({error})') from None

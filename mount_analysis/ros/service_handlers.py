@@ -17,6 +17,7 @@ from typing import Any, Awaitable, Callable, Protocol, runtime_checkable
 from mount_analysis.analysis import Analysis
 from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.documents import json_text, modes_document, tra_document
+from mount_analysis.load_documents import static_document
 from mount_analysis.params import Configuration
 
 
@@ -65,6 +66,11 @@ def get_tra_status(node: ServedNode, data: bool) -> dict[str, Any]:
     return tra_document(node.analysis())
 
 
+def get_static(node: ServedNode, data: bool) -> dict[str, Any]:
+    """Answer ``~/get_static`` with ``mount_analysis/static/1`` of the running model."""
+    return static_document(node.configuration)
+
+
 async def decouple(node: ServedNode, data: bool) -> str:
     """
     Answer ``~/decouple`` with ``mount_analysis/decouple/1`` for ``decouple.variables``.
@@ -107,4 +113,4 @@ def record(node: ServedNode, data: bool) -> str:
 
 Handler = Callable[[ServedNode, bool], Any]
 HANDLERS: dict[str, Handler] = {handler.__name__: handler for handler in (
-    get_modes, get_tra_status, decouple, reset, record)}
+    get_modes, get_tra_status, get_static, decouple, reset, record)}
