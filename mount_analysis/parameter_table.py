@@ -140,10 +140,11 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   node_only=True),
     ParameterSpec('publish.mount_forces', 'bool', True,
                   'Publish ~/mounts/<name>/force (false: ~/response only).', node_only=True),
-    ParameterSpec('publish.local_forces', 'bool', True,
+    ParameterSpec('publish.local_forces', 'bool', False,
                   'With publish.mount_forces, also publish ~/mounts/<name>/local_force (the '
-                  'force along the mount\'s p, q, r axes; false saves the node one message per '
-                  'mount and step).', node_only=True),
+                  'force along the mount\'s p, q, r axes). Off by default: it costs the node '
+                  'one more message per mount and step (the body-frame forces and the model '
+                  'give the same force offline).', node_only=True),
     ParameterSpec('publish.reliability', 'string', 'reliable',
                   'QoS reliability of ~/response and the mount forces: reliable or '
                   'best_effort (sensor-style, cheaper at kHz rates; needs best-effort '

@@ -53,6 +53,7 @@ def running():
                                                   messages.append, QOS)
                          for (name, kind), messages in received.items()]
         torque = node.create_publisher(WrenchStamped, '/torque', QOS)
+        set_local(client, True)  # off by default
         assert client.spin_until(lambda: torque.get_subscription_count() > 0 and all(
             s.get_publisher_count() > 0 for s in subscriptions), 20.0)
         yield client, torque, received
