@@ -91,3 +91,47 @@ def test_infeasible_decouple_answers_false_with_the_best_residual_and_changes_no
     finally:
         client.close()
         process.close()
+
+
+def _children(pid):
+    """Return the process ids of the children of ``pid`` (Linux /proc)."""
+    from pathlib import Path as _Path
+    children = []
+    for task in _Path(f'/proc/{pid}/task').iterdir():
+        children += (task / 'children').read_text().split()
+    return children
+
+
+def test_a_model_change_while_the_worker_runs_makes_the_answer_stale_and_applies_nothing():
+    """body.mass changed while decouple computes: success false, stale naming body.mass."""
+    from rcl_interfaces.msg import Parameter as ParameterMessage, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    process, client = _run_node(['-p', f'decouple.variables:={_variables_argument()}',
+                                 '-p', 'decouple.apply:=true'])
+    try:
+        dampers = ['mounts.m1.damper_position', 'mounts.m2.damper_position']
+        before = _parameters(client, dampers)
+        decouple = client.node.create_client(Trigger, f'{NODE}/decouple')
+        assert decouple.wait_for_service(timeout_sec=10.0)
+        assert client.spin_until(lambda: not _children(process.process.pid), 20.0), \
+            'a child process (the start-up analysis) did not end'
+        future = decouple.call_async(Trigger.Request())
+        assert client.spin_until(lambda: bool(_children(process.process.pid)), 20.0), \
+            'the decouple worker did not start'
+        change = ParameterMessage(name='body.mass', value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=60.0))
+        result = client.call(SetParameters, f'{NODE}/set_parameters',
+                             SetParameters.Request(parameters=[change]))
+        assert result.results[0].successful, result.results[0].reason
+        assert client.spin_until(future.done, 60.0)
+        answer = future.result()
+        assert not answer.success, answer.message
+        assert answer.message.startswith('stale'), answer.message
+        assert 'body.mass' in answer.message
+        assert _parameters(client, dampers) == before
+        assert _parameters(client, ['body.mass']) == {'body.mass': 60.0}
+        assert process.stop(signal.SIGINT) == 0, process.stderr()
+    finally:
+        client.close()
+        process.close()

@@ -18,7 +18,7 @@ from mount_analysis.analysis import Analysis
 from mount_analysis.design.decouple import apply_result, decouple_document
 from mount_analysis.documents import json_text, modes_document, tra_document
 from mount_analysis.load_documents import static_document
-from mount_analysis.params import Configuration
+from mount_analysis.params import Configuration, parameters_from_configuration
 
 
 class ServiceError(RuntimeError):
@@ -71,6 +71,15 @@ def get_static(node: ServedNode, data: bool) -> dict[str, Any]:
     return static_document(node.configuration)
 
 
+def model_changes(started: Configuration, running: Configuration) -> list[str]:
+    """Return the model parameters that differ between two configurations, sorted."""
+    before = parameters_from_configuration(started)
+    after = parameters_from_configuration(running)
+    settings = set(started.node.values) | set(running.node.values)
+    return sorted(name for name in set(before) | set(after)
+                  if name not in settings and before.get(name) != after.get(name))
+
+
 async def decouple(node: ServedNode, data: bool) -> str:
     """
     Answer ``~/decouple`` with ``mount_analysis/decouple/1`` for ``decouple.variables``.
@@ -80,7 +89,9 @@ async def decouple(node: ServedNode, data: bool) -> str:
     With ``decouple.apply`` true, a successful result is applied through the node's own
     parameters (atomically), so get_parameters, the services, the simulation and the
     recording all see it; the document's ``applied`` says whether it was. The request fails
-    when no design meets the tolerance, with the best residual found.
+    when no design meets the tolerance, with the best residual found, and, with
+    ``decouple.apply`` true, when the model changed while the worker ran (``stale``, naming
+    the parameters that changed; nothing is applied).
     """
     config = node.configuration
     document = await node.run_in_worker(
@@ -88,6 +99,10 @@ async def decouple(node: ServedNode, data: bool) -> str:
         source=f'node {node.get_fully_qualified_name()}')
     document['applied'] = False
     if config.node.decouple.apply and document['success']:
+        changed = model_changes(config, node.configuration)
+        if changed:
+            raise ServiceError(f'stale: the model changed while decouple ran '
+                               f'({", ".join(changed)}); nothing applied')
         reason = node.apply_parameters(apply_result(document))
         if reason is not None:
             raise ServiceError(f'decouple found a design but applying it was rejected: '
