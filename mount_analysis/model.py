@@ -232,6 +232,11 @@ class Mount:
     maxwell_stiffness, maxwell_damping, track : array_like, optional
         Maxwell branches k_j, c_j (B,) and inertia track [k_t, c_t, m_t] along the compression
         axis (:mod:`mount_analysis.mount_dynamics`); empty: none.
+    decoupler_gap_m : float, optional
+        Half-gap of a free decoupler in front of the track (m); 0: none.
+    payne : array_like, shape (3,) or (0,), optional
+        Payne softening [ratio_inf, x_c (m), exponent] of k_a; empty: none. Both amplitude
+        models act at a torque amplitude only (:mod:`mount_analysis.amplitude_models`).
 
     """
 
@@ -245,6 +250,8 @@ class Mount:
     maxwell_stiffness: np.ndarray = field(default_factory=lambda: np.zeros(0))
     maxwell_damping: np.ndarray = field(default_factory=lambda: np.zeros(0))
     track: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    decoupler_gap_m: float = 0.0
+    payne: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def effective_damper_position(self) -> np.ndarray:

@@ -33,6 +33,11 @@ MAX_ANALYSIS_POINTS = 10000
 MIN_MARKER_RATE_HZ = 0.01
 MAX_MARKER_RATE_HZ = 1000.0
 DEFAULT_RECORD_DIRECTORY = '~/.ros/mount_analysis'
+# Amplitude models: a decoupler half-gap up to 10 mm, a Payne corner amplitude x_c from 1 nm to
+# 0.1 m and an exponent from 0.05 to 10 (Kraus's is about 0.5 to 0.7).
+DECOUPLER_GAP_MAX_M = 0.01
+PAYNE_AMPLITUDE_M = (1e-9, 0.1)
+PAYNE_EXPONENT = (0.05, 10.0)
 
 GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('body.mass', 'double', 50.5, 'Powertrain mass (kg).', unit='kg',
@@ -160,9 +165,21 @@ MOUNT_FIELDS: tuple[ParameterSpec, ...] = (
                   f'time constants (c_t / k_t, m_t / c_t, sqrt(m_t / k_t)) at least '
                   f'{MIN_TIME_CONSTANT_S:g} s.', 3,
                   bounds=((0.0, 1e10), (0.0, 1e8), (0.0, 1e5)), may_be_empty=True),
+    ParameterSpec('decoupler_gap_m', 'double', 0.0,
+                  'Half-gap delta of a free decoupler (m): compression amplitudes up to delta '
+                  'bypass the inertia track, which is driven through a dead zone (analyses at a '
+                  'torque amplitude only); 0: none. Needs a track.', unit='m',
+                  bounds=(0.0, DECOUPLER_GAP_MAX_M)),
+    ParameterSpec('payne', 'double_array', [],
+                  'Payne softening of k_a with the compression amplitude X, [ratio_inf, x_c '
+                  '(m), exponent]: k_a (ratio_inf + (1 - ratio_inf) / (1 + (X / x_c)^(2 '
+                  'exponent))) (analyses at a torque amplitude only); empty: none.', 3,
+                  bounds=((0.0, 1.0), PAYNE_AMPLITUDE_M, PAYNE_EXPONENT), may_be_empty=True),
 )
 # The branches of a frequency-dependent mount: empty arrays (not None) when unused.
 DYNAMIC_MOUNT_FIELDS = ('maxwell_stiffness', 'maxwell_damping', 'track')
+# The amplitude models of a mount (mount_analysis.amplitude_models): written back only when used.
+AMPLITUDE_MOUNT_FIELDS = ('decoupler_gap_m', 'payne')
 
 GLOBAL_SPECS = {spec.name: spec for spec in GLOBAL_PARAMETERS}
 _FIELDS = {spec.name: spec for spec in MOUNT_FIELDS}

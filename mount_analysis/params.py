@@ -31,7 +31,7 @@ from mount_analysis.parameter_specs import finite_norm, ParameterError, Paramete
 from mount_analysis.parameter_table import DYNAMIC_MOUNT_FIELDS, GLOBAL_PARAMETERS, GLOBAL_SPECS
 from mount_analysis.parameter_table import MAX_MOUNTS, MOUNT_FIELDS, MOUNT_NAMES_SPEC, mount_of
 from mount_analysis.parameter_table import mount_parameter_name, mount_specs, spec_of
-from mount_analysis.parameter_table import MIN_MARKER_RATE_HZ
+from mount_analysis.parameter_table import AMPLITUDE_MOUNT_FIELDS, MIN_MARKER_RATE_HZ
 from mount_analysis.state_bounds import check_state_space
 
 __all__ = [
@@ -224,7 +224,10 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                                  'mount_names)')
         vector = spec.read(params)
         field_name = spec.name.rsplit('.', 1)[-1]
-        if field_name in DYNAMIC_MOUNT_FIELDS:
+        if field_name in AMPLITUDE_MOUNT_FIELDS:
+            values[field_name] = vector if field_name == 'decoupler_gap_m' \
+                else np.array(vector, dtype=float)
+        elif field_name in DYNAMIC_MOUNT_FIELDS:
             values[field_name] = np.array(vector, dtype=float)
         else:
             values[field_name] = np.array(vector) if vector else None
@@ -233,6 +236,10 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                              f'must have as many elements as maxwell_stiffness '
                              f'({len(values["maxwell_stiffness"])}), got '
                              f'{len(values["maxwell_damping"])}')
+    if values['decoupler_gap_m'] > 0.0 and not len(values['track']):
+        raise ParameterError(mount_parameter_name(name, 'decoupler_gap_m'),
+                             'needs an inertia track (mounts.<name>.track): a decoupler bypasses '
+                             'the track')
     if np.max(values['stiffness']) > STIFF_MOUNT_N_PER_M:
         warnings.append(f'{mount_parameter_name(name, "stiffness")}: '
                         f'{np.max(values["stiffness"]):.3g} N/m is unusually stiff for a '
@@ -242,7 +249,8 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                  damping=values['damping'], damper_position=values['damper_position'],
                  damper_orientation_deg=values['damper_orientation_deg'],
                  maxwell_stiffness=values['maxwell_stiffness'],
-                 maxwell_damping=values['maxwell_damping'], track=values['track'])
+                 maxwell_damping=values['maxwell_damping'], track=values['track'],
+                 decoupler_gap_m=values['decoupler_gap_m'], payne=values['payne'])
 
 
 def _other_parameter_warnings(params: Mapping[str, Any], names: list[str]) -> list[str]:
@@ -379,6 +387,11 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         for field_name in DYNAMIC_MOUNT_FIELDS:  # written only when used
             if len(getattr(mount, field_name)):
                 values[field_name] = getattr(mount, field_name)
+        if mount.decoupler_gap_m:  # the amplitude models, written only when used
+            params[mount_parameter_name(mount.name, 'decoupler_gap_m')] = \
+                float(mount.decoupler_gap_m)
+        if len(mount.payne):
+            values['payne'] = mount.payne
         for field_name, value in values.items():
             name = mount_parameter_name(mount.name, field_name)
             params[name] = [] if value is None else [float(v) for v in value]

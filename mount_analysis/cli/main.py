@@ -32,7 +32,7 @@ from mount_analysis.cli import robustness as cli_robustness
 from mount_analysis.cli import replay
 from mount_analysis.cli import sweep as cli_sweep
 from mount_analysis.cli import tra_band
-from mount_analysis.cli.common import point_count, positive_float
+from mount_analysis.cli.common import non_negative_float, point_count, positive_float
 from mount_analysis.cli.common import add_config_argument, add_frequency_range_arguments
 from mount_analysis.cli.common import add_json_argument, CliError
 from mount_analysis.cli.common import add_floor_argument
@@ -42,7 +42,8 @@ from mount_analysis.cli.common import check_time_step, frequency_grid, write_plo
 from mount_analysis.cli.common import print_modes, print_tra
 from mount_analysis.output import tables
 from mount_analysis.analysis import analyse
-from mount_analysis.documents import frf_document, impulse_document
+from mount_analysis.amplitude_response import amplitude_frf_document, HarmonicBalanceError
+from mount_analysis.documents import impulse_document
 from mount_analysis.documents import matrices_document, modes_document, tra_document
 from mount_analysis.params import Configuration, load_configuration, ParameterError
 
@@ -229,16 +230,29 @@ def _plot_title(args: argparse.Namespace, what: str, series: Sequence[Any]) -> s
     return args.title or f'{what}: ' + ' vs '.join(s.label for s in series)
 
 
+def _frf_arguments(parser: argparse.ArgumentParser) -> None:
+    _response_arguments(add_band_arguments)(parser)
+    parser.add_argument('--torque-amplitude', type=non_negative_float, default=0.0,
+                        metavar='T0', help='torque amplitude (N m) of the harmonic balance of '
+                        'amplitude-dependent mounts (default 0: linear)')
+
+
 def run_frf(args: argparse.Namespace) -> int:
     """Compute the frequency response to a unit torque about the torque axis."""
     config = load_configuration(args.config)
     frequency = frequency_grid(args, config)
-    document = frf_document(config, frequency)
+
+    def make_document(design: Configuration) -> dict[str, Any]:
+        try:
+            return amplitude_frf_document(design, frequency, args.torque_amplitude)
+        except HarmonicBalanceError as error:
+            raise CliError(f'--torque-amplitude {args.torque_amplitude:g}: {error}') from None
+
+    document = make_document(config)
     if args.plot:
         from mount_analysis.output.plots import frf_figure, FrfSeries
 
-        designs = _designs_to_plot(args, config, document,
-                                   lambda other: frf_document(other, frequency))
+        designs = _designs_to_plot(args, config, document, make_document)
         series = [FrfSeries.from_documents(label, frf, modes_document(analyse(c)))
                   for label, c, frf in designs]
         write_plot(frf_figure(series, _plot_title(args, 'Response to a unit crank torque',
@@ -247,7 +261,19 @@ def run_frf(args: argparse.Namespace) -> int:
         f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, {frequency.size} points:',
         tables.frf_peaks_table(document).text('  '),
         'Peak force into the chassis per mount:',
-        tables.mount_force_table(document).text('  ')])
+        tables.mount_force_table(document).text('  ')] + _amplitude_lines(document))
+
+
+def _amplitude_lines(document: dict[str, Any]) -> list[str]:
+    """Return the harmonic balance's summary lines (none for a linear FRF)."""
+    amplitude = document.get('amplitude')
+    if amplitude is None:
+        return []
+    peaks = ', '.join(f'{name} {1e3 * max(values):.3g} mm'
+                      for name, values in amplitude['mount_amplitude_m'].items())
+    return [f'Harmonic balance at {amplitude["torque_nm"]:g} N m: at most '
+            f'{max(amplitude["iterations"])} iterations, residual '
+            f'{amplitude["max_residual"]:.2g}; peak compression amplitude {peaks}']
 
 
 def run_impulse(args: argparse.Namespace) -> int:
@@ -302,7 +328,7 @@ COMMANDS: tuple[Command, ...] = (
             run_modes),
     Command('tra', 'torque-roll-axis decoupling status', _tra_arguments, run_tra),
     Command('frf', 'frequency response to a unit crank torque (and mount forces)',
-            _response_arguments(add_band_arguments), run_frf),
+            _frf_arguments, run_frf),
     Command('impulse', 'response to a 1 N m s torque impulse',
             _response_arguments(add_time_arguments), run_impulse),
     Command('report', 'design-review report (Markdown + HTML + PNG)', _report_arguments,
