@@ -61,11 +61,28 @@ def dead_zone_describing_function(ratio: np.ndarray) -> np.ndarray:
     return np.where(a > 1.0, np.clip(value, 0.0, 1.0), 0.0)
 
 
+def dead_zone_slope(ratio: np.ndarray) -> np.ndarray:
+    """Return dN / da = (4 / (pi a^2)) sqrt(1 - 1 / a^2) (0 for a <= 1)."""
+    a = np.asarray(ratio, dtype=float)
+    safe = np.where(a > 1.0, a, 1.0)
+    return np.where(a > 1.0, 4.0 / (np.pi * safe ** 2) * np.sqrt(1.0 - 1.0 / safe ** 2), 0.0)
+
+
 def payne_factor(amplitude: np.ndarray, ratio_inf: float, corner_m: float,
                  exponent: float) -> np.ndarray:
     """Return P(X) = ratio_inf + (1 - ratio_inf) / (1 + (X / x_c)^(2 exponent)) of k_a."""
     scaled = (np.asarray(amplitude, dtype=float) / corner_m) ** (2.0 * exponent)
     return ratio_inf + (1.0 - ratio_inf) / (1.0 + scaled)
+
+
+def payne_slope(amplitude: np.ndarray, ratio_inf: float, corner_m: float,
+                exponent: float) -> np.ndarray:
+    """Return dP / dX (1/m) of :func:`payne_factor`."""
+    x = np.asarray(amplitude, dtype=float)
+    scaled = (x / corner_m) ** (2.0 * exponent)
+    safe = np.where(x > 0.0, x, 1.0)
+    slope = -(1.0 - ratio_inf) * 2.0 * exponent * scaled / (safe * (1.0 + scaled) ** 2)
+    return np.where(x > 0.0, slope, 0.0)
 
 
 @dataclass(frozen=True)
@@ -97,9 +114,19 @@ class AmplitudeModels:
                    np.array([float(m.stiffness[0]) for m in mounts]))
 
     @property
+    def mounts_with_models(self) -> np.ndarray:
+        """Return the indices of the mounts that change with amplitude."""
+        return np.flatnonzero((self.decoupler_gap_m > 0.0) | (self.payne[:, 0] != 1.0))
+
+    @property
     def active(self) -> bool:
         """Return whether any mount changes with amplitude."""
-        return bool(np.any(self.decoupler_gap_m > 0.0) or np.any(self.payne[:, 0] != 1.0))
+        return bool(self.mounts_with_models.size)
+
+    def subset(self, mounts: np.ndarray) -> 'AmplitudeModels':
+        """Return the models of the mounts ``mounts`` (indices)."""
+        return AmplitudeModels(self.decoupler_gap_m[mounts], self.payne[mounts],
+                               self.static_rate[mounts])
 
     def track_factor(self, amplitude: np.ndarray) -> np.ndarray:
         """Return N(X / delta) per mount, (..., n); 1 (the linear track) without a decoupler."""
@@ -126,3 +153,13 @@ class AmplitudeModels:
 
         """
         return self.rate_change(amplitude) + (self.track_factor(amplitude) - 1.0) * track
+
+    def stiffness_slope(self, amplitude: np.ndarray, track: np.ndarray) -> np.ndarray:
+        """Return d(K*(w, X)) / dX per mount (N/m^2), (..., n), complex."""
+        gap = self.decoupler_gap_m
+        safe_gap = np.where(gap > 0.0, gap, 1.0)
+        amplitude = np.asarray(amplitude, dtype=float)
+        track_slope = np.where(gap > 0.0, dead_zone_slope(amplitude / safe_gap) / safe_gap, 0.0)
+        ratio_inf, corner, exponent = self.payne.T
+        rate_slope = self.static_rate * payne_slope(amplitude, ratio_inf, corner, exponent)
+        return rate_slope + track_slope * track

@@ -33,7 +33,6 @@ from mount_analysis.response import dynamic_stiffness
 
 RELATIVE_TOLERANCE = 1e-10
 MAX_ITERATIONS = 25
-FINITE_DIFFERENCE = 1e-7
 MIN_STEP_FRACTION = 1.0 / 1024.0
 
 
@@ -87,72 +86,94 @@ def _relative_gap(amplitude: np.ndarray, target: np.ndarray) -> np.ndarray:
     return np.where(scale > 0.0, gap / np.where(scale > 0.0, scale, 1.0), 0.0)
 
 
-def _fixed_point(models: AmplitudeModels, coupling: np.ndarray, compression0: np.ndarray,
-                 track: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+@dataclass(frozen=True)
+class _ReducedBalance:
     """
-    Return the amplitudes X (F, n) with X = |c(X)| and the Newton iterations per frequency.
+    The balance on the mounts with amplitude models: (I + A Delta(X)) c = c0 at F frequencies.
 
-    c(X) solves (I + A Delta(X)) c = c0; the root of |c(X)| - X is found by Newton's method
-    with a forward-difference Jacobian and step halving, from X = |c0| (the linear solution);
-    where that start does not converge, again from the small-amplitude solution |c(0)| and
-    from the converged neighbouring frequencies (iterations of every start counted).
+    Mounts without a model have Delta = 0, so the rows of the others close on themselves.
     """
-    everywhere = np.arange(compression0.shape[0])
-    amplitude, iterations, converged = _newton(models, coupling, compression0, track,
-                                               everywhere, np.abs(compression0))
-    small = np.zeros_like(amplitude)
-    small = _misfit(models, coupling, compression0, track, everywhere, small)
-    for start in (small, np.roll(amplitude, 1, axis=0), np.roll(amplitude, -1, axis=0)):
+
+    models: AmplitudeModels
+    coupling: np.ndarray
+    compression0: np.ndarray
+    track: np.ndarray
+
+    def _matrix(self, index: np.ndarray, amplitude: np.ndarray) -> np.ndarray:
+        change = self.models.stiffness_change(amplitude, self.track[index])
+        return np.eye(amplitude.shape[1]) + self.coupling[index] * change[:, None, :]
+
+    def misfit(self, index: np.ndarray, amplitude: np.ndarray) -> np.ndarray:
+        """Return |c(X)| - X at the frequencies ``index``, (I, m)."""
+        compression = np.linalg.solve(self._matrix(index, amplitude),
+                                      self.compression0[index, :, None])[..., 0]
+        return np.abs(compression) - amplitude
+
+    def jacobian(self, index: np.ndarray, amplitude: np.ndarray) -> np.ndarray:
+        """
+        Return d(|c(X)| - X) / dX, (I, m, m), analytically.
+
+        dc / dX_k = -(I + A Delta)^-1 A e_k Delta'_k c_k and d|c_j| = Re(conj(c_j) dc_j) / |c_j|.
+        """
+        count = amplitude.shape[1]
+        rhs = np.concatenate([self.compression0[index, :, None], self.coupling[index]], axis=2)
+        solved = np.linalg.solve(self._matrix(index, amplitude), rhs)
+        compression, spread = solved[..., 0], solved[..., 1:]
+        slope = self.models.stiffness_slope(amplitude, self.track[index])
+        derivative = -spread * (slope * compression)[:, None, :]
+        magnitude = np.abs(compression)
+        unit = np.where(magnitude > 0.0, compression.conj() / np.where(magnitude > 0.0,
+                                                                       magnitude, 1.0), 0.0)
+        return (unit[..., None] * derivative).real - np.eye(count)
+
+
+def _fixed_point(balance: _ReducedBalance) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the amplitudes X (F, m) with X = |c(X)| and the Newton iterations per frequency.
+
+    The root of |c(X)| - X is found by Newton's method (analytic Jacobian, step halving) from
+    X = |c0| (the linear solution); where that start does not converge, again from the
+    small-amplitude solution |c(0)| and from the neighbouring frequencies' solutions
+    (iterations of every start counted).
+    """
+    everywhere = np.arange(balance.compression0.shape[0])
+    amplitude, iterations, converged = _newton(balance, everywhere,
+                                               np.abs(balance.compression0))
+    starts = (lambda index: balance.misfit(index, np.zeros((index.size, amplitude.shape[1]))),
+              lambda index: np.roll(amplitude, 1, axis=0)[index],
+              lambda index: np.roll(amplitude, -1, axis=0)[index])
+    for start in starts:
         index = np.flatnonzero(~converged)
         if not index.size:
             break
-        retry, count, done = _newton(models, coupling, compression0, track, index,
-                                     start[index])
+        retry, count, done = _newton(balance, index, start(index))
         amplitude[index[done]] = retry[done]
         iterations[index] += count
         converged[index[done]] = True
-        start[index] = retry
     return amplitude, iterations
 
 
-def _misfit(models: AmplitudeModels, coupling: np.ndarray, compression0: np.ndarray,
-            track: np.ndarray, index: np.ndarray, amplitude: np.ndarray) -> np.ndarray:
-    """Return |c(X)| - X at the frequencies ``index``."""
-    change = models.stiffness_change(amplitude, track[index])
-    identity = np.eye(amplitude.shape[1])
-    compression = np.linalg.solve(identity + coupling[index] * change[:, None, :],
-                                  compression0[index, :, None])[..., 0]
-    return np.abs(compression) - amplitude
-
-
-def _newton(models: AmplitudeModels, coupling: np.ndarray, compression0: np.ndarray,
-            track: np.ndarray, frequencies: np.ndarray,
+def _newton(balance: _ReducedBalance, frequencies: np.ndarray,
             start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Return X, iterations and convergence of Newton's method from ``start``."""
-    count = compression0.shape[1]
-    identity = np.eye(count)
-
-    def misfit(index: np.ndarray, amplitude: np.ndarray) -> np.ndarray:
-        return _misfit(models, coupling, compression0, track, frequencies[index], amplitude)
-
     amplitude = np.array(start, dtype=float)
-    scale = np.max(np.abs(compression0[frequencies]), axis=1, keepdims=True)
+    scale = np.max(np.abs(balance.compression0[frequencies]), axis=1)
     scale = np.where(scale > 0.0, scale, 1.0)
     iterations = np.zeros(amplitude.shape[0], dtype=int)
-    error = misfit(np.arange(amplitude.shape[0]), amplitude)
+    error = balance.misfit(frequencies, amplitude)
 
     def unconverged() -> np.ndarray:
-        return np.max(np.abs(error), axis=1) > RELATIVE_TOLERANCE * scale[:, 0]
+        return np.max(np.abs(error), axis=1) > RELATIVE_TOLERANCE * scale
 
     for _ in range(MAX_ITERATIONS):
         index = np.flatnonzero(unconverged())
         if not index.size:
             break
-        x, e, step_size = amplitude[index], error[index], FINITE_DIFFERENCE * scale[index]
-        jacobian = np.stack([(misfit(index, x + step_size * identity[k]) - e) / step_size
-                             for k in range(count)], axis=-1)
-        singular = np.abs(np.linalg.det(jacobian)) < 1e-300
-        jacobian[singular] = -identity
+        x, e = amplitude[index], error[index]
+        jacobian = balance.jacobian(frequencies[index], x)
+        determinant = np.linalg.det(jacobian)
+        singular = ~np.isfinite(determinant) | (determinant == 0.0)
+        jacobian[singular] = -np.eye(x.shape[1])
         step = -np.linalg.solve(jacobian, e[..., None])[..., 0]
         norm = np.max(np.abs(e), axis=1)
         accepted = np.zeros(index.size, dtype=bool)
@@ -161,7 +182,7 @@ def _newton(models: AmplitudeModels, coupling: np.ndarray, compression0: np.ndar
         while fraction >= MIN_STEP_FRACTION and not np.all(accepted):
             todo = np.flatnonzero(~accepted)
             candidate = np.maximum(x[todo] + fraction * step[todo], 0.0)
-            candidate_error = misfit(index[todo], candidate)
+            candidate_error = balance.misfit(frequencies[index[todo]], candidate)
             better = np.max(np.abs(candidate_error), axis=1) < norm[todo]
             trial_x[todo[better]], trial_e[todo[better]] = candidate[better], \
                 candidate_error[better]
@@ -169,7 +190,7 @@ def _newton(models: AmplitudeModels, coupling: np.ndarray, compression0: np.ndar
             fraction *= 0.5
         stuck = ~accepted  # no descent along Newton's step: a damped fixed-point step
         trial_x[stuck] = x[stuck] + MIN_STEP_FRACTION * e[stuck]
-        trial_e[stuck] = misfit(index[stuck], trial_x[stuck])
+        trial_e[stuck] = balance.misfit(frequencies[index[stuck]], trial_x[stuck])
         amplitude[index], error[index] = trial_x, trial_e
         iterations[index] += 1
     return amplitude, iterations, ~unconverged()
@@ -215,12 +236,18 @@ def harmonic_balance(system: MountingSystem, omega: np.ndarray,
     solved = np.linalg.solve(linear, np.broadcast_to(rhs, (omega.size,) + rhs.shape))
     compression0 = torque_nm * (solved[:, :, 0] @ axes.T)
     coupling = np.einsum('mi,fik->fmk', axes, solved[:, :, 1:])
-    amplitude, iterations = _fixed_point(models, coupling, compression0, track)
+    modelled = models.mounts_with_models
+    reduced = _ReducedBalance(models.subset(modelled), coupling[:, modelled][:, :, modelled],
+                              compression0[:, modelled], track[:, modelled])
+    amplitude = np.abs(compression0)
+    amplitude[:, modelled], iterations = _fixed_point(reduced)
     change = models.stiffness_change(amplitude, track)
     matrix = linear + np.einsum('fm,mi,mj->fij', change, axes, axes)
     torque = np.broadcast_to(matrices.T[0][:, None].astype(complex), (omega.size, 6, 1))
     response = np.linalg.solve(matrix, torque)[..., 0]
-    residual = _relative_gap(amplitude, torque_nm * np.abs(response @ axes.T))
+    balanced = torque_nm * np.abs(response @ axes.T)
+    residual = _relative_gap(amplitude[:, modelled], balanced[:, modelled])
+    amplitude = np.where(np.isin(np.arange(count), modelled), amplitude, balanced)
     failed = residual > np.sqrt(RELATIVE_TOLERANCE)
     if np.any(failed):
         raise HarmonicBalanceError(omega[failed] / (2.0 * np.pi), float(residual.max()))
