@@ -9,8 +9,12 @@
 # 7.9 Hz. The rubber k_r = k_a and b_r = c_a of mounts 1 and 2 are chosen so that at the idle
 # firing frequency (25 Hz) their K(w) = Re K* and C_eq(w) = Im K* / w along the compression
 # axis equal the focalized rates of Table 4 (840 kN/m, 300 N s/m): the roll mode is decoupled
-# around idle, and only there (docs/residual_over_band.png). Shear rates, positions and
-# orientations as config/focalized.yaml; mounts 3 and 4 are plain rubber.
+# around idle, and only there (docs/residual_over_band.png) -- in the large-amplitude regime:
+# mounts 1 and 2 have a free decoupler of 0.5 mm half-gap (decoupler_gap_m), which takes the
+# idle amplitudes (0.0023 mm per N m of crank torque at 25 Hz: tenths of a mm) so that the track
+# carries nothing there; only `frf --torque-amplitude T0` sees it (docs/amplitude_mounts.md).
+# Shear rates, positions and orientations as config/focalized.yaml; mounts 3 and 4 are plain
+# rubber.
 /**:
   ros__parameters:
     body:
@@ -35,12 +39,14 @@
         stiffness: [369150.0, 336000.0, 336000.0]  # N/m: k_a (= k_r), k_b, k_c
         damping: [163.0, 120.0, 120.0]           # N s/m: c_a (= b_r), c_b, c_c
         track: [400000.0, 4000.0, 100.0]         # k_t (N/m), c_t (N s/m), m_t (kg)
+        decoupler_gap_m: 0.0005                  # m: free decoupler, half-gap
       m2:
         position: [0.318, 0.198, -0.094]
         orientation_deg: [-30.0, 0.0, 0.0]       # compression axis tilted towards -y
         stiffness: [369150.0, 336000.0, 336000.0]
         damping: [163.0, 120.0, 120.0]
         track: [400000.0, 4000.0, 100.0]
+        decoupler_gap_m: 0.0005
       m3:
         position: [-0.318, -0.198, -0.094]
         orientation_deg: [30.0, 0.0, 0.0]

@@ -168,7 +168,7 @@ MOUNT_FIELDS: tuple[ParameterSpec, ...] = (
     ParameterSpec('decoupler_gap_m', 'double', 0.0,
                   'Half-gap delta of a free decoupler (m): compression amplitudes up to delta '
                   'bypass the inertia track, which is driven through a dead zone (analyses at a '
-                  'torque amplitude only); 0: none. Needs a track.', unit='m',
+                  'torque amplitude only); 0: none. Without a track it changes nothing.', unit='m',
                   bounds=(0.0, DECOUPLER_GAP_MAX_M)),
     ParameterSpec('payne', 'double_array', [],
                   'Payne softening of k_a with the compression amplitude X, [ratio_inf, x_c '

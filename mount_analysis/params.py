@@ -237,9 +237,8 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                              f'({len(values["maxwell_stiffness"])}), got '
                              f'{len(values["maxwell_damping"])}')
     if values['decoupler_gap_m'] > 0.0 and not len(values['track']):
-        raise ParameterError(mount_parameter_name(name, 'decoupler_gap_m'),
-                             'needs an inertia track (mounts.<name>.track): a decoupler bypasses '
-                             'the track')
+        warnings.append(f'{mount_parameter_name(name, "decoupler_gap_m")}: mount {name!r} has no '
+                        'track for the decoupler to bypass: it changes nothing')
     if np.max(values['stiffness']) > STIFF_MOUNT_N_PER_M:
         warnings.append(f'{mount_parameter_name(name, "stiffness")}: '
                         f'{np.max(values["stiffness"]):.3g} N/m is unusually stiff for a '

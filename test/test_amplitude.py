@@ -20,6 +20,7 @@ import pytest
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SHIPPED = sorted(CONFIG.glob('*.yaml'))
+WITH_MODELS = ('focalized_hydraulic_dynamic',)  # ships with decouplers
 DYNAMIC = CONFIG / 'focalized_hydraulic_dynamic.yaml'
 TRACK = (4.0e5, 4000.0, 100.0)  # k_t (N/m), c_t (N s/m), m_t (kg): the example's track
 FREQUENCY = np.geomspace(1.0, 80.0, 120)
@@ -69,6 +70,7 @@ def simulated_first_harmonic(amplitude, gap, frequency_hz, periods=40, steps=400
 def decoupled(gap=3e-4, payne=()):
     """Return the example's parameters with a decoupler on m1 and m2 (and a Payne model)."""
     params = load_parameters_file(DYNAMIC)
+    assert params['mounts.m1.decoupler_gap_m'] == 5e-4  # as shipped
     for name in ('m1', 'm2'):
         params[f'mounts.{name}.decoupler_gap_m'] = gap
         if payne:
@@ -155,6 +157,7 @@ def test_small_excitation_is_the_linear_frf_without_the_track():
     assert balance.mount_amplitude_m.max() < 3e-4
     without = load_parameters_file(DYNAMIC)
     without['mounts.m1.track'] = without['mounts.m2.track'] = []
+    without['mounts.m1.decoupler_gap_m'] = without['mounts.m2.decoupler_gap_m'] = 0.0
     reference = dynamic_frequency_response(configuration_from_parameters(without).system
                                            .design(), omega)[0]
     assert np.allclose(balance.response, reference, rtol=1e-9, atol=0.0)
@@ -193,6 +196,9 @@ def test_harmonic_balance_solves_its_own_equations():
 def test_empty_models_change_nothing(path):
     """Shipped configs: no amplitude keys, linear documents unchanged, T0 > 0 exactly linear."""
     params = load_parameters_file(path)
+    if path.stem in WITH_MODELS:  # compared without its models
+        params = {name: value for name, value in params.items()
+                  if not name.endswith('.decoupler_gap_m')}
     config = configuration_from_parameters(params)
     written = parameters_from_configuration(config)
     assert not [name for name in written if name.endswith(('.decoupler_gap_m', '.payne'))]
@@ -218,14 +224,16 @@ def test_empty_models_change_nothing(path):
 
 
 def test_parameters_round_trip_and_rules():
-    """The models are written back when used; a decoupler needs a track; bounds hold."""
+    """The models are written back when used; a decoupler without a track warns; bounds."""
     params = decoupled(payne=(0.6, 2e-4, 0.6))
-    written = parameters_from_configuration(configuration_from_parameters(params))
+    config = configuration_from_parameters(params)
+    written = parameters_from_configuration(config)
     assert written['mounts.m1.decoupler_gap_m'] == 3e-4
     assert written['mounts.m2.payne'] == [0.6, 2e-4, 0.6]
-    no_track = dict(params, **{'mounts.m3.decoupler_gap_m': 1e-4})
-    with pytest.raises(ParameterError, match='mounts.m3.decoupler_gap_m.*track'):
-        configuration_from_parameters(no_track)
+    assert not config.warnings
+    no_track = configuration_from_parameters(dict(params, **{'mounts.m3.decoupler_gap_m': 1e-4}))
+    assert [w for w in no_track.warnings if w.startswith('mounts.m3.decoupler_gap_m') and
+            'no track' in w]
     for bad in ([1.5, 1e-4, 0.6], [0.5, 0.0, 0.6], [0.5, 1e-4]):
         with pytest.raises(ParameterError, match='mounts.m1.payne'):
             configuration_from_parameters(dict(params, **{'mounts.m1.payne': bad}))
@@ -264,3 +272,18 @@ def test_cli_names_the_frequencies_that_do_not_converge(tmp_path, capsys, monkey
     error = capsys.readouterr().err.strip()
     assert len(error.splitlines()) == 1
     assert 'does not converge at' in error and 'Hz' in error
+
+
+def test_slopes_are_the_derivatives_of_the_models():
+    """dK*(w, X) / dX (Newton's Jacobian) equals central differences of K*(w, X)."""
+    mount = Mount('m', np.zeros(3), np.zeros(3), np.array([3e5, 0.0, 0.0]),
+                  track=np.array(TRACK), decoupler_gap_m=2e-4, payne=np.array([0.5, 1e-4, 0.7]))
+    models = AmplitudeModels.of_mounts([mount])
+    track = track_stiffness(2.0 * np.pi * np.array([5.0, 12.0, 30.0]))[:, None]
+    for amplitude in (5e-5, 2.5e-4, 1e-3, 4e-2):
+        x = np.full((3, 1), amplitude)
+        step = 1e-6 * amplitude
+        numeric = (models.stiffness_change(x + step, track)
+                   - models.stiffness_change(x - step, track)) / (2.0 * step)
+        assert np.allclose(models.stiffness_slope(x, track), numeric, rtol=1e-5,
+                           atol=1e-9 * np.abs(track).max() / amplitude)
