@@ -174,9 +174,14 @@ class BandResiduals:
     decoupled: np.ndarray
 
 
-def residuals_over_band(design: DesignArrays, frequency_hz: np.ndarray,
-                        tolerance: float) -> BandResiduals:
-    """Return the TRA residuals of design 0 at every frequency (Hz), one batch of F."""
+def residuals_over_band(design: DesignArrays, frequency_hz: np.ndarray, tolerance: float,
+                        axial_change: np.ndarray | None = None) -> BandResiduals:
+    """
+    Return the TRA residuals of design 0 at every frequency (Hz), one batch of F.
+
+    ``axial_change`` (F, n), complex, is added to each mount's K*(w) along its compression
+    axis (the amplitude models at a torque amplitude, :mod:`mount_analysis.amplitude_band`).
+    """
     frequency_hz = np.asarray(frequency_hz, dtype=float)
     single = design if design.size == 1 else design.repeat(1)
     batch = single.repeat(frequency_hz.size)
@@ -188,6 +193,9 @@ def residuals_over_band(design: DesignArrays, frequency_hz: np.ndarray,
                                      single.track[0], omega)
     damping = branch_damping(single.maxwell_stiffness[0], single.maxwell_damping[0],
                              single.track[0], omega)
+    if axial_change is not None:
+        extra = extra + axial_change.T
+        damping = damping + axial_change.T.imag / omega
     stiffness = matrices.K + np.einsum('mf,mij->fij', extra.real, outer)
     viscous = matrices.C + np.einsum('mf,mij->fij', damping, outer)
     direction = tra_direction(matrices.M, matrices.T)

@@ -287,3 +287,46 @@ def test_slopes_are_the_derivatives_of_the_models():
                    - models.stiffness_change(x - step, track)) / (2.0 * step)
         assert np.allclose(models.stiffness_slope(x, track), numeric, rtol=1e-5,
                            atol=1e-9 * np.abs(track).max() / amplitude)
+
+
+def test_band_at_small_and_large_amplitudes_is_without_and_with_the_track():
+    """Residuals and forced coupling over the band: small T0 = no tracks, large T0 = linear."""
+    from mount_analysis.amplitude_band import amplitude_band
+
+    frequency = np.geomspace(5.0, 60.0, 150)
+    config = configuration_from_parameters(decoupled(gap=3e-4))
+    without = load_parameters_file(DYNAMIC)
+    without['mounts.m1.track'] = without['mounts.m2.track'] = []
+    without['mounts.m1.decoupler_gap_m'] = without['mounts.m2.decoupler_gap_m'] = 0.0
+    rubber = amplitude_band(configuration_from_parameters(without).system, frequency, 0.01)
+    small = amplitude_band(config.system, frequency, 0.01, 1.0)
+    linear = amplitude_band(config.system, frequency, 0.01)
+    assert small.mount_amplitude_m[:, :2].max() < 3e-4
+    for got, expected in ((small, rubber),):
+        assert np.allclose(got.residuals.stiffness_residual,
+                           expected.residuals.stiffness_residual, rtol=1e-7, atol=1e-12)
+        assert np.allclose(got.residuals.damping_residual,
+                           expected.residuals.damping_residual, rtol=1e-7, atol=1e-12)
+        assert np.allclose(got.forced_coupling, expected.forced_coupling, rtol=1e-7,
+                           atol=1e-12)
+    large = amplitude_band(configuration_from_parameters(decoupled(gap=1e-9)).system,
+                           frequency, 0.01, 1000.0)
+    assert np.allclose(large.residuals.stiffness_residual, linear.residuals.stiffness_residual,
+                       rtol=1e-3, atol=1e-6)
+    assert np.allclose(large.forced_coupling, linear.forced_coupling, rtol=1e-3, atol=1e-6)
+    assert not np.allclose(small.forced_coupling, linear.forced_coupling, rtol=1e-2)
+
+
+def test_cli_tra_over_band_at_a_torque_amplitude(tmp_path, capsys):
+    """The band at a torque amplitude: its amplitudes and the forced-response window."""
+    path = write_decoupled(tmp_path)
+    assert main(['tra', str(path), '--over-band', '--json', '--points', '60',
+                 '--torque-amplitude', '20']) == 0
+    document = json.loads(capsys.readouterr().out)
+    assert document['amplitude']['torque_nm'] == 20.0
+    assert len(document['forced_coupling_ratio']) == 60
+    assert len(document['amplitude']['mount_amplitude_m']['m1']) == 60
+    assert main(['tra', str(path), '--over-band', '--points', '60']) == 0
+    assert 'forced response coupled below' in capsys.readouterr().out
+    assert main(['tra', str(path), '--torque-amplitude', '20']) == 2
+    assert '--torque-amplitude: needs --over-band' in capsys.readouterr().err

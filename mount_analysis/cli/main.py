@@ -168,6 +168,7 @@ def _tra_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--plot', metavar='FILE.png',
                         help='with --over-band: plot the residuals against frequency (PNG)')
     parser.add_argument('--title', help='title of the --over-band figure')
+    add_torque_amplitude_argument(parser)
     add_band_arguments(parser)
 
 
@@ -178,6 +179,8 @@ def run_tra(args: argparse.Namespace) -> int:
         return tra_band.run(args, config, frequency_grid(args, config), write_plot)
     if args.plot:
         raise CliError('--plot: needs --over-band')
+    if args.torque_amplitude:
+        raise CliError('--torque-amplitude: needs --over-band')
     document = tra_document(analyse(config))
     if args.json:
         print_json(document)
@@ -230,11 +233,16 @@ def _plot_title(args: argparse.Namespace, what: str, series: Sequence[Any]) -> s
     return args.title or f'{what}: ' + ' vs '.join(s.label for s in series)
 
 
-def _frf_arguments(parser: argparse.ArgumentParser) -> None:
-    _response_arguments(add_band_arguments)(parser)
+def add_torque_amplitude_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--torque-amplitude T0`` (N m; 0, the default: linear)."""
     parser.add_argument('--torque-amplitude', type=non_negative_float, default=0.0,
                         metavar='T0', help='torque amplitude (N m) of the harmonic balance of '
                         'amplitude-dependent mounts (default 0: linear)')
+
+
+def _frf_arguments(parser: argparse.ArgumentParser) -> None:
+    _response_arguments(add_band_arguments)(parser)
+    add_torque_amplitude_argument(parser)
 
 
 def run_frf(args: argparse.Namespace) -> int:

@@ -1,5 +1,5 @@
 """
-``mount-analysis tra CONFIG --over-band [--plot F.png]``: TRA residuals against frequency.
+``mount-analysis tra CONFIG --over-band [--plot F.png] [--torque-amplitude T0]``: over the band.
 
 With frequency-dependent mounts the decoupling conditions hold, if at all, in a part of the
 band: at each frequency they are evaluated with K(w) = Re K*(w) and C_eq(w) = Im K*(w) / w.
@@ -14,32 +14,44 @@ from typing import Any
 
 import numpy as np
 
+from mount_analysis.amplitude_band import amplitude_band, flagged_bands
+from mount_analysis.amplitude_response import HarmonicBalanceError
 from mount_analysis.analysis import analyse
-from mount_analysis.cli.common import EXIT_COUPLED, EXIT_OK, print_json, print_warnings
-from mount_analysis.dynamic_analysis import BandResiduals, residuals_over_band
+from mount_analysis.cli.common import CliError, EXIT_COUPLED, EXIT_OK, print_json
+from mount_analysis.cli.common import print_warnings
+from mount_analysis.dynamic_analysis import BandResiduals
 from mount_analysis.output import tables
 from mount_analysis.params import Configuration
 
 
 def decoupled_bands(band: BandResiduals) -> list[list[float]]:
     """Return the [first, last] frequencies (Hz) of each run of decoupled frequencies."""
-    runs, start = [], None
-    for index, flag in enumerate(band.decoupled):
-        if flag and start is None:
-            start = index
-        if start is not None and (not flag or index == band.decoupled.size - 1):
-            end = index if flag else index - 1
-            runs.append([float(band.frequency_hz[start]), float(band.frequency_hz[end])])
-            start = None
-    return runs
+    return flagged_bands(band.frequency_hz, band.decoupled)
 
 
-def band_document(config: Configuration, frequency_hz: np.ndarray) -> dict[str, Any]:
-    """Return ``mount_analysis/tra_band/1``: both residuals at every frequency."""
+def band_document(config: Configuration, frequency_hz: np.ndarray,
+                  torque_nm: float = 0.0) -> dict[str, Any]:
+    """
+    Return ``mount_analysis/tra_band/1``: both residuals at every frequency.
+
+    ``forced_coupling_ratio`` is the forced response's coupling at each frequency and
+    ``forced_decoupled_bands_hz`` where it is below the tolerance; at a torque amplitude T0 > 0
+    the residuals and the response are those of the harmonic balance and ``amplitude`` holds
+    ``torque_nm`` and each mount's ``mount_amplitude_m`` per frequency.
+    """
     analysis = analyse(config)
     tolerance = config.settings.tolerance
-    band = residuals_over_band(config.system.design(), frequency_hz, tolerance)
+    at_amplitude = amplitude_band(config.system, frequency_hz, tolerance, torque_nm)
+    band = at_amplitude.residuals
     internal = analysis.internal_modes or ()
+    forced = at_amplitude.forced_coupling
+    extra: dict[str, Any] = {
+        'forced_coupling_ratio': forced.tolist(),
+        'forced_decoupled_bands_hz': flagged_bands(band.frequency_hz, forced < tolerance)}
+    if torque_nm:
+        extra['amplitude'] = {'torque_nm': float(torque_nm), 'mount_amplitude_m': {
+            name: at_amplitude.mount_amplitude_m[:, i].tolist()
+            for i, name in enumerate(config.system.mount_names)}}
     return {
         'schema': 'mount_analysis/tra_band/1',
         'frequency_hz': band.frequency_hz.tolist(),
@@ -51,13 +63,18 @@ def band_document(config: Configuration, frequency_hz: np.ndarray) -> dict[str, 
         'mode_frequencies_hz': analysis.damped.natural_frequency_hz[0].tolist(),
         'internal_modes': [{'label': mode.label, 'natural_frequency_hz':
                             mode.natural_frequency_hz} for mode in internal],
+        **extra,
     }
 
 
 def run(args: argparse.Namespace, config: Configuration, frequency_hz: np.ndarray,
         write_plot) -> int:
     """Print (or plot) the residuals over the band; ``write_plot(figure, path)`` saves."""
-    document = band_document(config, frequency_hz)
+    torque = getattr(args, 'torque_amplitude', 0.0)
+    try:
+        document = band_document(config, frequency_hz, torque)
+    except HarmonicBalanceError as error:
+        raise CliError(f'--torque-amplitude {torque:g}: {error}') from None
     if args.plot:
         from mount_analysis.output.mount_plots import residual_band_figure
 
@@ -75,8 +92,13 @@ def run(args: argparse.Namespace, config: Configuration, frequency_hz: np.ndarra
         print_warnings(config)
         bands = ', '.join(f'{low:.4g}-{high:.4g} Hz' for low, high in
                           document['decoupled_bands_hz']) or 'nowhere in the band'
-        print(f'{Path(args.config).stem}: decoupled (both residuals < '
-              f'{document["tolerance"]:g}): {bands}')
+        forced = ', '.join(f'{low:.4g}-{high:.4g} Hz' for low, high in
+                           document['forced_decoupled_bands_hz']) or 'nowhere in the band'
+        where = (f' at a torque amplitude of {torque:g} N m' if torque
+                 else ' (linear mounts: no torque amplitude)')
+        print(f'{Path(args.config).stem}{where}: decoupled (both residuals < '
+              f'{document["tolerance"]:g}): {bands}; forced response coupled below '
+              f'{document["tolerance"]:g}: {forced}')
         rows = [[f'{f:.4g}', f'{k:.3g}', f'{c:.3g}', 'yes' if d else 'no'] for f, k, c, d in
                 zip(document['frequency_hz'], document['stiffness_residual'],
                     document['damping_residual'], document['decoupled'])]
