@@ -71,6 +71,10 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'Frequency (Hz) at which frequency-dependent mounts enter the TRA residuals '
                   'and modes as K = Re K*, C = Im K* / w; 0: the static limit.', unit='Hz',
                   bounds=(0.0, 1e5)),
+    ParameterSpec('analysis.torque_amplitude_nm', 'double', 0.0,
+                  'Torque amplitude (N m) at which mounts with amplitude models (decoupler_gap_m, '
+                  'payne) are analysed by harmonic balance: the default of frf and tra '
+                  '--over-band --torque-amplitude; 0: linear.', unit='N m', bounds=(0.0, 1e7)),
     ParameterSpec('analysis.allow_rigid_body_modes', 'bool', False,
                   'Accept a stiffness matrix with zero-frequency modes (they are reported).'),
     ParameterSpec('frame_id', 'string', 'powertrain',

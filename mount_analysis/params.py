@@ -57,6 +57,7 @@ class AnalysisSettings:
     points: int = 400
     allow_rigid_body_modes: bool = False
     evaluation_hz: float = 0.0
+    torque_amplitude_nm: float = 0.0
 
     def band_omega(self) -> np.ndarray:
         """Return the analysis band as ``points`` log-spaced angular frequencies (rad/s)."""
@@ -351,7 +352,8 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
         system=system,
         settings=AnalysisSettings(value['tra.tolerance'], (band[0], band[1]),
                                   value['analysis.points'], allow_rigid,
-                                  value['analysis.evaluation_hz']),
+                                  value['analysis.evaluation_hz'],
+                                  value['analysis.torque_amplitude_nm']),
         node=NodeSettings({spec.name: value[spec.name] for spec in NODE_SPECS}),
         warnings=tuple(warnings),
     )
@@ -376,6 +378,8 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
     params['mount_names'] = system.mount_names
     if settings.evaluation_hz:  # written only when used: documents of static mounts unchanged
         params['analysis.evaluation_hz'] = float(settings.evaluation_hz)
+    if settings.torque_amplitude_nm:  # written only when used, like evaluation_hz
+        params['analysis.torque_amplitude_nm'] = float(settings.torque_amplitude_nm)
     for mount in system.mounts:
         values = {
             'position': mount.position, 'orientation_deg': mount.orientation_deg,

@@ -330,3 +330,18 @@ def test_cli_tra_over_band_at_a_torque_amplitude(tmp_path, capsys):
     assert 'forced response coupled below' in capsys.readouterr().out
     assert main(['tra', str(path), '--torque-amplitude', '20']) == 2
     assert '--torque-amplitude: needs --over-band' in capsys.readouterr().err
+
+
+def test_config_torque_amplitude_is_the_default(tmp_path, capsys):
+    """analysis.torque_amplitude_nm is the default of --torque-amplitude; 0 overrides it."""
+    from mount_analysis.params import parameters_to_yaml
+
+    path = tmp_path / 'at_amplitude.yaml'
+    path.write_text(parameters_to_yaml(dict(decoupled(), **{'analysis.torque_amplitude_nm':
+                                                            20.0})))
+    assert main(['frf', str(path), '--json', '--points', '30']) == 0
+    assert json.loads(capsys.readouterr().out)['amplitude']['torque_nm'] == 20.0
+    assert main(['frf', str(path), '--json', '--points', '30', '--torque-amplitude', '0']) == 0
+    assert 'amplitude' not in json.loads(capsys.readouterr().out)
+    assert main(['tra', str(path), '--over-band', '--json', '--points', '30']) == 0
+    assert json.loads(capsys.readouterr().out)['amplitude']['torque_nm'] == 20.0

@@ -176,10 +176,11 @@ def run_tra(args: argparse.Namespace) -> int:
     """Print the torque-roll-axis decoupling status."""
     config = load_configuration(args.config)
     if args.over_band:
-        return tra_band.run(args, config, frequency_grid(args, config), write_plot)
+        return tra_band.run(args, config, frequency_grid(args, config), write_plot,
+                            torque_amplitude(args, config))
     if args.plot:
         raise CliError('--plot: needs --over-band')
-    if args.torque_amplitude:
+    if args.torque_amplitude is not None:
         raise CliError('--torque-amplitude: needs --over-band')
     document = tra_document(analyse(config))
     if args.json:
@@ -235,9 +236,17 @@ def _plot_title(args: argparse.Namespace, what: str, series: Sequence[Any]) -> s
 
 def add_torque_amplitude_argument(parser: argparse.ArgumentParser) -> None:
     """Add ``--torque-amplitude T0`` (N m; 0, the default: linear)."""
-    parser.add_argument('--torque-amplitude', type=non_negative_float, default=0.0,
-                        metavar='T0', help='torque amplitude (N m) of the harmonic balance of '
-                        'amplitude-dependent mounts (default 0: linear)')
+    parser.add_argument('--torque-amplitude', type=non_negative_float, metavar='T0',
+                        help='torque amplitude (N m) of the harmonic balance of '
+                        'amplitude-dependent mounts (default: analysis.torque_amplitude_nm, '
+                        '0: linear)')
+
+
+def torque_amplitude(args: argparse.Namespace, config: Configuration) -> float:
+    """Return --torque-amplitude, else the config's analysis.torque_amplitude_nm."""
+    if args.torque_amplitude is None:
+        return float(config.settings.torque_amplitude_nm)
+    return float(args.torque_amplitude)
 
 
 def _frf_arguments(parser: argparse.ArgumentParser) -> None:
@@ -251,10 +260,11 @@ def run_frf(args: argparse.Namespace) -> int:
     frequency = frequency_grid(args, config)
 
     def make_document(design: Configuration) -> dict[str, Any]:
+        torque = torque_amplitude(args, design)
         try:
-            return amplitude_frf_document(design, frequency, args.torque_amplitude)
+            return amplitude_frf_document(design, frequency, torque)
         except HarmonicBalanceError as error:
-            raise CliError(f'--torque-amplitude {args.torque_amplitude:g}: {error}') from None
+            raise CliError(f'torque amplitude {torque:g} N m: {error}') from None
 
     document = make_document(config)
     if args.plot:

@@ -68,13 +68,12 @@ def band_document(config: Configuration, frequency_hz: np.ndarray,
 
 
 def run(args: argparse.Namespace, config: Configuration, frequency_hz: np.ndarray,
-        write_plot) -> int:
-    """Print (or plot) the residuals over the band; ``write_plot(figure, path)`` saves."""
-    torque = getattr(args, 'torque_amplitude', 0.0)
+        write_plot, torque: float = 0.0) -> int:
+    """Print (or plot) the residuals over the band at torque amplitude ``torque`` (N m)."""
     try:
         document = band_document(config, frequency_hz, torque)
     except HarmonicBalanceError as error:
-        raise CliError(f'--torque-amplitude {torque:g}: {error}') from None
+        raise CliError(f'torque amplitude {torque:g} N m: {error}') from None
     if args.plot:
         from mount_analysis.output.mount_plots import residual_band_figure
 
