@@ -302,13 +302,11 @@ def test_band_at_small_and_large_amplitudes_is_without_and_with_the_track():
     small = amplitude_band(config.system, frequency, 0.01, 1.0)
     linear = amplitude_band(config.system, frequency, 0.01)
     assert small.mount_amplitude_m[:, :2].max() < 3e-4
-    for got, expected in ((small, rubber),):
-        assert np.allclose(got.residuals.stiffness_residual,
-                           expected.residuals.stiffness_residual, rtol=1e-7, atol=1e-12)
-        assert np.allclose(got.residuals.damping_residual,
-                           expected.residuals.damping_residual, rtol=1e-7, atol=1e-12)
-        assert np.allclose(got.forced_coupling, expected.forced_coupling, rtol=1e-7,
-                           atol=1e-12)
+    assert np.allclose(small.residuals.stiffness_residual, rubber.residuals.stiffness_residual,
+                       rtol=1e-7, atol=1e-12)
+    assert np.allclose(small.residuals.damping_residual, rubber.residuals.damping_residual,
+                       rtol=1e-7, atol=1e-12)
+    assert np.allclose(small.forced_coupling, rubber.forced_coupling, rtol=1e-7, atol=1e-12)
     large = amplitude_band(configuration_from_parameters(decoupled(gap=1e-9)).system,
                            frequency, 0.01, 1000.0)
     assert np.allclose(large.residuals.stiffness_residual, linear.residuals.stiffness_residual,
