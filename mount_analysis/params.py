@@ -32,7 +32,7 @@ from mount_analysis.parameter_specs import finite_norm, ParameterError, Paramete
 from mount_analysis.parameter_table import DYNAMIC_MOUNT_FIELDS, GLOBAL_PARAMETERS, GLOBAL_SPECS
 from mount_analysis.parameter_table import MAX_MOUNTS, MOUNT_FIELDS, MOUNT_NAMES_SPEC, mount_of
 from mount_analysis.parameter_table import mount_parameter_name, mount_specs, spec_of
-from mount_analysis.parameter_table import MIN_MARKER_RATE_HZ
+from mount_analysis.parameter_table import AMPLITUDE_MOUNT_FIELDS, MIN_MARKER_RATE_HZ
 from mount_analysis.state_bounds import check_state_space
 
 __all__ = [
@@ -58,6 +58,7 @@ class AnalysisSettings:
     points: int = 400
     allow_rigid_body_modes: bool = False
     evaluation_hz: float = 0.0
+    torque_amplitude_nm: float = 0.0
 
     def band_omega(self) -> np.ndarray:
         """Return the analysis band as ``points`` log-spaced angular frequencies (rad/s)."""
@@ -226,7 +227,10 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                                  'mount_names)')
         vector = spec.read(params)
         field_name = spec.name.rsplit('.', 1)[-1]
-        if field_name in DYNAMIC_MOUNT_FIELDS:
+        if field_name in AMPLITUDE_MOUNT_FIELDS:
+            values[field_name] = vector if field_name == 'decoupler_gap_m' \
+                else np.array(vector, dtype=float)
+        elif field_name in DYNAMIC_MOUNT_FIELDS:
             values[field_name] = np.array(vector, dtype=float)
         else:
             values[field_name] = np.array(vector) if vector else None
@@ -235,6 +239,9 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                              f'must have as many elements as maxwell_stiffness '
                              f'({len(values["maxwell_stiffness"])}), got '
                              f'{len(values["maxwell_damping"])}')
+    if values['decoupler_gap_m'] > 0.0 and not len(values['track']):
+        warnings.append(f'{mount_parameter_name(name, "decoupler_gap_m")}: mount {name!r} has no '
+                        'track for the decoupler to bypass: it changes nothing')
     if np.max(values['stiffness']) > STIFF_MOUNT_N_PER_M:
         warnings.append(f'{mount_parameter_name(name, "stiffness")}: '
                         f'{np.max(values["stiffness"]):.3g} N/m is unusually stiff for a '
@@ -244,7 +251,8 @@ def _mount(params: Mapping[str, Any], name: str, warnings: list[str]) -> Mount:
                  damping=values['damping'], damper_position=values['damper_position'],
                  damper_orientation_deg=values['damper_orientation_deg'],
                  maxwell_stiffness=values['maxwell_stiffness'],
-                 maxwell_damping=values['maxwell_damping'], track=values['track'])
+                 maxwell_damping=values['maxwell_damping'], track=values['track'],
+                 decoupler_gap_m=values['decoupler_gap_m'], payne=values['payne'])
 
 
 def _other_parameter_warnings(params: Mapping[str, Any], names: list[str]) -> list[str]:
@@ -346,7 +354,8 @@ def configuration_from_parameters(params: Mapping[str, Any]) -> Configuration:
         system=system,
         settings=AnalysisSettings(value['tra.tolerance'], (band[0], band[1]),
                                   value['analysis.points'], allow_rigid,
-                                  value['analysis.evaluation_hz']),
+                                  value['analysis.evaluation_hz'],
+                                  value['analysis.torque_amplitude_nm']),
         node=NodeSettings({spec.name: value[spec.name] for spec in NODE_SPECS}),
         warnings=tuple(warnings),
         loads=load_settings(value),
@@ -373,6 +382,8 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
     params['mount_names'] = system.mount_names
     if settings.evaluation_hz:  # written only when used: documents of static mounts unchanged
         params['analysis.evaluation_hz'] = float(settings.evaluation_hz)
+    if settings.torque_amplitude_nm:  # written only when used, like evaluation_hz
+        params['analysis.torque_amplitude_nm'] = float(settings.torque_amplitude_nm)
     for mount in system.mounts:
         values = {
             'position': mount.position, 'orientation_deg': mount.orientation_deg,
@@ -383,6 +394,11 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         for field_name in DYNAMIC_MOUNT_FIELDS:  # written only when used
             if len(getattr(mount, field_name)):
                 values[field_name] = getattr(mount, field_name)
+        if mount.decoupler_gap_m:  # the amplitude models, written only when used
+            params[mount_parameter_name(mount.name, 'decoupler_gap_m')] = \
+                float(mount.decoupler_gap_m)
+        if len(mount.payne):
+            values['payne'] = mount.payne
         for field_name, value in values.items():
             name = mount_parameter_name(mount.name, field_name)
             params[name] = [] if value is None else [float(v) for v in value]

@@ -34,7 +34,7 @@ from mount_analysis.cli import static as cli_static
 from mount_analysis.cli import replay
 from mount_analysis.cli import sweep as cli_sweep
 from mount_analysis.cli import tra_band
-from mount_analysis.cli.common import point_count, positive_float
+from mount_analysis.cli.common import non_negative_float, point_count, positive_float
 from mount_analysis.cli.common import add_config_argument, add_frequency_range_arguments
 from mount_analysis.cli.common import add_json_argument, CliError
 from mount_analysis.cli.common import add_floor_argument
@@ -44,7 +44,8 @@ from mount_analysis.cli.common import check_time_step, frequency_grid, write_plo
 from mount_analysis.cli.common import print_modes, print_tra
 from mount_analysis.output import tables
 from mount_analysis.analysis import analyse
-from mount_analysis.documents import frf_document, impulse_document
+from mount_analysis.amplitude_response import amplitude_frf_document, HarmonicBalanceError
+from mount_analysis.documents import impulse_document
 from mount_analysis.documents import matrices_document, modes_document, tra_document
 from mount_analysis.params import Configuration, load_configuration, ParameterError
 
@@ -172,6 +173,7 @@ def _tra_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--plot', metavar='FILE.png',
                         help='with --over-band: plot the residuals against frequency (PNG)')
     parser.add_argument('--title', help='title of the --over-band figure')
+    add_torque_amplitude_argument(parser)
     add_band_arguments(parser)
 
 
@@ -179,9 +181,12 @@ def run_tra(args: argparse.Namespace) -> int:
     """Print the torque-roll-axis decoupling status."""
     config = load_configuration(args.config)
     if args.over_band:
-        return tra_band.run(args, config, frequency_grid(args, config), write_plot)
+        return tra_band.run(args, config, frequency_grid(args, config), write_plot,
+                            torque_amplitude(args, config))
     if args.plot:
         raise CliError('--plot: needs --over-band')
+    if args.torque_amplitude is not None:
+        raise CliError('--torque-amplitude: needs --over-band')
     document = tra_document(analyse(config))
     if args.json:
         print_json(document)
@@ -251,16 +256,43 @@ def _write_mount_plot(args: argparse.Namespace, document: dict[str, Any], what: 
                '--mount-plot')
 
 
+def add_torque_amplitude_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--torque-amplitude T0`` (N m; 0, the default: linear)."""
+    parser.add_argument('--torque-amplitude', type=non_negative_float, metavar='T0',
+                        help='torque amplitude (N m) of the harmonic balance of '
+                        'amplitude-dependent mounts (default: analysis.torque_amplitude_nm, '
+                        '0: linear)')
+
+
+def torque_amplitude(args: argparse.Namespace, config: Configuration) -> float:
+    """Return --torque-amplitude, else the config's analysis.torque_amplitude_nm."""
+    if args.torque_amplitude is None:
+        return float(config.settings.torque_amplitude_nm)
+    return float(args.torque_amplitude)
+
+
+def _frf_arguments(parser: argparse.ArgumentParser) -> None:
+    _response_arguments(add_band_arguments)(parser)
+    add_torque_amplitude_argument(parser)
+
+
 def run_frf(args: argparse.Namespace) -> int:
     """Compute the frequency response to a unit torque about the torque axis."""
     config = load_configuration(args.config)
     frequency = frequency_grid(args, config)
-    document = frf_document(config, frequency)
+
+    def make_document(design: Configuration) -> dict[str, Any]:
+        torque = torque_amplitude(args, design)
+        try:
+            return amplitude_frf_document(design, frequency, torque)
+        except HarmonicBalanceError as error:
+            raise CliError(f'torque amplitude {torque:g} N m: {error}') from None
+
+    document = make_document(config)
     if args.plot:
         from mount_analysis.output.plots import frf_figure, FrfSeries
 
-        designs = _designs_to_plot(args, config, document,
-                                   lambda other: frf_document(other, frequency))
+        designs = _designs_to_plot(args, config, document, make_document)
         series = [FrfSeries.from_documents(label, frf, modes_document(analyse(c)))
                   for label, c, frf in designs]
         write_plot(frf_figure(series, _plot_title(args, 'Response to a unit crank torque',
@@ -271,7 +303,19 @@ def run_frf(args: argparse.Namespace) -> int:
         f'FRF to a unit torque, {frequency[0]:g}-{frequency[-1]:g} Hz, {frequency.size} points:',
         tables.frf_peaks_table(document).text('  '),
         'Peak force into the chassis per mount:',
-        tables.mount_force_table(document).text('  ')])
+        tables.mount_force_table(document).text('  ')] + _amplitude_lines(document))
+
+
+def _amplitude_lines(document: dict[str, Any]) -> list[str]:
+    """Return the harmonic balance's summary lines (none for a linear FRF)."""
+    amplitude = document.get('amplitude')
+    if amplitude is None:
+        return []
+    peaks = ', '.join(f'{name} {1e3 * max(values):.3g} mm'
+                      for name, values in amplitude['mount_amplitude_m'].items())
+    return [f'Harmonic balance at {amplitude["torque_nm"]:g} N m: at most '
+            f'{max(amplitude["iterations"])} iterations, residual '
+            f'{amplitude["max_residual"]:.2g}; peak compression amplitude {peaks}']
 
 
 def run_impulse(args: argparse.Namespace) -> int:
@@ -328,7 +372,7 @@ COMMANDS: tuple[Command, ...] = (
             run_modes),
     Command('tra', 'torque-roll-axis decoupling status', _tra_arguments, run_tra),
     Command('frf', 'frequency response to a unit crank torque (and mount forces)',
-            _response_arguments(add_band_arguments), run_frf),
+            _frf_arguments, run_frf),
     Command('impulse', 'response to a 1 N m s torque impulse',
             _response_arguments(add_time_arguments), run_impulse),
     Command('report', 'design-review report (Markdown + HTML + PNG)', _report_arguments,
