@@ -19,12 +19,13 @@ YAML parser is used when PyYAML has it. :func:`load_yaml` reads other YAML text 
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 from pathlib import Path
 import stat
 import sys
-from typing import Any, Mapping
+from typing import Any, Iterator, Mapping
 
 import yaml
 
@@ -195,20 +196,27 @@ def _document(text: str, source: str) -> Any:
     return builder.documents[0] if builder.documents else None
 
 
-def _rcl_documents(text: str, source: str) -> list[Any]:
-    """Return the documents of a parameters-file text, typed as rcl types them."""
-    if len(text) > MAX_FILE_BYTES:
-        raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
-    builder = _RclBuilder(source)
+@contextlib.contextmanager
+def _yaml_errors(source: str) -> Iterator[None]:
+    """Turn what the YAML parser raises on bad text into one :class:`ParameterError` line."""
     try:
-        for event in yaml.parse(text, Loader=LOADER):
-            builder.feed(event)
+        yield
     except ParameterError:
         raise
     except yaml.YAMLError as error:
         raise ParameterError(source, f'is not valid YAML: {_one_line(error)}') from None
     except (ValueError, RecursionError, MemoryError, OverflowError) as error:
         raise ParameterError(source, f'cannot be read as YAML: {_one_line(error)}') from None
+
+
+def _rcl_documents(text: str, source: str) -> list[Any]:
+    """Return the documents of a parameters-file text, typed as rcl types them."""
+    if len(text) > MAX_FILE_BYTES:
+        raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
+    builder = _RclBuilder(source)
+    with _yaml_errors(source):
+        for event in yaml.parse(text, Loader=LOADER):
+            builder.feed(event)
     return builder.documents
 
 
@@ -228,14 +236,8 @@ def load_yaml(text: str, source: str = '<string>') -> Any:
     """
     if len(text) > MAX_FILE_BYTES:
         raise ParameterError(source, f'is larger than {MAX_FILE_BYTES} bytes')
-    try:
+    with _yaml_errors(source):
         return _document(text, source)
-    except ParameterError:
-        raise
-    except yaml.YAMLError as error:
-        raise ParameterError(source, f'is not valid YAML: {_one_line(error)}') from None
-    except (ValueError, RecursionError, MemoryError, OverflowError) as error:
-        raise ParameterError(source, f'cannot be read as YAML: {_one_line(error)}') from None
 
 
 def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:

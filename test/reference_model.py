@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from mount_analysis.model import MountingSystem, rotation_matrix
 from mount_analysis.params import load_parameters_file
@@ -61,3 +62,35 @@ def reference_matrices(config_path: str | Path) -> tuple[np.ndarray, np.ndarray,
         stiffness += element(params[f'mounts.{name}.stiffness'], angles, position)
         damping += element(params[f'mounts.{name}.damping'], damper_angles, damper)
     return mass, stiffness, damping
+
+
+def branch_stiffness(params: dict[str, Any], name: str, omega: float) -> complex:
+    """Return the Maxwell and track branches' K*(w) along the compression axis (N/m)."""
+    total = 0j
+    for k, c in zip(params.get(f'mounts.{name}.maxwell_stiffness', []),
+                    params.get(f'mounts.{name}.maxwell_damping', [])):
+        if k > 0.0 and c > 0.0:
+            total += 1.0 / (1.0 / k + 1.0 / (1j * omega * c))
+    track = params.get(f'mounts.{name}.track', [])
+    if track and track[0] > 0.0 and (track[1] > 0.0 or track[2] > 0.0):
+        k, c, m = track
+        total += 1.0 / (1.0 / k + 1.0 / (1j * omega * c - omega ** 2 * m))
+    return total
+
+
+def mount_matrices(params: dict[str, Any], omega: float) -> dict[str, np.ndarray]:
+    """Return each mount's complex 6x6 K_i + i w C_i + K*_branches g g^T."""
+    matrices = {}
+    for name in params['mount_names']:
+        position = np.asarray(params[f'mounts.{name}.position'])
+        angles = np.asarray(params.get(f'mounts.{name}.orientation_deg', [0.0] * 3))
+        damper = np.asarray(params.get(f'mounts.{name}.damper_position') or position)
+        damper_angles = np.asarray(params.get(f'mounts.{name}.damper_orientation_deg')
+                                   or angles)
+        axis = rotation_matrix(angles)[:, 2]
+        g = np.concatenate([axis, np.cross(position, axis)])
+        matrices[name] = (element(params[f'mounts.{name}.stiffness'], angles, position)
+                          + 1j * omega * element(params[f'mounts.{name}.damping'],
+                                                 damper_angles, damper)
+                          + branch_stiffness(params, name, omega) * np.outer(g, g))
+    return matrices

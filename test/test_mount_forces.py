@@ -16,7 +16,7 @@ from mount_analysis.model import rotation_matrix
 from mount_analysis.params import load_parameters_file
 import numpy as np
 import pytest
-from reference_model import element, reference_matrices
+from reference_model import element, mount_matrices, reference_matrices
 import scipy.linalg
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -30,38 +30,6 @@ def run_json(capsys: pytest.CaptureFixture, *argv: str) -> dict[str, Any]:
     captured = capsys.readouterr()
     assert status == 0, captured.err
     return json.loads(captured.out)
-
-
-def branch_stiffness(params: dict[str, Any], name: str, omega: float) -> complex:
-    """Return the Maxwell and track branches' K*(w) along the compression axis (N/m)."""
-    total = 0j
-    for k, c in zip(params.get(f'mounts.{name}.maxwell_stiffness', []),
-                    params.get(f'mounts.{name}.maxwell_damping', [])):
-        if k > 0.0 and c > 0.0:
-            total += 1.0 / (1.0 / k + 1.0 / (1j * omega * c))
-    track = params.get(f'mounts.{name}.track', [])
-    if track and track[0] > 0.0 and (track[1] > 0.0 or track[2] > 0.0):
-        k, c, m = track
-        total += 1.0 / (1.0 / k + 1.0 / (1j * omega * c - omega ** 2 * m))
-    return total
-
-
-def mount_matrices(params: dict[str, Any], omega: float) -> dict[str, np.ndarray]:
-    """Return each mount's complex 6x6 K_i + i w C_i + K*_branches g g^T."""
-    matrices = {}
-    for name in params['mount_names']:
-        position = np.asarray(params[f'mounts.{name}.position'])
-        angles = np.asarray(params.get(f'mounts.{name}.orientation_deg', [0.0] * 3))
-        damper = np.asarray(params.get(f'mounts.{name}.damper_position') or position)
-        damper_angles = np.asarray(params.get(f'mounts.{name}.damper_orientation_deg')
-                                   or angles)
-        axis = rotation_matrix(angles)[:, 2]
-        g = np.concatenate([axis, np.cross(position, axis)])
-        matrices[name] = (element(params[f'mounts.{name}.stiffness'], angles, position)
-                          + 1j * omega * element(params[f'mounts.{name}.damping'],
-                                                 damper_angles, damper)
-                          + branch_stiffness(params, name, omega) * np.outer(g, g))
-    return matrices
 
 
 @pytest.mark.parametrize('path', CONFIGS, ids=lambda p: p.stem)

@@ -17,7 +17,7 @@ from mount_analysis.model import rotation_matrix
 from mount_analysis.params import load_parameters_file
 import numpy as np
 import pytest
-from reference_model import element, reference_matrices
+from reference_model import mount_matrices, reference_matrices
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 INLINE4 = REPO_ROOT / 'config' / 'inline4_focalized.yaml'
@@ -42,17 +42,9 @@ def dynamic_stiffness(path: Path, omega: float) -> np.ndarray:
 def mount_local_forces(path: Path, response: np.ndarray, omega: float) -> dict[str, np.ndarray]:
     """Return Theta_i^T (K_i + i w C_i) Q, the force of each mount along its p, q, r axes."""
     params = load_parameters_file(path)
-    forces = {}
-    for name in params['mount_names']:
-        position = np.asarray(params[f'mounts.{name}.position'])
-        angles = np.asarray(params.get(f'mounts.{name}.orientation_deg', [0.0] * 3))
-        damper = np.asarray(params.get(f'mounts.{name}.damper_position') or position)
-        damper_angles = np.asarray(params.get(f'mounts.{name}.damper_orientation_deg')
-                                   or angles)
-        matrix = element(params[f'mounts.{name}.stiffness'], angles, position) + 1j * omega * \
-            element(params[f'mounts.{name}.damping'], damper_angles, damper)
-        forces[name] = rotation_matrix(angles).T @ (matrix @ response)[:3]
-    return forces
+    return {name: rotation_matrix(np.asarray(params.get(f'mounts.{name}.orientation_deg',
+                                                        [0.0] * 3))).T @ (matrix @ response)[:3]
+            for name, matrix in mount_matrices(params, omega).items()}
 
 
 def test_inline_four_second_order_shaking_is_frf_times_force(
