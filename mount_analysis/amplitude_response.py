@@ -267,10 +267,10 @@ def amplitude_frf_document(config: Configuration, frequency_hz: np.ndarray,
     """
     Return ``mount_analysis/frf/1`` at a torque amplitude (0: the linear document itself).
 
-    At T0 > 0 ``real``/``imag``, ``mount_force_magnitude`` and ``mount_force_local`` hold the describing-function
-    response per unit torque (Q / T0) and the key ``amplitude`` is added: ``torque_nm``,
-    ``iterations`` and ``max_residual`` of the fixed point and each mount's compression
-    amplitude ``mount_amplitude_m`` (m) per frequency. Without amplitude models the response
+    At T0 > 0 ``real``/``imag``, ``mount_force_magnitude`` and ``mount_force_local`` hold the
+    describing-function response per unit torque (Q / T0) and the key ``amplitude`` is added:
+    ``torque_nm``, ``iterations`` and ``max_residual`` of the fixed point and each mount's
+    compression amplitude ``mount_amplitude_m`` (m) per frequency. Without amplitude models the response
     is the linear one, exactly.
     """
     document = frf_document(config, frequency_hz)
