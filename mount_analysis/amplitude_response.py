@@ -270,8 +270,8 @@ def amplitude_frf_document(config: Configuration, frequency_hz: np.ndarray,
     At T0 > 0 ``real``/``imag``, ``mount_force_magnitude`` and ``mount_force_local`` hold the
     describing-function response per unit torque (Q / T0) and the key ``amplitude`` is added:
     ``torque_nm``, ``iterations`` and ``max_residual`` of the fixed point and each mount's
-    compression amplitude ``mount_amplitude_m`` (m) per frequency. Without amplitude models the response
-    is the linear one, exactly.
+    compression amplitude ``mount_amplitude_m`` (m) per frequency. Without amplitude models the
+    response is the linear one, exactly.
     """
     document = frf_document(config, frequency_hz)
     if not torque_nm:
