@@ -131,7 +131,6 @@ class NodeRecorder:
         """Return the file being written, or the last one ('' before the first or removed)."""
         return self.files[-1] if self.files and not self._removed else ''
 
-    @property
     def diagnostic_values(self) -> dict[str, str]:
         """Return the recording's key-values for ``/diagnostics``."""
         state = 'on' if self.active else ('failed' if self.failed else 'off')
