@@ -2,7 +2,7 @@
 The package's modules as they are on disk: the one list the architecture and layout checks use.
 
 ``test_architecture.py`` checks the imports and docs/architecture.md against it,
-``test_repository.py`` the README's layout section.
+``test_repository.py`` the README's layout section (its folders).
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@ Rules of the repository as a whole, checked on the files.
 
 - No function of the package is over 80 lines. A module's length is not checked: a module
   holds one idea and is as long as that idea needs.
-- The README's layout section lists the package's modules as they are on disk (the list
-  ``module_tree.py`` gives, which the architecture document is checked against too).
+- The README's layout section lists the package's folders as they are on disk (from the list
+  ``module_tree.py`` gives; the architecture document, checked against the same list, names
+  every module).
 - Nothing refers to files outside the repository or to the work items that changed it.
 """
 
@@ -60,24 +61,13 @@ def readme_layout() -> str:
     return section.split('```', 2)[1]
 
 
-def test_readme_layout_lists_the_modules_on_disk() -> None:
-    """Each package folder and module on disk is in the README's layout, and nothing else."""
+def test_readme_layout_lists_the_package_folders_on_disk() -> None:
+    """Each subpackage on disk is in the README's layout, and nothing else is listed."""
     layout = readme_layout()
-    listed = set()
-    folder = ''
-    for line in layout.strip().splitlines()[1:]:
-        if not line.startswith(' '):  # the package's block ends with the repository's files
-            break
-        match = re.match(r'^  (\w+/)', line)
-        if match:
-            folder = match.group(1)
-        elif not line.startswith('    '):
-            folder = ''
-        for name in re.findall(r'(?<![\w/])(\w+\.py)\b', line):
-            listed.add(folder + name)
-        if re.match(r'^  \w+\.py', line):
-            folder = ''
-    assert sorted(listed ^ module_files()) == [], 'README layout differs from the tree on disk'
+    listed = set(re.findall(r'^  (\w+)/', layout, flags=re.MULTILINE))
+    on_disk = {name.partition('/')[0] for name in module_files() if '/' in name}
+    assert sorted(listed ^ on_disk) == [], 'README layout differs from the tree on disk'
+    assert 'docs/architecture.md' in (REPO_ROOT / 'README.md').read_text(encoding='utf-8')
 
 
 # The needles are split so that this file does not name them itself.
@@ -96,3 +86,13 @@ def test_no_comment_names_an_issue_number() -> None:
     found = [f'{p.relative_to(REPO_ROOT)}: {m.group(0)}' for p in text_files()
              for m in pattern.finditer(p.read_text(encoding='utf-8'))]
     assert not found, '\n'.join(found)
+
+
+def test_the_readme_is_the_newcomers_page() -> None:
+    """Under 200 lines: the reference, the paper and the figures are in docs/ pages it links."""
+    text = (REPO_ROOT / 'README.md').read_text(encoding='utf-8')
+    assert len(text.splitlines()) < 200
+    for page in ('conventions.md', 'cli.md', 'ros_interface.md', 'paper_reproduction.md',
+                 'performance.md', 'architecture.md'):
+        assert f'(docs/{page})' in text, page
+        assert (REPO_ROOT / 'docs' / page).is_file(), page
