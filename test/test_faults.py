@@ -15,6 +15,12 @@ loss once the node took queued messages in one wake-up); at 2000/s none lost, al
 test runs loading the machine, the node process using about 0.19 ms of CPU per message (40 %
 of one core). A stall of the node shorter than 0.5 s is absorbed by the 1000-deep queue at
 that rate. bench/soak.py streams at that rate for 10 minutes.
+
+The tests that add other work to the stream (service clients, parameter changes, a failing
+recording) stream at ``FAULT_RATE_HZ`` = 500 messages/s instead: what they check is that the
+work loses nothing, and starting four client processes on the same 2 cores stalls the node
+for longer than the 0.5 s the queue absorbs at 2000/s (seen on a quiet machine, old code and
+new alike); at 500/s the queue absorbs 2 s. The sustainable rate itself is the burst test's.
 """
 
 from __future__ import annotations
@@ -33,6 +39,8 @@ from typing import Any, Iterator
 from fault_utils import counter_changes, DiagnosticsWatcher, drive, expected_stamps
 from fault_utils import NODE, NodeServices, ResponseCounter, StreamProcess, stream_arguments
 from fault_utils import SUSTAINABLE_RATE_HZ
+
+FAULT_RATE_HZ = 500.0  # the stream rate of the tests that add other work (see above)
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import modes_document, tra_document
@@ -301,7 +309,7 @@ def test_concurrent_service_calls_while_streaming(rig, tmp_path):
     modes, tra = expected_documents(load_parameters_file(default_config_path()))
     before = rig.fresh()
     start = rig.start_ns(60)
-    stream = StreamProcess(rig.domain, stream_arguments(count=60_000, start_ns=start))
+    stream = StreamProcess(rig.domain, stream_arguments(count=15_000, rate=FAULT_RATE_HZ, start_ns=start))
     callers: list[ServiceCaller] = []
 
     def calls_done() -> bool:
@@ -390,7 +398,7 @@ def test_parameter_changes_while_streaming(rig):
 
     before = rig.fresh()
     start = rig.start_ns(60)
-    stream = StreamProcess(rig.domain, stream_arguments(count=60_000, start_ns=start))
+    stream = StreamProcess(rig.domain, stream_arguments(count=15_000, rate=FAULT_RATE_HZ, start_ns=start))
     try:
         summary = drive(rig.client, stream, rig.counter, during=apply_next, timeout=30.0)
     finally:
@@ -528,14 +536,14 @@ def recording_target(kind: str, directory: Path) -> Iterator[tuple[str, str]]:
 def test_unwritable_or_full_recording_target(tmp_path, kind):
     """The node reports the recording error, keeps simulating and loses nothing."""
     start = 700 * SECOND
-    count = 4000
+    count = 4000  # enough bytes to fill the small tmpfs
     with recording_target(kind, tmp_path) as (path, error_text, record_directory):
         run = RecordingRun(23 + ['not_a_directory', 'tmpfs_full', 'fifo'].index(kind),
                            path, record_directory)
         try:
             run.connect()
             before = run.diagnostics.counters(run.client)
-            run.start_stream(count, SUSTAINABLE_RATE_HZ, start)
+            run.start_stream(count, FAULT_RATE_HZ, start)
             summary = drive(run.client, run.stream, run.counter, timeout=30.0)
             assert summary['sent'] == count
             assert run.counter.stamps == expected_stamps(count, start)
