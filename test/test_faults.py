@@ -39,8 +39,6 @@ from typing import Any, Iterator
 from fault_utils import counter_changes, DiagnosticsWatcher, drive, expected_stamps
 from fault_utils import NODE, NodeServices, ResponseCounter, StreamProcess, stream_arguments
 from fault_utils import SUSTAINABLE_RATE_HZ
-
-FAULT_RATE_HZ = 500.0  # the stream rate of the tests that add other work (see above)
 from geometry_msgs.msg import WrenchStamped
 from mount_analysis.analysis import analyse
 from mount_analysis.documents import modes_document, tra_document
@@ -59,6 +57,7 @@ pytestmark = pytest.mark.ros
 
 SECOND = 1_000_000_000
 BURST = 100_000
+FAULT_RATE_HZ = 500.0  # the stream rate of the tests that add other work (see above)
 TORQUE_TOPIC = '/torque'
 RESPONSE_TOPIC = f'{NODE}/response'
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
