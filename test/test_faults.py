@@ -308,7 +308,8 @@ def test_concurrent_service_calls_while_streaming(rig, tmp_path):
     modes, tra = expected_documents(load_parameters_file(default_config_path()))
     before = rig.fresh()
     start = rig.start_ns(60)
-    stream = StreamProcess(rig.domain, stream_arguments(count=15_000, rate=FAULT_RATE_HZ, start_ns=start))
+    stream = StreamProcess(rig.domain, stream_arguments(count=15_000, rate=FAULT_RATE_HZ,
+                                                        start_ns=start))
     callers: list[ServiceCaller] = []
 
     def calls_done() -> bool:
@@ -397,7 +398,8 @@ def test_parameter_changes_while_streaming(rig):
 
     before = rig.fresh()
     start = rig.start_ns(60)
-    stream = StreamProcess(rig.domain, stream_arguments(count=15_000, rate=FAULT_RATE_HZ, start_ns=start))
+    stream = StreamProcess(rig.domain, stream_arguments(count=15_000, rate=FAULT_RATE_HZ,
+                                                        start_ns=start))
     try:
         summary = drive(rig.client, stream, rig.counter, during=apply_next, timeout=30.0)
     finally:
