@@ -188,11 +188,13 @@ class DiagnosticsWatcher:
         self.received = 0
         self.values: dict[str, str] = {}
         self.level: int | None = None
+        self.levels: dict[str, bytes] = {}  # the latest level of every status, by name
         self.subscription = node.create_subscription(DiagnosticArray, '/diagnostics',
                                                      self._on_message, 10)
 
     def _on_message(self, message: DiagnosticArray) -> None:
         for status in message.status:
+            self.levels[status.name] = status.level
             if status.name == STATUS_NAME:
                 self.values = {kv.key: kv.value for kv in status.values}
                 self.level = status.level

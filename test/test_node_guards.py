@@ -347,7 +347,7 @@ def test_a_recording_whose_directory_vanished_reports_error(tmp_path):
             file.unlink()
         path.parent.rmdir()
         values = rig.diagnostic_values(lambda found: found['recording'] != 'on')
-        level = rig.diagnostics.level
+        level = rig.diagnostics.levels[f'{NODE}: recording']
         answer = rig.services.record(False)
         alive = rig.alive()
     finally:
