@@ -439,9 +439,9 @@ class RecordingRun:
         assert self.client.spin_until(self.counter.connected, 15.0)
 
     def start_stream(self, count: int, rate: float, start_ns: int) -> None:
-        """Start a torque stream (it waits only briefly for acknowledgements)."""
+        """Start a torque stream (waiting as long as the others for the node to match)."""
         self.stream = StreamProcess(self.domain, stream_arguments(
-            count=count, rate=rate, start_ns=start_ns, wait_s=3.0))
+            count=count, rate=rate, start_ns=start_ns))
 
     def close(self) -> None:
         """End the stream, the client and the node process."""
