@@ -57,8 +57,10 @@ class ServiceSpec:
 
 
 SERVICES: tuple[ServiceSpec, ...] = (
-    ServiceSpec('get_modes', TRIGGER, 'modes JSON (mount_analysis/modes/1)'),
-    ServiceSpec('get_tra_status', TRIGGER, 'TRA status JSON (mount_analysis/tra/1)'),
+    ServiceSpec('get_modes', TRIGGER, 'modes JSON (mount_analysis/modes/1)',
+                own_callback_group=True),
+    ServiceSpec('get_tra_status', TRIGGER, 'TRA status JSON (mount_analysis/tra/1)',
+                own_callback_group=True),
     ServiceSpec('get_static', TRIGGER, 'static load cases JSON (mount_analysis/static/1)'),
     ServiceSpec('decouple', TRIGGER, 'design synthesis for decouple.variables',
                 own_callback_group=True),

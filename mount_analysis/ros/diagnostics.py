@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from mount_analysis.analysis import Analysis
+from mount_analysis.ros.analysis_cache import AnalysisPending
 from mount_analysis.ros.worker import WorkerActivity
 from mount_analysis.simulation import DROP_REASONS, Simulation
 
@@ -181,7 +182,8 @@ def tra_status(node_name: str, hardware_id: str, analysis: Callable[[], Analysis
     node_name, hardware_id : str
         The node's fully qualified name and its name.
     analysis : callable
-        Returns the running model's analysis; what it raises makes the status ERROR.
+        Returns the running model's analysis; what it raises makes the status ERROR
+        (STALE for :class:`~mount_analysis.ros.analysis_cache.AnalysisPending`).
     tolerance : float
         The decoupling tolerance (``settings.tolerance``).
     carried : mapping
@@ -191,10 +193,10 @@ def tra_status(node_name: str, hardware_id: str, analysis: Callable[[], Analysis
     Returns
     -------
     DiagnosticStatus
-        OK when the roll mode is decoupled along the TRA, WARN when not, ERROR when the
-        analysis fails; keys: ``carried``, then ``stiffness_residual``, ``damping_residual``,
-        ``tra_etra_angle_deg``, ``tolerance``, ``first_natural_frequency_hz`` and
-        ``last_natural_frequency_hz``.
+        OK when the roll mode is decoupled along the TRA, WARN when not, STALE while the
+        analysis of a new model runs, ERROR when the analysis fails; keys: ``carried``,
+        then ``stiffness_residual``, ``damping_residual``, ``tra_etra_angle_deg``,
+        ``tolerance``, ``first_natural_frequency_hz`` and ``last_natural_frequency_hz``.
 
     """
     values = dict(carried)
@@ -210,6 +212,9 @@ def tra_status(node_name: str, hardware_id: str, analysis: Callable[[], Analysis
             'last_natural_frequency_hz': f'{frequencies[-1]:.6g}',
         })
         decoupled = bool(tra.decoupled[0])
+    except AnalysisPending as pending:
+        return _status(node_name, hardware_id, TRA_CONCERN, DiagnosticStatus.STALE,
+                       str(pending), values)
     except Exception as error:  # noqa: B902 - report, do not crash
         return _status(node_name, hardware_id, TRA_CONCERN, DiagnosticStatus.ERROR,
                        f'analysis failed: {error}', values)

@@ -39,7 +39,7 @@ from __future__ import annotations
 import contextlib
 import sys
 import time
-from typing import Any, Callable
+from typing import Any, Awaitable, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
@@ -53,9 +53,11 @@ from std_msgs.msg import String
 from threadpoolctl import ThreadpoolController
 
 from mount_analysis.analysis import analyse, Analysis
+from mount_analysis.analysis_budget import check_change_budget
 from mount_analysis.documents import json_text, modes_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.mount_axes import mount_frames
+from mount_analysis.ros.analysis_cache import RunningAnalysis
 from mount_analysis.ros.cdr import (decode_wrench_stamped, joint_state_encoder,
                                     wrench_stamped_encoder)
 from mount_analysis.ros.diagnostics import NodeDiagnostics
@@ -124,7 +126,8 @@ class MountAnalysisNode(Node):
         """Declare and check the parameters, build the model, its publishers and services."""
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
-        self._analysis: Analysis | None = None
+        self._analyses = RunningAnalysis(self, self._analyse_here, self._analysis_ready)
+        self._analyses.set_model(self._config, background=False)
         self._simulation = Simulation(self._config.system.design(), self._config.node.frame_id,
                                       time_jump_reset_ns=jump_threshold_ns(self._config))
         self._gaps = SequenceGaps()
@@ -201,8 +204,9 @@ class MountAnalysisNode(Node):
         super().destroy_node()
 
     def close_recording(self) -> None:
-        """Close the recording and stop the analysis worker (also from another thread)."""
+        """Close the recording and stop the analysis workers (also from another thread)."""
         self._worker.shutdown()
+        self._analyses.shutdown()
         self._recording.close()
 
     def stop_when_stuck(self) -> None:
@@ -228,11 +232,22 @@ class MountAnalysisNode(Node):
         return self._config
 
     def analysis(self) -> Analysis:
-        """Return the modal and TRA analysis of the running model (cached per model)."""
-        if self._analysis is None:
-            with self._full_threads():
-                self._analysis = analyse(self._config)
-        return self._analysis
+        """Return the modal and TRA analysis of the running model (blocks while computed)."""
+        return self._analyses.current()
+
+    def analysis_when_ready(self) -> Awaitable[Analysis]:
+        """Return the running model's analysis once done (the stream is simulated meanwhile)."""
+        return self._analyses.when_ready()
+
+    def _analyse_here(self, config: Configuration) -> Analysis:
+        """Analyse ``config`` in this process, with the services' BLAS threads."""
+        with self._full_threads():
+            return analyse(config)
+
+    def _analysis_ready(self) -> None:
+        """Publish ``~/modes`` and the ``~/markers`` scene once a new model's analysis is done."""
+        self._publish_modes()
+        self._markers.model_changed(self.analysis)
 
     # -- what the service handlers may ask (service_handlers.ServedNode) ------------------
 
@@ -280,7 +295,9 @@ class MountAnalysisNode(Node):
         if self._parameter_set.declaring:
             return SetParametersResult(successful=True)
         try:
-            self._parameter_set.validate(parameters)
+            config = self._parameter_set.validate(parameters)
+            if config is not None:
+                check_change_budget(config.system, config.settings.points)
             for parameter in parameters:
                 if parameter.name == 'record.path' and isinstance(parameter.value, str):
                     check_record_path(parameter.value, self._config.node.record.directory)
@@ -311,15 +328,17 @@ class MountAnalysisNode(Node):
         self._config = config
         self._steps_to_publication = min(self._steps_to_publication,
                                          config.node.publish.decimation - 1)
-        self._analysis = None
+        # The model record of a recording carries the analysis: then it is computed here.
+        recording = self._recording.active
+        self._analyses.set_model(config, background=not recording)
         self._simulation.rebuild(config.system.design(), config.node.frame_id)
         self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
         self._recording.model_changed()
         self._refresh_outputs()
         for warning in config.warnings:
             self.get_logger().warning(warning)
-        self._publish_modes()
-        self._markers.model_changed(self.analysis)
+        if recording:
+            self._analysis_ready()
 
     def _refresh_outputs(self) -> None:
         """
@@ -469,7 +488,7 @@ class MountAnalysisNode(Node):
         """Publish the statuses of :mod:`mount_analysis.ros.diagnostics` on /diagnostics."""
         self._torque_publishers = self._torque_subscription.get_publisher_count()
         array = DiagnosticArray(status=self._diagnostics.statuses(
-            analysis=self.analysis, tolerance=self._config.settings.tolerance,
+            analysis=self._analyses.ready, tolerance=self._config.settings.tolerance,
             simulation=self._simulation, lost_in_transport=self._gaps.lost,
             publishers=self._torque_publishers,
             recording=self._recording.diagnostic_values(), worker=self._worker.activity(),

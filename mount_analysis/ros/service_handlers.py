@@ -36,6 +36,9 @@ class ServedNode(Protocol):
     def analysis(self) -> Analysis:
         """Return the modal and TRA analysis of the running model."""
 
+    def analysis_when_ready(self) -> Awaitable[Analysis]:
+        """Return the running model's analysis once done (the stream is simulated meanwhile)."""
+
     def get_fully_qualified_name(self) -> str:
         """Return the node's fully qualified name."""
 
@@ -56,14 +59,14 @@ class ServedNode(Protocol):
         """Stop recording; return what was written."""
 
 
-def get_modes(node: ServedNode, data: bool) -> dict[str, Any]:
-    """Answer ``~/get_modes`` with ``mount_analysis/modes/1``."""
-    return modes_document(node.analysis())
+async def get_modes(node: ServedNode, data: bool) -> dict[str, Any]:
+    """Answer ``~/get_modes`` with ``mount_analysis/modes/1`` (awaiting a new model's)."""
+    return modes_document(await node.analysis_when_ready())
 
 
-def get_tra_status(node: ServedNode, data: bool) -> dict[str, Any]:
-    """Answer ``~/get_tra_status`` with ``mount_analysis/tra/1``."""
-    return tra_document(node.analysis())
+async def get_tra_status(node: ServedNode, data: bool) -> dict[str, Any]:
+    """Answer ``~/get_tra_status`` with ``mount_analysis/tra/1`` (awaiting a new model's)."""
+    return tra_document(await node.analysis_when_ready())
 
 
 def get_static(node: ServedNode, data: bool) -> dict[str, Any]:

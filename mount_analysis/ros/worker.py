@@ -251,6 +251,13 @@ class AnalysisWorker:
             future.set_exception(value)
         self._done.trigger()
 
+    def cancel_running(self) -> None:
+        """Kill the running jobs (SIGKILL); their futures fail, later :meth:`run` calls run."""
+        with self._lock:
+            running = list(self._running)
+        for process in running:
+            process.kill()
+
     def shutdown(self) -> None:
         """Kill the running jobs (SIGKILL: stopped ones too); later :meth:`run` calls fail."""
         with self._lock:
