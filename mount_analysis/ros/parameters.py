@@ -35,6 +35,7 @@ Runtime changes
 from __future__ import annotations
 
 import array
+import functools
 import re
 from typing import Any, Iterable, Mapping
 
@@ -63,9 +64,11 @@ ARRAY_TYPES = (Parameter.Type.BYTE_ARRAY, Parameter.Type.BOOL_ARRAY,
                Parameter.Type.INTEGER_ARRAY, Parameter.Type.DOUBLE_ARRAY,
                Parameter.Type.STRING_ARRAY)
 MAX_LIST_TEXT_CHARS = 10000
+SPEC_CACHE_SIZE = 8192  # parameter names whose spec is kept: a 64-mount change sets ~700
 NUMBER_TEXT = re.compile(r'^[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$')
 
 
+@functools.lru_cache(maxsize=SPEC_CACHE_SIZE)
 def spec_of(name: str) -> ParameterSpec | None:
     """Return the spec of a parameter name of this node, None for any other (or bad) name."""
     try:
@@ -254,6 +257,8 @@ class NodeParameters:
         self.declaring = False
         self._applied: dict[str, Any] = {}
         self._listed: list[str] = []
+        # The last would-be set validated and its model: applying it does not build it again.
+        self._validated: tuple[dict[str, Any], Configuration] | None = None
 
     def declare_all(self) -> Configuration:
         """
@@ -368,7 +373,9 @@ class NodeParameters:
         values = self.would_be(changes)
         if not any(spec_of(parameter.name) is not None for parameter in changes):
             return None
-        return self._checked(values)
+        config = self._checked(values)
+        self._validated = (listed_only(values), config)
+        return config
 
     def apply(self, changes: Iterable[Parameter]) -> Configuration | None:
         """
@@ -381,7 +388,10 @@ class NodeParameters:
         if not own:
             return None
         self._adopt(own)
-        config = configuration_from_parameters(listed_only(self.values()))
+        values = listed_only(self.values())
+        validated, self._validated = self._validated, None
+        config = validated[1] if validated is not None and validated[0] == values else \
+            configuration_from_parameters(values)
         self._listed = list(config.system.mount_names)
         self._declare_missing_fields(self._listed)
         current = self.values()
