@@ -26,7 +26,6 @@ Usage: ``python bench/bench_parameter_change_stream.py [--rate 1000] [--after 3]
 from __future__ import annotations
 
 import argparse
-import math
 import os
 from pathlib import Path
 import sys
@@ -40,6 +39,7 @@ from benchtools import BenchRun  # noqa: E402
 from fault_utils import drive, ResponseCounter, StreamProcess  # noqa: E402
 from fault_utils import stream_arguments  # noqa: E402
 from hostile_utils import HostileRig  # noqa: E402
+from test_node_change_budget import bounded_branched_mounts  # noqa: E402
 
 SECOND = 1_000_000_000
 MOUNTS = 64
@@ -59,26 +59,6 @@ class TimedResponses(ResponseCounter):
     def longest_gap_s(self) -> float:
         """Return the longest time between two consecutive responses."""
         return max((b - a for a, b in zip(self.arrivals, self.arrivals[1:])), default=0.0)
-
-
-def branched_mounts(points: int, count: int = MOUNTS) -> dict[str, Any]:
-    """Return a change to ``count`` mounts: a Maxwell branch each, a track every other one."""
-    values: dict[str, Any] = {'mount_names': [f'b{i}' for i in range(count)],
-                              'analysis.points': points}
-    for i in range(count):
-        angle = 2.0 * math.pi * i / count
-        prefix = f'mounts.b{i}.'
-        values.update({
-            prefix + 'position': [0.3 * math.cos(angle), 0.2 * math.sin(angle),
-                                  -0.1 + 0.002 * i],
-            prefix + 'orientation_deg': [0.0, 0.0, 0.0],
-            prefix + 'stiffness': [20000.0, 10000.0, 10000.0],
-            prefix + 'damping': [20.0, 10.0, 10.0],
-            prefix + 'maxwell_stiffness': [1000.0 * (1 + i % 4)],
-            prefix + 'maxwell_damping': [10.0 * (1 + i % 3)],
-            prefix + 'track': [4000.0, 40.0, 1.0] if i % 2 else [],
-        })
-    return values
 
 
 def _counters(rig: HostileRig, simulated_at_least: int) -> dict[str, int]:
@@ -143,8 +123,8 @@ def main() -> None:
     try:
         for k, (name, change) in enumerate((
                 ('baseline, no change', None),
-                (f'{MOUNTS} mounts, 128 states, 400 points', branched_mounts(400)),
-                (f'{MOUNTS} mounts, 128 states, 10000 points', branched_mounts(10000)))):
+                (f'{MOUNTS} mounts, 128 states, 400 points', bounded_branched_mounts(400)),
+                (f'{MOUNTS} mounts, 128 states, 10000 points', bounded_branched_mounts(10000)))):
             print(f'{name} ...', flush=True)
             rows[name] = _run(rig, options.rate, (100 + 1000 * k) * SECOND, options.after,
                               change)

@@ -1,8 +1,10 @@
 """
 Parameter changes never stall the torque stream: the node as its own process, torque streaming.
 
-A change beyond the model's cost bounds (the state budget of the parameter table) is refused
-with a reason at once; every torque message sent meanwhile is answered, in order.
+A change beyond the model's cost bounds (the state budget of the parameter table, the time
+budget of a change) is refused with a reason at once; an accepted one switches the stream and
+analyses the new model in a worker process. Every torque message sent meanwhile is answered,
+in order.
 """
 
 from __future__ import annotations
@@ -14,8 +16,11 @@ from typing import Any, Iterator
 
 from fault_utils import drive, expected_stamps, NodeServices, ResponseCounter, StreamProcess
 from fault_utils import stream_arguments
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import modes_document
+from mount_analysis.params import configuration_from_parameters, load_parameters_file
 import pytest
-from rostest_utils import domain_id, start_node, TestClient
+from rostest_utils import CONFIG_DIR, domain_id, start_node, TestClient
 from rostest_utils import wait_for_service_process
 
 pytestmark = pytest.mark.ros
@@ -27,9 +32,9 @@ SECOND = 1_000_000_000
 class Rig:
     """A node process, the test side connected to it and a response counter."""
 
-    def __init__(self, offset: int, params_file: Any = None) -> None:
+    def __init__(self, offset: int, params_file: Any = None, extra: Any = ()) -> None:
         self.domain = domain_id(offset=offset)
-        self.process = start_node(self.domain, params_file)
+        self.process = start_node(self.domain, params_file, extra)
         self.client = TestClient(self.domain, name=f'budget_tester{offset}')
         wait_for_service_process(self.client, f'{NODE}/get_modes', self.process)
         self.services = NodeServices(self.client, timeout=60.0)
@@ -78,6 +83,31 @@ def many_branched_mounts(count: int = 64, branches: int = 16) -> dict[str, Any]:
     return values
 
 
+def bounded_branched_mounts(points: int, count: int = 64) -> dict[str, Any]:
+    """
+    Return a change to ``count`` mounts within the state bound, at ``analysis.points``.
+
+    A Maxwell branch each and an inertia track with fluid mass every other one: 128 internal
+    states for 64 mounts, the most the bound allows.
+    """
+    values: dict[str, Any] = {'mount_names': [f'b{i}' for i in range(count)],
+                              'analysis.points': points}
+    for i in range(count):
+        angle = 2.0 * math.pi * i / count
+        prefix = f'mounts.b{i}.'
+        values.update({
+            prefix + 'position': [0.3 * math.cos(angle), 0.2 * math.sin(angle),
+                                  -0.1 + 0.002 * i],
+            prefix + 'orientation_deg': [0.0, 0.0, 0.0],
+            prefix + 'stiffness': [20000.0, 10000.0, 10000.0],
+            prefix + 'damping': [20.0, 10.0, 10.0],
+            prefix + 'maxwell_stiffness': [1000.0 * (1 + i % 4)],
+            prefix + 'maxwell_damping': [10.0 * (1 + i % 3)],
+            prefix + 'track': [4000.0, 40.0, 1.0] if i % 2 else [],
+        })
+    return values
+
+
 class Changes:
     """Make parameter changes one after another from ``during``, then let the stream run on."""
 
@@ -121,3 +151,57 @@ def test_64_mounts_with_16_branches_and_a_track_each_do_not_stall_the_stream(def
     assert result.successful or 'states' in result.reason, result.reason
     assert default_rig.counter.stamps == expected
     assert default_rig.services.trigger('get_modes').success
+
+
+HYDRAULIC_CONFIG = CONFIG_DIR / 'focalized_hydraulic.yaml'
+
+
+@pytest.fixture()
+def quiet_forces_rig() -> Iterator[Rig]:
+    """Start the focalized hydraulic engine without mount forces (64 topics at 500 Hz)."""
+    rig = Rig(65, HYDRAULIC_CONFIG, ['-p', 'publish.mount_forces:=false'])
+    try:
+        yield rig
+    finally:
+        rig.close()
+
+
+def test_a_64_mount_change_within_the_bounds_is_analysed_off_the_stream(quiet_forces_rig):
+    """
+    128 internal states: accepted at 400 points, refused at 10,000 naming analysis.points.
+
+    get_modes is asked while the new model's analysis runs in its worker process; the stream
+    goes on meanwhile (every message answered, in order) and the answer is the new model's.
+    """
+    rig = quiet_forces_rig
+    answers: list[Any] = []
+
+    def modes() -> None:
+        answers.append(rig.services.document('get_modes'))
+
+    accepted, refused = bounded_branched_mounts(400), bounded_branched_mounts(10000)
+    changes = Changes(rig, [accepted, refused], atomic=True)
+    steps = iter([changes, modes, changes])  # get_modes right after the accepted change
+
+    def during() -> bool:
+        step = next(steps, None)
+        if step is None:
+            return changes()
+        step()
+        return False
+
+    expected = streamed(rig, 500.0, 12.0, during)
+    first, second = changes.results
+    assert first.successful, first.reason
+    assert not second.successful
+    assert second.reason.startswith('analysis.points:') and 'over the budget' in second.reason
+    assert rig.counter.stamps == expected
+    flat = {name: value for name, value in load_parameters_file(HYDRAULIC_CONFIG).items()
+            if not name.startswith('mounts.')}
+    flat.update(accepted)
+    wanted = modes_document(analyse(configuration_from_parameters(flat)))
+    (document,) = answers
+    assert [mode['frequency_hz'] for mode in document['undamped']] == pytest.approx(
+        [mode['frequency_hz'] for mode in wanted['undamped']], rel=1e-9)
+    assert [mode['damping_ratio'] for mode in document['damped']] == pytest.approx(
+        [mode['damping_ratio'] for mode in wanted['damped']], rel=1e-6)
