@@ -319,6 +319,9 @@ class MountAnalysisNode(Node):
         try:
             config = self._parameter_set.apply(parameters)
             if config is not None:
+                # What arrived while the change was validated is the old model's: simulated
+                # before the switch, so that the stream waits for one of the two, not both.
+                self._simulate_queued(self._config.node.stream.depth)
                 self._rebuild(config)
         except Exception as error:  # noqa: B902 - a request must never stop the node
             self.get_logger().error(f'applying the parameter change failed: {error}')
@@ -380,7 +383,13 @@ class MountAnalysisNode(Node):
         the executor's wait-set rebuild per message; the limit keeps services and timers served.
         """
         self._take(message, info)
-        for _ in range(DRAIN_LIMIT):
+        self._simulate_queued(DRAIN_LIMIT)
+
+    def _simulate_queued(self, limit: int) -> None:
+        """Simulate up to ``limit`` torque messages already queued (none when not streaming)."""
+        if self._torque_subscription is None:
+            return
+        for _ in range(limit):
             taken = take_queued(self._torque_subscription)
             if taken is None:
                 return
