@@ -19,17 +19,12 @@ The response Q then describes the first harmonic: Q T0 is the motion at that amp
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
-
 import numpy as np
 
 from mount_analysis.amplitude_models import AmplitudeModels
-from mount_analysis.documents import frf_document
-from mount_analysis.load_documents import local_force_entries
 from mount_analysis.model import MountingSystem
 from mount_analysis.mount_dynamics import branch_dynamic_stiffness, compression_axes
 from mount_analysis.mount_dynamics import dynamic_mount_wrenches
-from mount_analysis.params import Configuration
 from mount_analysis.response import dynamic_stiffness
 
 RELATIVE_TOLERANCE = 1e-10
@@ -197,8 +192,8 @@ def _newton(balance: _ReducedBalance, frequencies: np.ndarray,
     return amplitude, iterations, ~unconverged()
 
 
-def harmonic_balance(system: MountingSystem, omega: np.ndarray,
-                     torque_nm: float) -> HarmonicBalance:
+def harmonic_balance(system: MountingSystem, omega: np.ndarray, torque_nm: float,
+                     force: np.ndarray | None = None) -> HarmonicBalance:
     """
     Solve the first-harmonic balance at torque amplitude ``torque_nm`` at every frequency.
 
@@ -210,6 +205,9 @@ def harmonic_balance(system: MountingSystem, omega: np.ndarray,
         Angular frequencies (rad/s).
     torque_nm : float
         Torque amplitude T0 > 0 (N m).
+    force : numpy.ndarray, shape (F, 6), complex, optional
+        The generalised force per unit T0 at each frequency (default: the unit torque T at
+        every one); an engine order's force with ``torque_nm`` 1 gives its response itself.
 
     Returns
     -------
@@ -233,8 +231,12 @@ def harmonic_balance(system: MountingSystem, omega: np.ndarray,
                                      design.track[0], omega).T
     linear = dynamic_stiffness(matrices.M, matrices.K, matrices.C, omega)[0]
     linear = linear + np.einsum('mf,mi,mj->fij', branches, axes, axes)
-    rhs = np.concatenate([matrices.T[0][:, None], axes.T], axis=1).astype(complex)
-    solved = np.linalg.solve(linear, np.broadcast_to(rhs, (omega.size,) + rhs.shape))
+    if force is None:
+        force = np.broadcast_to(matrices.T[0], (omega.size, 6))
+    force = np.asarray(force, dtype=complex)
+    rhs = np.concatenate([force[:, :, None], np.broadcast_to(axes.T, (omega.size, 6, count))],
+                         axis=2)
+    solved = np.linalg.solve(linear, rhs)
     compression0 = torque_nm * (solved[:, :, 0] @ axes.T)
     coupling = np.einsum('mi,fik->fmk', axes, solved[:, :, 1:])
     modelled = models.mounts_with_models
@@ -244,8 +246,7 @@ def harmonic_balance(system: MountingSystem, omega: np.ndarray,
     amplitude[:, modelled], iterations = _fixed_point(reduced)
     change = models.stiffness_change(amplitude, track)
     matrix = linear + np.einsum('fm,mi,mj->fij', change, axes, axes)
-    torque = np.broadcast_to(matrices.T[0][:, None].astype(complex), (omega.size, 6, 1))
-    response = np.linalg.solve(matrix, torque)[..., 0]
+    response = np.linalg.solve(matrix, force[:, :, None])[..., 0]
     balanced = torque_nm * np.abs(response @ axes.T)
     residual = _relative_gap(amplitude[:, modelled], balanced[:, modelled])
     amplitude = np.where(np.isin(np.arange(count), modelled), amplitude, balanced)
@@ -256,43 +257,3 @@ def harmonic_balance(system: MountingSystem, omega: np.ndarray,
     wrenches = wrenches + (change * (response @ axes.T))[..., None] * axes[None]
     return HarmonicBalance(float(torque_nm), response, wrenches, amplitude, iterations,
                            residual)
-
-
-def _floats(values: Any) -> Any:
-    return np.asarray(values, dtype=float).tolist()
-
-
-def amplitude_frf_document(config: Configuration, frequency_hz: np.ndarray,
-                           torque_nm: float = 0.0) -> dict[str, Any]:
-    """
-    Return ``mount_analysis/frf/1`` at a torque amplitude (0: the linear document itself).
-
-    At T0 > 0 ``real``/``imag``, ``mount_force_magnitude`` and ``mount_force_local`` hold the
-    describing-function response per unit torque (Q / T0) and the key ``amplitude`` is added:
-    ``torque_nm``, ``iterations`` and ``max_residual`` of the fixed point and each mount's
-    compression amplitude ``mount_amplitude_m`` (m) per frequency. Without amplitude models the
-    response is the linear one, exactly.
-    """
-    document = frf_document(config, frequency_hz)
-    if not torque_nm:
-        return document
-    system = config.system
-    omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
-    names = system.mount_names
-    if AmplitudeModels.of_mounts(system.mounts).active:
-        balance = harmonic_balance(system, omega, torque_nm)
-        document.update({
-            'real': _floats(balance.response.real), 'imag': _floats(balance.response.imag),
-            'mount_force_magnitude': {name: _floats(np.abs(balance.wrenches[:, i, :3]))
-                                      for i, name in enumerate(names)},
-            'mount_force_local': local_force_entries(system.design(), balance.wrenches)})
-        amplitude, iterations = balance.mount_amplitude_m, balance.iterations.tolist()
-        residual = float(balance.residual.max(initial=0.0))
-    else:
-        response = np.asarray(document['real']) + 1j * np.asarray(document['imag'])
-        amplitude = torque_nm * np.abs(response @ compression_axes(system.design())[0].T)
-        iterations, residual = [0] * omega.size, 0.0
-    document['amplitude'] = {
-        'torque_nm': float(torque_nm), 'iterations': iterations, 'max_residual': residual,
-        'mount_amplitude_m': {name: _floats(amplitude[:, i]) for i, name in enumerate(names)}}
-    return document

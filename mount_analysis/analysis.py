@@ -9,6 +9,7 @@ of :mod:`mount_analysis.documents` are built from its :class:`Analysis`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -18,6 +19,7 @@ from mount_analysis.model import SystemMatrices
 from mount_analysis.mount_dynamics import dynamic_frequency_response, effective_matrices
 from mount_analysis.params import Configuration
 from mount_analysis.tra import nonproportionality, NonProportionality, tra_status, TraStatus
+from mount_analysis.verdict_scope import verdict_scope, VerdictScope
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,11 @@ class Analysis:
     nonproportionality: NonProportionality
     internal_modes: tuple[InternalMode, ...] | None = None
     stable: bool | None = None
+
+    @cached_property
+    def scope(self) -> VerdictScope | None:
+        """Return where the TRA verdict holds (None for constant linear mounts), once."""
+        return verdict_scope(self.config)
 
 
 def analyse(config: Configuration) -> Analysis:

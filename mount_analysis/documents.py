@@ -14,11 +14,13 @@ from typing import Any
 import numpy as np
 
 from mount_analysis import __version__
+from mount_analysis.amplitude_models import AmplitudeModels
+from mount_analysis.amplitude_response import harmonic_balance
 from mount_analysis.analysis import Analysis
 from mount_analysis.load_documents import local_force_entries, screw_entry
 from mount_analysis.modal import mode_alignment
 from mount_analysis.model import DOF_NAMES
-from mount_analysis.mount_dynamics import augmented_impulse_states
+from mount_analysis.mount_dynamics import augmented_impulse_states, compression_axes
 from mount_analysis.mount_dynamics import dynamic_frequency_response, dynamic_mount_wrenches
 from mount_analysis.params import Configuration
 from mount_analysis.response import frequency_response, impulse_response, TimeResponse
@@ -123,7 +125,8 @@ def tra_document(analysis: Analysis) -> dict[str, Any]:
     q_TRA and ``tra_etra_angle_deg`` the angle between the two axes. ``etra_screw`` is the
     screw of that static twist (:func:`mount_analysis.static.twist_screw`): its axis
     ``direction``, the ``point`` of the axis nearest the CG (m), its ``distance_m`` from the
-    CG and the ``pitch_m_per_rad``.
+    CG and the ``pitch_m_per_rad``. With frequency- or amplitude-dependent mounts ``holds``
+    says where the verdict holds (:class:`mount_analysis.verdict_scope.VerdictScope`).
     """
     status = analysis.tra
     settings = analysis.config.settings
@@ -150,6 +153,7 @@ def tra_document(analysis: Analysis) -> dict[str, Any]:
         'static_deflection': _floats(status.elastic.deflection[0]),
         'tra_etra_angle_deg': float(status.elastic.angle_deg[0]),
         'etra_screw': screw_entry(twist_screw(status.elastic.deflection)),
+        **({} if analysis.scope is None else {'holds': analysis.scope.entry()}),
     }
 
 
@@ -205,3 +209,39 @@ def impulse_document(config: Configuration, duration: float, dt: float) -> dict[
     return {'schema': 'mount_analysis/impulse/1', 'dof_names': list(DOF_NAMES),
             'impulse_n_m_s': 1.0, 't': _floats(response.t), 'q': _floats(response.q),
             'mount_force_local': local_force_entries(design, wrenches)}
+
+
+def amplitude_frf_document(config: Configuration, frequency_hz: np.ndarray,
+                           torque_nm: float = 0.0) -> dict[str, Any]:
+    """
+    Return ``mount_analysis/frf/1`` at a torque amplitude (0: the linear document itself).
+
+    At T0 > 0 ``real``/``imag``, ``mount_force_magnitude`` and ``mount_force_local`` hold the
+    describing-function response per unit torque (Q / T0) and the key ``amplitude`` is added:
+    ``torque_nm``, ``iterations`` and ``max_residual`` of the fixed point and each mount's
+    compression amplitude ``mount_amplitude_m`` (m) per frequency. Without amplitude models the
+    response is the linear one, exactly.
+    """
+    document = frf_document(config, frequency_hz)
+    if not torque_nm:
+        return document
+    system = config.system
+    omega = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
+    names = system.mount_names
+    if AmplitudeModels.of_mounts(system.mounts).active:
+        balance = harmonic_balance(system, omega, torque_nm)
+        document.update({
+            'real': _floats(balance.response.real), 'imag': _floats(balance.response.imag),
+            'mount_force_magnitude': {name: _floats(np.abs(balance.wrenches[:, i, :3]))
+                                      for i, name in enumerate(names)},
+            'mount_force_local': local_force_entries(system.design(), balance.wrenches)})
+        amplitude, iterations = balance.mount_amplitude_m, balance.iterations.tolist()
+        residual = float(balance.residual.max(initial=0.0))
+    else:
+        response = np.asarray(document['real']) + 1j * np.asarray(document['imag'])
+        amplitude = torque_nm * np.abs(response @ compression_axes(system.design())[0].T)
+        iterations, residual = [0] * omega.size, 0.0
+    document['amplitude'] = {
+        'torque_nm': float(torque_nm), 'iterations': iterations, 'max_residual': residual,
+        'mount_amplitude_m': {name: _floats(amplitude[:, i]) for i, name in enumerate(names)}}
+    return document

@@ -127,7 +127,8 @@ def config_run_up(config: Configuration, rpm: np.ndarray, orders: Sequence[float
     Return the run-up of a configuration over ``rpm`` for ``orders``.
 
     The crank torque of each order comes from ``torque_map`` when given, else from
-    ``excitation.torque_amplitude``; the shaking forces from ``engine.*``.
+    ``excitation.torque_amplitude``; the shaking forces from ``engine.*``. With amplitude
+    models each order and speed is solved by the harmonic balance at its force.
 
     Raises
     ------
@@ -144,7 +145,7 @@ def config_run_up(config: Configuration, rpm: np.ndarray, orders: Sequence[float
     else:
         amplitude = torque_map.amplitudes(orders, rpm)
     force = order_forces(design, config.loads.engine, rpm, orders, amplitude)
-    return run_up(design, rpm, orders, force, damped_frequencies_hz(design))
+    return run_up(design, rpm, orders, force, damped_frequencies_hz(design), config.system)
 
 
 def runup_document(config: Configuration, result: RunUp, torque_source: str) -> dict[str, Any]:
@@ -154,12 +155,19 @@ def runup_document(config: Configuration, result: RunUp, torque_source: str) -> 
     Keys: ``rpm``, ``orders``, ``response`` {order: [[6 magnitudes] per rpm]} (m, rad),
     ``mount_forces_local`` {order: {mount: [[|F_p|, |F_q|, |F_r|] per rpm]}} (N),
     ``campbell`` {``damped_frequencies_hz``, ``crossings`` [{order, mode (1-based,
-    ascending frequency), rpm}]}, and ``order_frequencies_hz`` {order: [Hz per rpm]}.
+    ascending frequency), rpm}]}, and ``order_frequencies_hz`` {order: [Hz per rpm]}. A
+    harmonic-balance run-up (amplitude models) adds ``amplitude``: {``harmonic_balance``:
+    true, ``mount_amplitude_m`` {order: {mount: [compression amplitude (m) per rpm]}}}.
     """
     names = config.system.mount_names
     keys = [order_key(order) for order in result.orders]
     response = np.abs(result.response)
     local = np.abs(result.local_forces)
+    extra: dict[str, Any] = {}
+    if result.mount_amplitude_m is not None:
+        extra['amplitude'] = {'harmonic_balance': True, 'mount_amplitude_m': {
+            key: {name: _floats(result.mount_amplitude_m[o, :, i])
+                  for i, name in enumerate(names)} for o, key in enumerate(keys)}}
     return {
         'schema': RUNUP_SCHEMA,
         'version': __version__,
@@ -180,4 +188,5 @@ def runup_document(config: Configuration, result: RunUp, torque_source: str) -> 
             'crossings': [{'order': c.order, 'mode': c.mode, 'rpm': c.rpm}
                           for c in result.crossings],
         },
+        **extra,
     }

@@ -6,6 +6,12 @@ force of :mod:`mount_analysis.engine_orders`: Q = H(w) F_k(n), with H(w) the exa
 mount's K*(w) included when a mount has Maxwell or inertia-track branches). Every (order,
 speed) pair is one frequency point of one batched solve.
 
+With amplitude-dependent mounts (a decoupler, Payne softening:
+:mod:`mount_analysis.amplitude_models`) each (order, speed) pair is solved by the harmonic
+balance of :mod:`mount_analysis.amplitude_response` at its own force, so the torque amplitude
+of each order at each speed (the torque map's) sets the mounts' compression amplitudes, and
+with them their stiffness, at that point.
+
 The Campbell diagram sets the damped natural frequencies against the order lines
 f = k n / 60: order k crosses a mode of damped frequency f_d at n = 60 f_d / k.
 """
@@ -17,10 +23,12 @@ from typing import Sequence
 
 import numpy as np
 
+from mount_analysis.amplitude_models import AmplitudeModels
+from mount_analysis.amplitude_response import harmonic_balance
 from mount_analysis.dynamic_analysis import augmented_modes
 from mount_analysis.engine_orders import EngineGeometry, shaking_amplitude
 from mount_analysis.modal import complex_modes
-from mount_analysis.model import DesignArrays
+from mount_analysis.model import DesignArrays, MountingSystem
 from mount_analysis.mount_axes import local_force_maps, local_forces
 from mount_analysis.mount_dynamics import dynamic_frequency_response, dynamic_mount_wrenches
 from mount_analysis.response import frequency_response
@@ -55,6 +63,9 @@ class RunUp:
     damped_frequency_hz : numpy.ndarray, shape (6,)
         Damped natural frequencies of the body modes, ascending.
     crossings : tuple of Crossing
+    mount_amplitude_m : numpy.ndarray, shape (O, R, n), or None
+        Each mount's compression amplitude (m) of the harmonic balance; None without
+        amplitude models (the linear run-up).
 
     """
 
@@ -65,6 +76,7 @@ class RunUp:
     local_forces: np.ndarray
     damped_frequency_hz: np.ndarray
     crossings: tuple[Crossing, ...]
+    mount_amplitude_m: np.ndarray | None = None
 
 
 def order_frequencies_hz(rpm: np.ndarray, orders: Sequence[float]) -> np.ndarray:
@@ -123,7 +135,8 @@ def campbell_crossings(damped_frequency_hz: np.ndarray, orders: Sequence[float],
 
 
 def run_up(design: DesignArrays, rpm: np.ndarray, orders: Sequence[float],
-           force: np.ndarray, damped_frequency_hz: np.ndarray) -> RunUp:
+           force: np.ndarray, damped_frequency_hz: np.ndarray,
+           system: MountingSystem | None = None) -> RunUp:
     """
     Return the run-up of design 0: response and mount forces at every order and speed.
 
@@ -139,17 +152,31 @@ def run_up(design: DesignArrays, rpm: np.ndarray, orders: Sequence[float],
         Generalised force of each order at each speed (:func:`order_forces`).
     damped_frequency_hz : numpy.ndarray, shape (6,)
         Damped natural frequencies of the body modes (for the Campbell crossings).
+    system : MountingSystem, optional
+        The design's system (``design`` is its :meth:`MountingSystem.design`): when a mount
+        has an amplitude model, the harmonic balance at each pair's force.
 
     Returns
     -------
     RunUp
+
+    Raises
+    ------
+    mount_analysis.amplitude_response.HarmonicBalanceError
+        Naming the excitation frequencies where the harmonic balance does not converge.
 
     """
     rpm = np.asarray(rpm, dtype=float)
     count = len(orders)
     omega = 2.0 * np.pi * order_frequencies_hz(rpm, orders).reshape(-1)
     flat_force = force.reshape(1, -1, 6)
-    if design.has_internal_states:
+    amplitude = None
+    if system is not None and AmplitudeModels.of_mounts(system.mounts).active:
+        balance = harmonic_balance(system, omega, 1.0, flat_force[0])
+        response = balance.response[None]
+        local = local_forces(design, balance.wrenches[None])[0]
+        amplitude = balance.mount_amplitude_m.reshape(count, rpm.size, -1)
+    elif design.has_internal_states:
         response = dynamic_frequency_response(design, omega, flat_force)
         local = local_forces(design, dynamic_mount_wrenches(design, response, omega))[0]
     else:
@@ -162,4 +189,5 @@ def run_up(design: DesignArrays, rpm: np.ndarray, orders: Sequence[float],
     shape = (count, rpm.size)
     return RunUp(rpm, tuple(float(o) for o in orders), force, response[0].reshape(shape + (6,)),
                  local.reshape(shape + local.shape[1:]), frequencies,
-                 campbell_crossings(frequencies, orders, float(rpm.min()), float(rpm.max())))
+                 campbell_crossings(frequencies, orders, float(rpm.min()), float(rpm.max())),
+                 amplitude)

@@ -5,10 +5,11 @@ from pathlib import Path
 
 from mount_analysis import amplitude_response
 from mount_analysis.amplitude_models import AmplitudeModels, dead_zone_describing_function
-from mount_analysis.amplitude_response import amplitude_frf_document, harmonic_balance
+from mount_analysis.amplitude_response import harmonic_balance
 from mount_analysis.analysis import analyse
 from mount_analysis.cli.main import main
-from mount_analysis.documents import frf_document, modes_document, tra_document
+from mount_analysis.documents import amplitude_frf_document, frf_document, modes_document
+from mount_analysis.documents import tra_document
 from mount_analysis.model import Mount
 from mount_analysis.mount_dynamics import axial_dynamic_stiffness, branch_stiffness
 from mount_analysis.mount_dynamics import dynamic_frequency_response
@@ -219,7 +220,12 @@ def test_empty_models_change_nothing(path):
     modelled = configuration_from_parameters(with_models)
     analysis, modelled_analysis = analyse(config), analyse(modelled)
     assert json.dumps(modes_document(modelled_analysis)) == json.dumps(modes_document(analysis))
-    assert json.dumps(tra_document(modelled_analysis)) == json.dumps(tra_document(analysis))
+    # The verdict of amplitude-dependent mounts says where it holds; the rest is unchanged.
+    modelled_tra, tra = tra_document(modelled_analysis), tra_document(analysis)
+    assert modelled_tra.pop('holds')['torque_amplitude_nm'] == 0.0
+    assert ('holds' in tra) == config.system.design().has_internal_states
+    tra.pop('holds', None)
+    assert json.dumps(modelled_tra) == json.dumps(tra)
     assert json.dumps(frf_document(modelled, FREQUENCY)) == json.dumps(linear)
 
 

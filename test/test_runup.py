@@ -133,18 +133,79 @@ def test_campbell_crossings_are_sixty_f_over_the_order(
                                rtol=1e-9)
 
 
+def hydraulic_variant(tmp_path: Path, name: str, torque_nm: float = 1.0,
+                      gap_m: float | None = None, track: bool = True) -> Path:
+    """Write the hydraulic example at a constant torque, its decouplers or track changed."""
+    from mount_analysis.params import parameters_to_yaml
+
+    params = load_parameters_file(HYDRAULIC)
+    params['excitation.torque_amplitude'] = [torque_nm]
+    for mount in ('m1', 'm2'):
+        if gap_m is None or not track:
+            params.pop(f'mounts.{mount}.decoupler_gap_m')
+        else:
+            params[f'mounts.{mount}.decoupler_gap_m'] = gap_m
+        if not track:
+            params.pop(f'mounts.{mount}.track')
+    path = tmp_path / f'{name}.yaml'
+    path.write_text(parameters_to_yaml(params), encoding='utf-8')
+    return path
+
+
+def order_2_response(capsys: pytest.CaptureFixture, path: Path) -> dict[str, Any]:
+    """Return the run-up of order 2 over 600-3000 rpm in steps of 600."""
+    return run_json(capsys, 'runup', str(path), '--rpm', '600:3000', '--step', '600',
+                    '--orders', '2')
+
+
 def test_frequency_dependent_mounts_use_their_exact_stiffness(
-        capsys: pytest.CaptureFixture) -> None:
-    """The run-up of a constant unit torque follows the exact FRF of ``frf`` at the same w."""
-    document = run_json(capsys, 'runup', str(HYDRAULIC), '--rpm', '600:3000', '--step', '600',
-                        '--orders', '2')
+        capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    """
+    The run-up of a constant torque follows the exact FRF of ``frf`` at the same w.
+
+    Without decouplers the linear FRF; with them (as shipped) the FRF at that torque
+    amplitude (``frf --torque-amplitude``: the harmonic balance of a unit-torque FRF).
+    """
     low, high = 2.0 * 600.0 / 60.0, 2.0 * 3000.0 / 60.0
-    frf = run_json(capsys, 'frf', str(HYDRAULIC), '--f-min', str(low), '--f-max', str(high),
-                   '--points', '2')
-    for index, response in ((0, document['response']['2'][0]),
-                            (1, document['response']['2'][-1])):
-        expected = np.abs(np.asarray(frf['real'][index]) + 1j * np.asarray(frf['imag'][index]))
-        np.testing.assert_allclose(response, expected, rtol=1e-9)
+    for path, torque in ((hydraulic_variant(tmp_path, 'linear'), None), (HYDRAULIC, 1.0),
+                         (hydraulic_variant(tmp_path, 'shake', 300.0, 5e-4), 300.0)):
+        document = order_2_response(capsys, path)
+        assert ('amplitude' in document) == (torque is not None)
+        frf = run_json(capsys, 'frf', str(path), '--f-min', str(low), '--f-max', str(high),
+                       '--points', '2', '--torque-amplitude', str(torque or 0.0))
+        for index, response in ((0, document['response']['2'][0]),
+                                (1, document['response']['2'][-1])):
+            unit = np.asarray(frf['real'][index]) + 1j * np.asarray(frf['imag'][index])
+            np.testing.assert_allclose(response, (torque or 1.0) * np.abs(unit), rtol=1e-9)
+        if torque is not None:
+            amplitudes = document['amplitude']['mount_amplitude_m']['2']['m1']
+            expected = frf['amplitude']['mount_amplitude_m']['m1']
+            np.testing.assert_allclose([amplitudes[0], amplitudes[-1]], expected, rtol=1e-9)
+
+
+def test_amplitude_runup_is_linear_without_the_track_below_the_gap_and_with_it_far_above(
+        capsys: pytest.CaptureFixture, tmp_path: Path) -> None:
+    """
+    At 1 mN m the decouplers take every compression: the linear run-up without the tracks.
+
+    With a gap of 1e-14 m a unit torque drives the decouplers to 10^4 gaps and more, where
+    N = 1 - 4 / (pi a) is within 1e-4 of 1: the linear run-up with the tracks (to 1e-3).
+    The mount forces follow the same limits.
+    """
+    cases = (('tiny', 1e-3, 5e-4, 'no_track', 1e-9), ('far_above', 1.0, 1e-14, 'track', 1e-3))
+    for name, torque, gap, reference, rtol in cases:
+        balanced = order_2_response(capsys, hydraulic_variant(tmp_path, name, torque, gap))
+        linear = order_2_response(capsys, hydraulic_variant(
+            tmp_path, reference, torque, track=reference == 'track'))
+        assert 'amplitude' in balanced and 'amplitude' not in linear
+        np.testing.assert_allclose(balanced['response']['2'], linear['response']['2'],
+                                   rtol=rtol, atol=0.0)
+        for mount in ('m1', 'm3'):
+            np.testing.assert_allclose(balanced['mount_forces_local']['2'][mount],
+                                       linear['mount_forces_local']['2'][mount], rtol=rtol,
+                                       atol=1e-12 * torque)
+        amplitude = np.asarray(balanced['amplitude']['mount_amplitude_m']['2']['m1'])
+        assert np.all(amplitude < gap) if name == 'tiny' else np.all(amplitude > 1e4 * gap)
 
 
 def test_runup_text_and_plot(capsys: pytest.CaptureFixture, tmp_path: Path) -> None:

@@ -44,8 +44,8 @@ from mount_analysis.cli.common import check_time_step, frequency_grid, write_plo
 from mount_analysis.cli.common import print_modes, print_tra
 from mount_analysis.output import tables
 from mount_analysis.analysis import analyse
-from mount_analysis.amplitude_response import amplitude_frf_document, HarmonicBalanceError
-from mount_analysis.documents import impulse_document
+from mount_analysis.amplitude_response import HarmonicBalanceError
+from mount_analysis.documents import amplitude_frf_document, impulse_document
 from mount_analysis.documents import matrices_document, modes_document, tra_document
 from mount_analysis.params import Configuration, load_configuration, ParameterError
 
@@ -360,6 +360,9 @@ def run_report(args: argparse.Namespace) -> int:
     except OSError as error:
         raise CliError(f'--out {args.out}: cannot write the report: '
                        f'{error.strerror or error}') from None
+    except HarmonicBalanceError as error:
+        raise CliError(f'analysis.torque_amplitude_nm '
+                       f'{config.settings.torque_amplitude_nm:g} N m: {error}') from None
     print_warnings(config)
     print(f'report written to {files.markdown} and {files.html}')
     print('figures: ' + ', '.join(str(path) for path in files.figures))

@@ -4,7 +4,9 @@
 ``mount-analysis runup CONFIG --rpm 600:6000 [--step 25] [--orders 1.5,3] [--torque-map F.csv]
 [--plot F.png] [--json]`` computes, at every engine speed and order, the body's response and
 each mount's force along its own axes from the exact FRF, and the Campbell diagram's
-crossings of the order lines with the damped natural frequencies.
+crossings of the order lines with the damped natural frequencies. With amplitude-dependent
+mounts each order at each speed is solved by the harmonic balance at its own torque amplitude
+(the torque map's, or ``excitation.torque_amplitude``).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mount_analysis.amplitude_response import HarmonicBalanceError
 from mount_analysis.cli.common import add_config_argument, add_json_argument, CliError
 from mount_analysis.cli.common import EXIT_OK, print_json, print_warnings, write_plot
 from mount_analysis.load_documents import config_run_up, runup_document
@@ -116,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
     torque_map, source = _torque_map(args, config)
     try:
         result = config_run_up(config, rpm, orders, torque_map)
+    except HarmonicBalanceError as error:
+        raise CliError(f'runup: {error} (excitation frequencies k rpm / 60)') from None
     except ValueError as error:
         where = '--torque-map' if args.torque_map else 'excitation.torque_map' \
             if torque_map is not None else 'excitation.torque_amplitude'
@@ -130,8 +135,11 @@ def run(args: argparse.Namespace) -> int:
         print_json(document)
         return EXIT_OK
     print_warnings(config)
+    balance = ('; harmonic balance at each order\'s torque amplitude'
+               if 'amplitude' in document else '')
     print(f'Run-up {rpm[0]:g}-{rpm[-1]:g} rpm in steps of {args.step:g} rpm ({rpm.size} '
-          f'speeds), orders {", ".join(f"{o:g}" for o in orders)}; crank torque: {source}')
+          f'speeds), orders {", ".join(f"{o:g}" for o in orders)}; crank torque: {source}'
+          f'{balance}')
     print('Largest force into the chassis along each mount\'s p, q, r axes:')
     print(runup_peaks_table(document).text('  '))
     print('Campbell crossings (order line k rpm / 60 = damped natural frequency):')

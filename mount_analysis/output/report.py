@@ -19,7 +19,7 @@ import numpy as np
 from mount_analysis import __version__
 from mount_analysis.analysis import analyse
 from mount_analysis.damping_models import damping_condition_checked, lookup_damping_model
-from mount_analysis.documents import frf_document, impulse_document
+from mount_analysis.documents import amplitude_frf_document, impulse_document
 from mount_analysis.documents import modes_document, tra_document
 from mount_analysis.load_documents import static_document
 from mount_analysis.params import Configuration
@@ -124,6 +124,16 @@ def _static_blocks(static: dict[str, Any] | None) -> list[Block]:
     return blocks
 
 
+def _amplitude_note(frf: dict[str, Any]) -> str:
+    """Return the sentence saying the FRF is at a torque amplitude (none when linear)."""
+    amplitude = frf.get('amplitude')
+    if amplitude is None:
+        return ''
+    return (f' At a torque amplitude of {amplitude["torque_nm"]:g} N m '
+            '(analysis.torque_amplitude_nm): the describing-function response per N m, and '
+            'the mount forces below with it.')
+
+
 def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[str, Any]]
             ) -> list[Block]:
     modes, tra, frf, impulse = docs['modes'], docs['tra'], docs['frf'], docs['impulse']
@@ -171,7 +181,7 @@ def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[
         *_static_blocks(docs['static']),
         Heading(2, 'Frequency response to a unit crank torque'),
         Paragraph('Magnitude of the response per dof; dotted vertical lines: undamped '
-                  'natural frequencies.'),
+                  'natural frequencies.' + _amplitude_note(frf)),
         Image(FRF_FILE, 'Frequency-response functions'),
         tables.frf_peaks_table(frf),
         Paragraph('Peak force each mount transmits to the chassis (body axes):'),
@@ -258,6 +268,8 @@ def write_report(config: Configuration, source: str, directory: str | Path,
     ------
     OSError
         When the directory or a file cannot be written.
+    mount_analysis.amplitude_response.HarmonicBalanceError
+        When the harmonic balance at ``analysis.torque_amplitude_nm`` does not converge.
 
     """
     out = Path(directory)
@@ -265,7 +277,8 @@ def write_report(config: Configuration, source: str, directory: str | Path,
     name = Path(source).stem
     analysis = analyse(config)
     docs = {'modes': modes_document(analysis), 'tra': tra_document(analysis),
-            'frf': frf_document(config, frequency_hz),
+            'frf': amplitude_frf_document(config, frequency_hz,
+                                          config.settings.torque_amplitude_nm),
             'impulse': impulse_document(config, duration, dt)}
     try:
         docs['static'] = static_document(config)

@@ -271,9 +271,34 @@ def screw_rows(screw: dict[str, Any]) -> list[list[str]]:
     ]
 
 
+def band_list(bands: list[list[float]], band_hz: list[float]) -> str:
+    """Return bands as ``over 24.64-25.33 Hz, ...`` or ``nowhere in 1-80 Hz``."""
+    if not bands:
+        return f'nowhere in {band_hz[0]:g}-{band_hz[1]:g} Hz'
+    return 'over ' + ', '.join(f'{low:.4g}-{high:.4g} Hz' for low, high in bands)
+
+
+def verdict_scope_text(holds: dict[str, Any], tolerance: float) -> str:
+    """Return where a verdict holds, from the ``holds`` entry of ``mount_analysis/tra/1``."""
+    if holds.get('failure'):
+        bands = f'bands not computed ({holds["failure"]})'
+    else:
+        bands = (f'residuals < {tolerance:g} '
+                 f'{band_list(holds["residual_decoupled_bands_hz"], holds["band_hz"])}; '
+                 f'forced coupling < {100.0 * tolerance:g} % '
+                 f'{band_list(holds["forced_decoupled_bands_hz"], holds["band_hz"])}')
+    where = '' if holds['evaluation_hz'] is None else f' at {holds["evaluation_hz"]:g} Hz'
+    if holds['linear']:
+        return f'{where} ({bands}), linear'
+    return f'{where}, linear; at T0 = {holds["torque_amplitude_nm"]:g} N m: {bands}'
+
+
 def tra_verdict(tra: dict[str, Any]) -> str:
-    """Return ``DECOUPLED`` or ``COUPLED``."""
-    return 'DECOUPLED' if tra['decoupled'] else 'COUPLED'
+    """Return ``DECOUPLED`` or ``COUPLED``, and where it holds when the document says so."""
+    verdict = 'DECOUPLED' if tra['decoupled'] else 'COUPLED'
+    if 'holds' not in tra:
+        return verdict
+    return verdict + verdict_scope_text(tra['holds'], tra['tolerance'])
 
 
 def mounts_table(config: Configuration) -> Table:

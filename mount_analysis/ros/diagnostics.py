@@ -5,7 +5,8 @@ Each status is named ``<fully qualified node name>: <concern>`` (hardware_id the
 
 - ``TRA decoupling`` (:func:`tra_status`): OK when the roll mode is decoupled along the TRA,
   WARN when not, ERROR when the analysis fails; it also carries the stream's counters and the
-  recording's key-values it always had (tools read them there);
+  recording's key-values it always had (tools read them there) and, with frequency- or
+  amplitude-dependent mounts, where the verdict holds;
 - ``torque stream`` (:func:`stream_status`): WARN when torque messages were dropped or lost
   in transport in the last window (the time since the previous status), with the counts
   and the rates of that window;
@@ -27,8 +28,10 @@ from typing import Any, Callable, Mapping
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from mount_analysis.analysis import Analysis
+from mount_analysis.output.tables import verdict_scope_text
 from mount_analysis.ros.worker import WorkerActivity
 from mount_analysis.simulation import DROP_REASONS, Simulation
+from mount_analysis.verdict_scope import VerdictScope
 
 TRA_CONCERN = 'TRA decoupling'
 STREAM_CONCERN = 'torque stream'
@@ -194,10 +197,12 @@ def tra_status(node_name: str, hardware_id: str, analysis: Callable[[], Analysis
         OK when the roll mode is decoupled along the TRA, WARN when not, ERROR when the
         analysis fails; keys: ``carried``, then ``stiffness_residual``, ``damping_residual``,
         ``tra_etra_angle_deg``, ``tolerance``, ``first_natural_frequency_hz`` and
-        ``last_natural_frequency_hz``.
+        ``last_natural_frequency_hz``; with frequency- or amplitude-dependent mounts then
+        where the verdict holds (:func:`scope_values`), also said in the message.
 
     """
     values = dict(carried)
+    where = ''
     try:
         tra = analysis().tra
         frequencies = analysis().undamped.frequency_hz[0]
@@ -209,15 +214,42 @@ def tra_status(node_name: str, hardware_id: str, analysis: Callable[[], Analysis
             'first_natural_frequency_hz': f'{frequencies[0]:.6g}',
             'last_natural_frequency_hz': f'{frequencies[-1]:.6g}',
         })
+        scope = analysis().scope
+        if scope is not None:
+            values.update(scope_values(scope))
+            where = verdict_scope_text(scope.entry(), tolerance)
         decoupled = bool(tra.decoupled[0])
     except Exception as error:  # noqa: B902 - report, do not crash
         return _status(node_name, hardware_id, TRA_CONCERN, DiagnosticStatus.ERROR,
                        f'analysis failed: {error}', values)
     if decoupled:
         return _status(node_name, hardware_id, TRA_CONCERN, DiagnosticStatus.OK,
-                       'roll mode decoupled along the TRA', values)
+                       'roll mode decoupled along the TRA' + where, values)
     return _status(node_name, hardware_id, TRA_CONCERN, DiagnosticStatus.WARN,
-                   'roll mode not decoupled along the TRA', values)
+                   'roll mode not decoupled along the TRA' + where, values)
+
+
+def _bands_value(bands: list[list[float]] | None) -> str:
+    """Return bands as ``[[low, high], ...]`` (Hz, 6 digits); ``unknown`` when not computed."""
+    if bands is None:
+        return 'unknown'
+    return '[' + ', '.join(f'[{low:.6g}, {high:.6g}]' for low, high in bands) + ']'
+
+
+def scope_values(scope: VerdictScope) -> dict[str, str]:
+    """
+    Return the TRA status's keys of where its verdict holds.
+
+    Keys: ``evaluation_hz`` (empty when the mounts do not depend on frequency),
+    ``torque_amplitude_nm`` (0: linear), ``residual_decoupled_bands_hz`` and
+    ``forced_decoupled_bands_hz`` (``[[low, high], ...]`` in Hz, ``[]`` for none,
+    ``unknown`` when the harmonic balance failed).
+    """
+    evaluation = '' if scope.evaluation_hz is None else f'{scope.evaluation_hz:.6g}'
+    return {'evaluation_hz': evaluation,
+            'torque_amplitude_nm': f'{scope.torque_amplitude_nm:.6g}',
+            'residual_decoupled_bands_hz': _bands_value(scope.residual_decoupled_bands_hz),
+            'forced_decoupled_bands_hz': _bands_value(scope.forced_decoupled_bands_hz)}
 
 
 def stream_status(node_name: str, hardware_id: str, total: StreamCounts,
