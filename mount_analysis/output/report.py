@@ -17,7 +17,7 @@ from typing import Any, Sequence, Union
 import numpy as np
 
 from mount_analysis import __version__
-from mount_analysis.analysis import analyse
+from mount_analysis.analysis import analyse, Analysis
 from mount_analysis.damping_models import damping_condition_checked, lookup_damping_model
 from mount_analysis.documents import amplitude_frf_document, impulse_document
 from mount_analysis.documents import modes_document, tra_document
@@ -134,8 +134,30 @@ def _amplitude_note(frf: dict[str, Any]) -> str:
             'the mount forces below with it.')
 
 
-def _blocks(name: str, source: str, config: Configuration, docs: dict[str, dict[str, Any]]
-            ) -> list[Block]:
+def report_documents(analysis: Analysis, frequency_hz: np.ndarray, duration: float = 1.0,
+                     dt: float = 1e-3) -> dict[str, dict[str, Any] | None]:
+    """
+    Return the documents a report is written from: modes, tra, frf, impulse and static.
+
+    The FRF is at ``analysis.torque_amplitude_nm`` (the linear one at 0); ``static`` is None
+    when K is singular.
+    """
+    config = analysis.config
+    docs: dict[str, dict[str, Any] | None] = {
+        'modes': modes_document(analysis), 'tra': tra_document(analysis),
+        'frf': amplitude_frf_document(config, frequency_hz,
+                                      config.settings.torque_amplitude_nm),
+        'impulse': impulse_document(config, duration, dt)}
+    try:
+        docs['static'] = static_document(config)
+    except ValueError:  # K singular: no static equilibrium (said in the report)
+        docs['static'] = None
+    return docs
+
+
+def report_blocks(name: str, source: str, config: Configuration,
+                  docs: dict[str, dict[str, Any] | None]) -> list[Block]:
+    """Return the report's blocks from :func:`report_documents` (``name``: the design)."""
     modes, tra, frf, impulse = docs['modes'], docs['tra'], docs['frf'], docs['impulse']
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
     damping_note = '' if damping_condition_checked(tra['damping_model']) else \
@@ -276,14 +298,7 @@ def write_report(config: Configuration, source: str, directory: str | Path,
     out.mkdir(parents=True, exist_ok=True)
     name = Path(source).stem
     analysis = analyse(config)
-    docs = {'modes': modes_document(analysis), 'tra': tra_document(analysis),
-            'frf': amplitude_frf_document(config, frequency_hz,
-                                          config.settings.torque_amplitude_nm),
-            'impulse': impulse_document(config, duration, dt)}
-    try:
-        docs['static'] = static_document(config)
-    except ValueError:  # K singular: no static equilibrium (said in the report)
-        docs['static'] = None
+    docs = report_documents(analysis, frequency_hz, duration, dt)
     figures = {
         FRF_FILE: frf_figure([FrfSeries.from_documents(name, docs['frf'], docs['modes'])],
                              f'{name}: response to a unit crank torque', floor),
@@ -302,7 +317,7 @@ def write_report(config: Configuration, source: str, directory: str | Path,
     figures.update(mode_stills(analysis, name))
     for file_name, figure in figures.items():
         save_figure(figure, out / file_name)
-    blocks = _blocks(name, source, config, docs)
+    blocks = report_blocks(name, source, config, docs)
     (out / MARKDOWN_FILE).write_text(render_markdown(blocks), encoding='utf-8')
     (out / HTML_FILE).write_text(render_html(blocks, out), encoding='utf-8')
     return ReportFiles(out, out / MARKDOWN_FILE, out / HTML_FILE,
