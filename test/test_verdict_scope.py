@@ -18,6 +18,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from mount_analysis.analysis import analyse
 from mount_analysis.cli.main import main
 from mount_analysis.documents import tra_document
+from mount_analysis.output.report import render_markdown, report_blocks, report_documents
 from mount_analysis.params import configuration_from_parameters, load_configuration
 from mount_analysis.params import load_parameters_file, parameters_to_yaml
 from mount_analysis.ros.diagnostics import tra_status
@@ -160,6 +161,19 @@ def test_at_a_torque_amplitude_the_text_names_it(hydraulic, capsys, tmp_path):
     assert main(['tra', str(path), '--over-band', '--json', '--points', '100']) == 0
     band = json.loads(capsys.readouterr().out)
     assert not band['decoupled_bands_hz'] and not band['forced_decoupled_bands_hz']
+    # The report's headline says the same and its FRF (and mount forces) are those at 20 N m.
+    config = load_configuration(path)
+    docs = report_documents(analyse(config), np.geomspace(1.0, 80.0, 30), 0.05, 1e-3)
+    assert main(['frf', str(path), '--json', '--points', '30']) == 0
+    frf = json.loads(capsys.readouterr().out)
+    assert frf['amplitude']['torque_nm'] == 20.0 and docs['frf'] == frf
+    linear = tra_document(analyse(load_configuration(HYDRAULIC)))  # 0 N m: the linear FRF
+    assert 'amplitude' not in report_documents(analyse(load_configuration(HYDRAULIC)),
+                                               np.geomspace(1.0, 80.0, 30))['frf']
+    markdown = render_markdown(report_blocks(path.stem, str(path), config, docs))
+    assert 'at T0 = 20 N m: residuals < 0.01 nowhere in 1-80 Hz' in markdown
+    assert 'At a torque amplitude of 20 N m (analysis.torque_amplitude_nm)' in markdown
+    assert linear['decoupled'] and 'DECOUPLED at 25 Hz, linear; at T0' in markdown
 
 
 def test_diagnostics_add_the_scope_after_the_pinned_keys(hydraulic):
