@@ -74,7 +74,8 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('analysis.torque_amplitude_nm', 'double', 0.0,
                   'Torque amplitude (N m) at which mounts with amplitude models (decoupler_gap_m, '
                   'payne) are analysed by harmonic balance: the default of frf and tra '
-                  '--over-band --torque-amplitude; 0: linear.', unit='N m', bounds=(0.0, 1e7)),
+                  '--over-band --torque-amplitude, the report\'s FRF and the bands where the '
+                  'TRA verdict holds; 0: linear.', unit='N m', bounds=(0.0, 1e7)),
     ParameterSpec('analysis.allow_rigid_body_modes', 'bool', False,
                   'Accept a stiffness matrix with zero-frequency modes (they are reported).'),
     ParameterSpec('static.gravity', 'double_array', [0.0, 0.0, -9.81],
