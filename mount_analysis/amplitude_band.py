@@ -48,17 +48,22 @@ class AmplitudeBand:
     mount_amplitude_m: np.ndarray
 
 
-def flagged_bands(frequency_hz: np.ndarray, flags: np.ndarray) -> list[list[float]]:
-    """Return the [first, last] frequencies (Hz) of each run of flagged frequencies."""
+def flagged_runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """Return the (first, last) indices of each run of True in ``flags``."""
     runs, start = [], None
     for index, flag in enumerate(flags):
         if flag and start is None:
             start = index
         if start is not None and (not flag or index == len(flags) - 1):
-            end = index if flag else index - 1
-            runs.append([float(frequency_hz[start]), float(frequency_hz[end])])
+            runs.append((start, index if flag else index - 1))
             start = None
     return runs
+
+
+def flagged_bands(frequency_hz: np.ndarray, flags: np.ndarray) -> list[list[float]]:
+    """Return the [first, last] frequencies (Hz) of each run of flagged frequencies."""
+    return [[float(frequency_hz[start]), float(frequency_hz[end])]
+            for start, end in flagged_runs(flags)]
 
 
 def forced_coupling(system: MountingSystem, response: np.ndarray) -> np.ndarray:

@@ -13,7 +13,9 @@ solution. The amplitude models change the linear dynamic stiffness D(w) by a dia
 Delta(X) along the compression axes G (n x 6), so with H = D^-1 G^T and c0 = T0 G D^-1 T the
 compressions satisfy the n x n system (I + G H Delta(X)) c = c0: each iteration costs an n x n
 solve per frequency, the two 6 x 6 solves (D itself, then the final matrix) are done once.
-The response Q then describes the first harmonic: Q T0 is the motion at that amplitude.
+The response Q then describes the first harmonic: Q T0 is the motion at that amplitude. Any
+generalised force per frequency can take the unit torque's place (an engine order's at each
+speed, :mod:`mount_analysis.runup`).
 """
 
 from __future__ import annotations

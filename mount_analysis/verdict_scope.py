@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from mount_analysis.amplitude_band import amplitude_band
+from mount_analysis.amplitude_band import amplitude_band, flagged_runs
 from mount_analysis.amplitude_models import AmplitudeModels
 from mount_analysis.amplitude_response import HarmonicBalanceError
 from mount_analysis.model import MountingSystem
@@ -149,20 +149,14 @@ def scoped_bands(system: MountingSystem, frequency_hz: np.ndarray, tolerance: fl
     edges = _refined_edges(system, inside, outside, criterion, tolerance, torque_nm) \
         if change.size else np.zeros(0)
     refined = {(int(c), int(i)): float(e) for c, i, e in zip(criterion, index, edges)}
-    bands: tuple[list[list[float]], list[list[float]]] = ([], [])
     last = frequency_hz.size - 1
-    for row in (0, 1):
-        start = None
-        for i, flag in enumerate(flags[row]):
-            if flag and start is None:
-                start = i
-            if start is not None and (not flag or i == last):
-                end = i if flag else i - 1
-                low = refined[(row, start - 1)] if start > 0 else float(frequency_hz[0])
-                high = refined[(row, end)] if end < last else float(frequency_hz[-1])
-                bands[row].append([low, high])
-                start = None
-    return bands
+
+    def bands(row: int) -> list[list[float]]:
+        return [[refined[(row, start - 1)] if start > 0 else float(frequency_hz[0]),
+                 refined[(row, end)] if end < last else float(frequency_hz[-1])]
+                for start, end in flagged_runs(flags[row])]
+
+    return bands(0), bands(1)
 
 
 def verdict_scope(config: Configuration) -> VerdictScope | None:
