@@ -47,7 +47,10 @@ class VerdictScope:
         The frequency the verdict's residuals are evaluated at (Hz); None when the mounts do
         not depend on frequency.
     torque_amplitude_nm : float
-        The torque amplitude of the bands (N m); 0: linear.
+        ``analysis.torque_amplitude_nm`` (N m); 0: linear.
+    linear : bool
+        The bands are those of the linear mounts: at 0 N m, or without amplitude models (the
+        amplitude then changes nothing).
     band_hz : tuple of float
         The analysis band searched (Hz).
     points : int
@@ -63,6 +66,7 @@ class VerdictScope:
 
     evaluation_hz: float | None
     torque_amplitude_nm: float
+    linear: bool
     band_hz: tuple[float, float]
     points: int
     residual_decoupled_bands_hz: list[list[float]] | None
@@ -73,7 +77,7 @@ class VerdictScope:
         """Return the scope as the ``holds`` entry of ``mount_analysis/tra/1``."""
         entry = {'evaluation_hz': self.evaluation_hz,
                  'torque_amplitude_nm': self.torque_amplitude_nm,
-                 'linear': not self.torque_amplitude_nm,
+                 'linear': self.linear,
                  'band_hz': [float(f) for f in self.band_hz], 'points': self.points,
                  'residual_decoupled_bands_hz': self.residual_decoupled_bands_hz,
                  'forced_decoupled_bands_hz': self.forced_decoupled_bands_hz}
@@ -176,9 +180,11 @@ def verdict_scope(config: Configuration) -> VerdictScope | None:
     if evaluation is not None and low < evaluation < high:
         frequency = np.union1d(frequency, [evaluation])
     torque = float(settings.torque_amplitude_nm)
+    linear = not (torque and AmplitudeModels.of_mounts(system.mounts).active)
     try:
         residual, forced = scoped_bands(system, frequency, float(settings.tolerance), torque)
     except HarmonicBalanceError as error:
-        return VerdictScope(evaluation, torque, (low, high), SCOPE_POINTS, None, None,
+        return VerdictScope(evaluation, torque, linear, (low, high), SCOPE_POINTS, None, None,
                             f'torque amplitude {torque:g} N m: {error}')
-    return VerdictScope(evaluation, torque, (low, high), SCOPE_POINTS, residual, forced)
+    return VerdictScope(evaluation, torque, linear, (low, high), SCOPE_POINTS, residual,
+                        forced)

@@ -125,6 +125,17 @@ def test_at_a_tiny_torque_amplitude_the_bands_are_those_without_the_tracks(hydra
     assert linear['residual_decoupled_bands_hz'] != [[1.0, 80.0]]
 
 
+def test_without_amplitude_models_a_torque_amplitude_changes_nothing(hydraulic):
+    """The tracks alone at 20 N m: the linear bands, said to be linear."""
+    params = {key: value for key, value in hydraulic[0].items()
+              if not key.endswith('.decoupler_gap_m')}
+    linear = tra_document(analyse(configuration_from_parameters(params)))['holds']
+    at_20 = tra_document(analyse(configuration_from_parameters(dict(params, **{
+        'analysis.torque_amplitude_nm': 20.0}))))['holds']
+    assert at_20.pop('torque_amplitude_nm') == 20.0 and linear.pop('torque_amplitude_nm') == 0
+    assert at_20 == linear and linear['linear']
+
+
 def test_constant_mounts_have_no_scope_and_say_nothing_more():
     """The verdict of constant linear mounts holds everywhere: documents and text unchanged."""
     for stem in ('focalized', 'v6_diesel', 'focalized_hydraulic'):
