@@ -3,8 +3,11 @@
 import json
 import signal
 
+from diagnostic_msgs.msg import DiagnosticArray
 from dynamic_utils import augmented_system
 from geometry_msgs.msg import WrenchStamped
+from mount_analysis.analysis import analyse
+from mount_analysis.documents import tra_document
 from mount_analysis.params import load_configuration
 import numpy as np
 import pytest
@@ -60,6 +63,30 @@ def test_modes_service_lists_internal_modes(node):
     document = json.loads(response.message)
     assert len(document['damped']) == 6
     assert [mode['label'].count('track') > 0 for mode in document['internal_modes']] == [True] * 2
+
+
+def test_tra_status_and_diagnostics_say_where_the_verdict_holds(node):
+    """~/get_tra_status and the TRA status on /diagnostics: at 25 Hz, linear, both bands."""
+    response = node.call(Trigger, f'{NODE}/get_tra_status', Trigger.Request())
+    assert response.success, response.message
+    holds = json.loads(response.message)['holds']
+    assert holds == json.loads(json.dumps(
+        tra_document(analyse(load_configuration(PARAMS_FILE)))['holds']))
+    assert holds['evaluation_hz'] == 25.0 and holds['linear']
+    statuses = []
+    subscription = node.node.create_subscription(
+        DiagnosticArray, '/diagnostics',
+        lambda array: statuses.extend(s for s in array.status
+                                      if s.name == f'{NODE}: TRA decoupling'), 10)
+    try:
+        assert node.spin_until(lambda: statuses, timeout=10.0)
+    finally:
+        node.node.destroy_subscription(subscription)
+    values = {item.key: item.value for item in statuses[0].values}
+    assert values['evaluation_hz'] == '25' and values['torque_amplitude_nm'] == '0'
+    assert np.allclose(json.loads(values['residual_decoupled_bands_hz']),
+                       holds['residual_decoupled_bands_hz'], rtol=1e-5)
+    assert ' at 25 Hz (residuals < 0.01 over ' in statuses[0].message
 
 
 def publish(publisher, stamps, wrenches):
