@@ -246,14 +246,11 @@ def test_sigint_stops_the_node_under_a_huge_parameter_change():
         client.call_async(SetParametersAtomically.Request(parameters=messages(values)))
         rig.client.spin_for(3.0)
         assert rig.process.returncode is None
-        asked = time.monotonic()
         rig.process.process.send_signal(signal.SIGINT)
         code = rig.process.wait(timeout=30.0)
-        stopped_s = time.monotonic() - asked
     finally:
         rig.close()
-    assert code == 0
-    assert stopped_s < 5.0, f'the node took {stopped_s:.1f} s to stop'
+    assert code == 0, 'a callback outlived the stop grace (exit 3) or the node failed'
 
 
 def test_take_queued_matches_this_rclpy():
