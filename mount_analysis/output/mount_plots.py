@@ -1,6 +1,8 @@
 """
 Figures of frequency-dependent mounts: TRA residuals over the band, dynamic stiffness curves.
 
+Dynamic stiffness at several amplitudes too (:func:`amplitude_stiffness_figure`).
+
 Drawn on :class:`matplotlib.figure.Figure` with the Agg canvas only, like
 :mod:`mount_analysis.output.plots` (whose :func:`save_figure` writes them).
 """
@@ -113,5 +115,51 @@ def dynamic_stiffness_figure(frequency_hz: np.ndarray, model: np.ndarray, title:
     for axis in (magnitude, angle):
         axis.grid(True, lw=0.3)
         axis.legend(fontsize='small')
+    figure.tight_layout()
+    return figure
+
+
+def amplitude_stiffness_figure(frequency_hz: np.ndarray,
+                               models: Sequence[tuple[float, np.ndarray]],
+                               data: Sequence[tuple[np.ndarray, np.ndarray]],
+                               title: str) -> Figure:
+    """
+    Return |K*| and the loss angle against frequency at several amplitudes, data and model.
+
+    Parameters
+    ----------
+    frequency_hz : numpy.ndarray, shape (F,)
+        Frequencies of the model curves (Hz).
+    models : sequence of (float, numpy.ndarray of shape (F,), complex)
+        Each amplitude X (m) with the model's K*(w, X) (N/m), drawn as lines.
+    data : sequence of (numpy.ndarray, numpy.ndarray), as many as ``models``
+        The measured frequencies (Hz) and K* (N/m) at each amplitude, drawn as markers in the
+        colour of their amplitude's line.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    """
+    figure = Figure(figsize=(8.0, 6.5), dpi=DPI)
+    magnitude, angle = figure.subplots(2, 1, sharex=True)
+    for index, ((amplitude, model), (points_hz, points)) in enumerate(zip(models, data)):
+        colour = f'C{index % 10}'
+        label = f'X = {amplitude * 1e3:.3g} mm'
+        magnitude.semilogx(frequency_hz, np.abs(model) / 1e3, color=colour, label=label)
+        angle.semilogx(frequency_hz, np.degrees(np.angle(model)), color=colour)
+        magnitude.plot(points_hz, np.abs(points) / 1e3, 'o', color=colour, ms=3)
+        angle.plot(points_hz, np.degrees(np.angle(points)), 'o', color=colour, ms=3)
+    magnitude.plot([], [], 'o', color='grey', ms=3, label='data')
+    magnitude.plot([], [], color='grey', label='fit')
+    magnitude.set_ylabel('|K*| (kN/m)')
+    angle.set_ylabel('loss angle (deg)')
+    angle.set_xlabel('frequency (Hz)')
+    magnitude.set_title(title)
+    for axis in (magnitude, angle):
+        axis.grid(True, which='both', lw=0.3)
+    magnitude.legend(fontsize='small', ncol=2)
     figure.tight_layout()
     return figure
