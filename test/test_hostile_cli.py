@@ -117,6 +117,47 @@ def test_fit_mount_names_the_node_accepts_are_written(tmp_path, capsys):
     assert 'mounts.rear_left.maxwell_stiffness' in load_parameters_file(out)
 
 
+def amplitude_csv(tmp_path: Path, name: str, amplitudes, rows_per_amplitude: int = 5) -> Path:
+    """Write the example curve's rows (cycled) at each of ``amplitudes`` (text cells allowed)."""
+    curve = [line for line in HYDRAULIC_CSV.read_text().splitlines() if line and line[0].isdigit()]
+    lines = [curve[i % len(curve)] for i in range(rows_per_amplitude)]
+    text = 'frequency_hz,amplitude_m,stiffness_n_per_m,loss_angle_deg\n'
+    for amplitude in amplitudes:
+        for line in lines:
+            f, k, angle = line.split(',')
+            text += f'{f},{amplitude},{k},{angle}\n'
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize('case, amplitudes, options, message', [
+    ('one_amplitude_payne', ['1e-3'], [], 'Payne model needs at least 4'),
+    ('three_amplitudes_payne', ['1e-4', '1e-3', '2e-3'], [], 'Payne model needs at least 4'),
+    ('one_amplitude_decoupler', ['1e-3'], ['--no-payne'], 'decoupler needs at least 2'),
+    ('negative_amplitude', ['1e-4', '-1e-3', '2e-3', '3e-3'], [], 'amplitudes must be'),
+    ('nan_amplitude', ['1e-4', 'nan', '2e-3', '3e-3'], [], 'amplitudes must be'),
+    ('inf_amplitude', ['1e-4', 'inf', '2e-3', '3e-3'], [], 'amplitudes must be'),
+    ('millimetres', ['0.1', '0.5', '1', '2'], [], 'not millimetres'),
+    ('text_amplitude', ['1e-4', 'one mm', '2e-3', '3e-3'], [], 'not a number'),
+    ('too_many_amplitudes', [f'{1e-4 * (i + 1):g}' for i in range(17)], [], 'at most 16'),
+])
+def test_fit_mount_hostile_amplitudes(tmp_path, capsys, case, amplitudes, options, message):
+    """Amplitude data the amplitude models cannot use: one error line, exit 2, before fitting."""
+    path = amplitude_csv(tmp_path, f'{case}.csv', amplitudes)
+    status, err = run(capsys, 'fit-mount', path, '--maxwell', '0', '--track', *options)
+    assert_one_error_line(status, err)
+    assert message in err
+
+
+def test_fit_mount_row_count_is_bounded(tmp_path, capsys):
+    """More rows than MAX_DATA_ROWS are refused before the fit (its cost grows with them)."""
+    path = amplitude_csv(tmp_path, 'huge.csv', ['1e-4', '2e-4', '5e-4', '1e-3'], 1001)
+    status, err = run(capsys, 'fit-mount', path, '--maxwell', '0', '--track')
+    assert_one_error_line(status, err)
+    assert 'at most 4000 data rows' in err
+
+
 # -- sweep ---------------------------------------------------------------------------------
 
 @pytest.mark.parametrize('vary', [
