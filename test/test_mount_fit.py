@@ -281,3 +281,18 @@ def test_cli_amplitude_fit_without_config_writes_fields_the_node_accepts(tmp_pat
     np.testing.assert_allclose(mount.payne, expected[-3:], rtol=1e-5)
     np.testing.assert_allclose(mount.maxwell_stiffness, [2.0e5, 1.0e5], rtol=1e-5)
     assert plot.stat().st_size > 0
+
+
+def test_cli_fits_the_shipped_amplitude_curves(capsys):
+    """docs/hydraulic_mount_m1_amplitudes.csv (synthetic, 0.5 % noise) gives back its m1."""
+    status = cli.main(['fit-mount', str(ROOT / 'docs' / 'hydraulic_mount_m1_amplitudes.csv'),
+                       '--maxwell', '0', '--track', '--quiet', '--json'])
+    document = json.loads(capsys.readouterr().out)
+    assert status == 0
+    mount = load_configuration(ROOT / 'config' / 'focalized_hydraulic_dynamic.yaml') \
+        .system.mounts[0]
+    np.testing.assert_allclose(document['track'], mount.track, rtol=0.01)
+    np.testing.assert_allclose(document['decoupler_gap_m'], mount.decoupler_gap_m, rtol=0.01)
+    np.testing.assert_allclose(document['payne'], [0.6, 5e-4, 0.6], rtol=0.1)
+    np.testing.assert_allclose(document['stiffness'], mount.stiffness[0], rtol=0.05)
+    assert all(0.002 < entry['rms_relative_error'] < 0.01 for entry in document['amplitudes'])
