@@ -47,6 +47,12 @@ PAYNE_STARTS = 3
 #: A start parameter of the frequency model is at least this share of the heuristic start of
 #: :func:`mount_analysis.design.mount_fit.starting_points`: a 0 would stay 0 in the scaled fit.
 START_FLOOR = 1e-6
+#: The cost bound of the fit: the start of step 1 needs only a few digits, the joint fit stops
+#: at these tolerances or after this many evaluations per parameter.
+START_TOLERANCE = 1e-10
+START_EVALUATIONS = 100
+JOINT_TOLERANCE = 1e-15
+JOINT_EVALUATIONS = 200
 
 
 def _held_branches(fit: MountFit, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -196,7 +202,8 @@ def fit_amplitude_mount(data: MountData, maxwell: int, track: bool, payne: bool,
     decoupler : bool
         Fit the decoupler half-gap (needs ``track``).
     progress : callable, optional
-        Called as ``progress(done, total)`` after each least-squares start.
+        Called as ``progress(done, total)`` after the start of step 1 and after each joint
+        least-squares run.
 
     Returns
     -------
@@ -214,23 +221,27 @@ def fit_amplitude_mount(data: MountData, maxwell: int, track: bool, payne: bool,
 
     check_amplitude_fit(data, track, payne, decoupler)
     amplitudes = data.amplitudes
-    top = fit_mount(data.at_amplitude(amplitudes[-1]), maxwell, track)
+    top = fit_mount(data.at_amplitude(amplitudes[-1]), maxwell, track,
+                    tolerance=START_TOLERANCE, evaluations_per_parameter=START_EVALUATIONS)
     rates, scales = _rate_and_scale(top, data)
     gap = _gap_start(amplitudes, scales) if decoupler else 0.0
     engaged = dead_zone_describing_function(amplitudes[-1] / gap) if gap > 0.0 else 1.0
     candidates = _payne_starts(amplitudes, rates) if payne \
         else [(float(np.mean(rates)), np.zeros(0))]
+    if progress is not None:
+        progress(1, len(candidates) + 1)
     fits = []
-    for done, (k_a, payne_values) in enumerate(candidates, start=1):
+    for done, (k_a, payne_values) in enumerate(candidates, start=2):
         start = np.concatenate([[k_a, top.damping], np.column_stack(
             [top.maxwell_stiffness, top.maxwell_damping]).ravel(), top.track / engaged])
         joint = _JointModel(data, maxwell, track, payne, decoupler, start)
         result = least_squares(joint.residual, joint.vector(gap, payne_values),
-                               bounds=joint.bounds, method='trf', x_scale='jac', ftol=1e-15,
-                               xtol=1e-15, gtol=1e-15, max_nfev=200 * start.size)
+                               bounds=joint.bounds, method='trf', x_scale='jac',
+                               ftol=JOINT_TOLERANCE, xtol=JOINT_TOLERANCE, gtol=JOINT_TOLERANCE,
+                               max_nfev=JOINT_EVALUATIONS * start.size)
         fits.append((result.cost, joint.parameters(result.x)))
         if progress is not None:
-            progress(done, len(candidates))
+            progress(done, len(candidates) + 1)
     k_a, c_a, k_j, c_j, track_values, gap, payne_values = min(fits, key=lambda f: f[0])[1]
     order = np.argsort(k_j / np.where(c_j > 0.0, c_j, np.inf))
     fit = MountFit(float(k_a), float(c_a), k_j[order], c_j[order], np.array(track_values),

@@ -316,7 +316,8 @@ def starting_points(data: MountData, maxwell: int, track: bool) -> list[np.ndarr
     return starts
 
 
-def fit_mount(data: MountData, maxwell: int, track: bool = False) -> MountFit:
+def fit_mount(data: MountData, maxwell: int, track: bool = False, *, tolerance: float = 1e-15,
+              evaluations_per_parameter: int = 2000) -> MountFit:
     """
     Fit k_a, c_a, ``maxwell`` Maxwell branches and optionally a track to the data.
 
@@ -328,6 +329,10 @@ def fit_mount(data: MountData, maxwell: int, track: bool = False) -> MountFit:
         Number of Maxwell branches (0 or more).
     track : bool
         Include an inertia track [k_t, c_t, m_t].
+    tolerance : float
+        ``ftol``, ``xtol`` and ``gtol`` of each least-squares run.
+    evaluations_per_parameter : int
+        Each run stops after this many evaluations per parameter at most.
 
     Returns
     -------
@@ -348,8 +353,8 @@ def fit_mount(data: MountData, maxwell: int, track: bool = False) -> MountFit:
             return np.concatenate([error.real, error.imag])
 
         result = least_squares(residual, np.ones(start.size), bounds=(0.0, np.inf),
-                               method='trf', x_scale='jac', ftol=1e-15, xtol=1e-15,
-                               gtol=1e-15, max_nfev=2000 * start.size)
+                               method='trf', x_scale='jac', ftol=tolerance, xtol=tolerance,
+                               gtol=tolerance, max_nfev=evaluations_per_parameter * start.size)
         if best is None or result.cost < best[0]:
             best = (result.cost, result.x * start)
     k_a, c_a, k_j, c_j, track_values = unpack_parameters(best[1], maxwell, track)
