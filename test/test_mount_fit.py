@@ -132,6 +132,8 @@ AMPLITUDE_CASES = {
          [0.55, 5e-4, 0.6]), 1, True, True, True),
     'hydraulic, decoupler only': (
         (3.7e5, 160.0, [], [], [4.0e5, 4.0e3, 100.0], 1.5e-4, []), 0, True, False, True),
+    'rubber, Payne only': ((3.0e5, 80.0, [], [], [], 0.0, [0.5, 3e-4, 0.7]), 0, False, True,
+                           False),
 }
 
 
@@ -188,7 +190,7 @@ def test_amplitude_fit_with_noise_stays_near_the_parameters(name):
         * np.exp(0.01j * rng.standard_normal(data.stiffness.size))
     fit = fit_amplitude_mount(MountData(data.frequency_hz, noisy, data.amplitude_m), *case[1:])
     found = fitted_values(fit)
-    # c_a and the slow Maxwell damper are small beside the track's loss: 25 % for those
+    # c_a is small beside the branches' loss (and, alone, beside the noise): 25 % for it
     tolerance = np.full(expected.size, 0.1)
     tolerance[1] = 0.25
     assert np.all(np.abs(found - expected) <= tolerance * np.abs(expected)), (found, expected)
@@ -296,3 +298,15 @@ def test_cli_fits_the_shipped_amplitude_curves(capsys):
     np.testing.assert_allclose(document['payne'], [0.6, 5e-4, 0.6], rtol=0.1)
     np.testing.assert_allclose(document['stiffness'], mount.stiffness[0], rtol=0.05)
     assert all(0.002 < entry['rms_relative_error'] < 0.01 for entry in document['amplitudes'])
+
+
+def test_cli_payne_alone_is_something_to_fit(tmp_path, capsys):
+    """--maxwell 0 without --track fits k_a's Payne softening; --no-payne leaves nothing."""
+    data, expected = amplitude_synthetic(AMPLITUDE_CASES['rubber, Payne only'])
+    path = tmp_path / 'rubber.csv'
+    path.write_text(mount_csv_text(data.frequency_hz, data.stiffness, data.amplitude_m))
+    assert cli.main(['fit-mount', str(path), '--maxwell', '0', '--quiet', '--json']) == 0
+    np.testing.assert_allclose(json.loads(capsys.readouterr().out)['payne'], expected[-3:],
+                               rtol=1e-5)
+    assert cli.main(['fit-mount', str(path), '--maxwell', '0', '--no-payne']) == 2
+    assert 'nothing to fit' in capsys.readouterr().err

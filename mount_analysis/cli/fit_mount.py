@@ -225,12 +225,13 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f'--maxwell: must be 0 to {MAX_BRANCHES} (the node\'s limit of branches '
                        f'per mount), got {args.maxwell}')
     MOUNT_NAMES_SPEC.named('--mount').check([args.mount])
-    if args.maxwell == 0 and not args.track:
-        raise CliError('--maxwell 0 without --track: nothing to fit beyond k_a and c_a')
     try:
         data = read_mount_csv(args.data)
     except MountDataError as error:
         raise CliError(str(error)) from None
+    payne = data.amplitude_m is not None and not args.no_payne
+    if args.maxwell == 0 and not args.track and not payne:
+        raise CliError('--maxwell 0 without --track: nothing to fit beyond k_a and c_a')
     try:
         fit = _fit(data, args)
     except ValueError as error:  # data the optimiser cannot start from
