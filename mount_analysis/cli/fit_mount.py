@@ -75,12 +75,12 @@ def fit_document(fit: MountFit) -> dict[str, Any]:
         'frequency_hz': fit.data.frequency_hz.tolist(),
         'magnitude_error_percent': magnitude.tolist(), 'loss_angle_error_deg': angle.tolist(),
     }
-    if fit.data.amplitude_m is not None:
+    amplitude = fit.data.amplitude_m
+    if amplitude is not None:
         document.update({
             'decoupler_gap_m': fit.decoupler_gap_m, 'payne': fit.payne.tolist(),
-            'amplitude_m': fit.data.amplitude_m.tolist(),
-            'amplitudes': [{'amplitude_m': float(x), 'points': int(np.sum(fit.data.amplitude_m
-                                                                          == x)),
+            'amplitude_m': amplitude.tolist(),
+            'amplitudes': [{'amplitude_m': float(x), 'points': int(np.sum(amplitude == x)),
                             'rms_relative_error': float(e)}
                            for x, e in zip(fit.data.amplitudes, fit.amplitude_errors())]})
     return document
