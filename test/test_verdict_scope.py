@@ -15,6 +15,8 @@ import json
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticStatus
+from mount_analysis import verdict_scope
+from mount_analysis.amplitude_response import HarmonicBalanceError
 from mount_analysis.analysis import analyse
 from mount_analysis.cli.main import main
 from mount_analysis.documents import tra_document
@@ -209,9 +211,6 @@ def test_diagnostics_add_the_scope_after_the_pinned_keys(hydraulic):
 
 def test_a_failing_harmonic_balance_leaves_the_linear_verdict(hydraulic, monkeypatch):
     """The bands at T0 that cannot be computed are unknown; the linear verdict stays."""
-    from mount_analysis import verdict_scope
-    from mount_analysis.amplitude_response import HarmonicBalanceError
-
     def failing(*args, **kwargs):
         raise HarmonicBalanceError(np.array([28.5]), 0.03)
 
