@@ -16,6 +16,7 @@ from mount_analysis.dynamic_analysis import augmented_modes, InternalMode
 from mount_analysis.modal import complex_modes, ComplexModes, undamped_modes, UndampedModes
 from mount_analysis.model import SystemMatrices
 from mount_analysis.mount_dynamics import dynamic_frequency_response, effective_matrices
+from mount_analysis.operating_point import operating_system
 from mount_analysis.params import Configuration
 from mount_analysis.tra import nonproportionality, NonProportionality, tra_status, TraStatus
 
@@ -35,10 +36,16 @@ class Analysis:
 
 
 def analyse(config: Configuration) -> Analysis:
-    """Run the modal and TRA analyses of a configuration."""
-    if config.system.design().has_internal_states:
+    """
+    Run the modal and TRA analyses of a configuration.
+
+    The model is the one linearised at ``simulation.operating_amplitude_m``
+    (:func:`mount_analysis.operating_point.operating_system`; the system itself at 0).
+    """
+    design = operating_system(config).design()
+    if design.has_internal_states:
         return _analyse_dynamic(config)
-    matrices = config.system.design().matrices()
+    matrices = design.matrices()
     undamped = undamped_modes(matrices.M, matrices.K)
     settings = config.settings
     return Analysis(
@@ -61,7 +68,7 @@ def _analyse_dynamic(config: Configuration) -> Analysis:
     modes of the augmented system, its internal modes come separately; the FRF coupling
     ratio uses the exact K*(w).
     """
-    design = config.system.design()
+    design = operating_system(config).design()
     settings = config.settings
     matrices = effective_matrices(design, 2.0 * np.pi * settings.evaluation_hz)
     undamped = undamped_modes(matrices.M, matrices.K)

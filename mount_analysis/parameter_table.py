@@ -38,6 +38,8 @@ DEFAULT_RECORD_DIRECTORY = '~/.ros/mount_analysis'
 DECOUPLER_GAP_MAX_M = 0.01
 PAYNE_AMPLITUDE_M = (1e-9, 0.1)
 PAYNE_EXPONENT = (0.05, 10.0)
+# The node's operating amplitude: up to 0.1 m (the largest Payne corner amplitude).
+OPERATING_AMPLITUDE_MAX_M = 0.1
 
 GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
     ParameterSpec('body.mass', 'double', 50.5, 'Powertrain mass (kg).', unit='kg',
@@ -140,6 +142,12 @@ GLOBAL_PARAMETERS: tuple[ParameterSpec, ...] = (
                   'A torque stamp earlier than the previous one by more than this (s) restarts '
                   'the simulation from rest; smaller backward steps are dropped.', unit='s',
                   bounds=(1e-9, 1e9), node_only=True),
+    ParameterSpec('simulation.operating_amplitude_m', 'double', 0.0,
+                  'Compression amplitude X_op (m) at which the node linearises the mounts with '
+                  'amplitude models (decoupler_gap_m, payne) for its simulation and its '
+                  'analyses (~/modes, get_modes, get_tra_status); /diagnostics says when the '
+                  'simulated amplitudes leave the band where that holds; 0: the linear model.',
+                  unit='m', bounds=(0.0, OPERATING_AMPLITUDE_MAX_M), node_only=True),
     ParameterSpec('stream.depth', 'integer', 1000,
                   'Keep-last depth of the torque subscription (messages).', read_only=True,
                   bounds=(1, 100000), node_only=True),

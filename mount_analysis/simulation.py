@@ -17,6 +17,11 @@ stamp t_k carrying generalised force f_k (``[force; torque]`` about the CG, body
 2. yields the state at t_k, stamped t_k, with the wrench each mount puts into the chassis;
 3. holds f_k from t_k on.
 
+It also keeps the range of each mount's compression g_i^T q over the accepted steps since
+:meth:`Simulation.take_compression_amplitude` was last called: half of it is the compression
+amplitude the node compares with the band of its operating amplitude
+(:mod:`mount_analysis.operating_point`).
+
 The first message (and the first after :meth:`Simulation.reset`) starts from rest: it yields
 the rest state at its own stamp and only sets the held force.
 
@@ -51,7 +56,7 @@ from typing import Any, NamedTuple, Sequence
 import numpy as np
 
 from mount_analysis.model import DesignArrays
-from mount_analysis.mount_dynamics import state_space_model
+from mount_analysis.mount_dynamics import compression_axes, state_space_model
 from mount_analysis.zoh import modal_zoh, ModalZoh, TransitionCache
 
 NANOSECONDS = 1_000_000_000
@@ -233,6 +238,9 @@ class Simulation:
         model = state_space_model(design)  # [q, dq/dt] plus the mounts' internal states
         system, inputs = model.system, model.inputs
         self._mount_count = len(design.mount_names)
+        self._compression_axes = np.ascontiguousarray(compression_axes(design)[0])
+        self._compression_high = np.full(self._mount_count, -np.inf)
+        self._compression_low = np.full(self._mount_count, np.inf)
         self.force_limit = force_limit(design.matrices().single().K)
         self._mount_map = np.ascontiguousarray(model.mount_map)
         self._states = system.shape[0]
@@ -404,6 +412,9 @@ class Simulation:
         if not np.isfinite(outputs).all():  # out of range after all: restart from rest
             self.reset()
             return self.drop(DropReason.OUT_OF_RANGE)
+        compression = self._compression_axes @ outputs[:6]
+        np.maximum(self._compression_high, compression, out=self._compression_high)
+        np.minimum(self._compression_low, compression, out=self._compression_low)
         buffer[states:] = wrench
         if self._modal is not None:
             self._hold_modal_force()
@@ -411,6 +422,25 @@ class Simulation:
         self.simulated += 1
         return StepResult(stamp_ns, outputs[:6], outputs[6:12], buffer[states:].copy(),
                           outputs[states:].reshape(self._mount_count, 6))
+
+    def take_compression_amplitude(self) -> np.ndarray | None:
+        """
+        Return half the range of each mount's compression over the steps since the last call.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,), or None
+            (max - min) / 2 of g_i^T q (m) per mount over the accepted steps since the previous
+            call (or the model's build), None when there was none. The window starts anew.
+
+        """
+        high, low = self._compression_high, self._compression_low
+        if not self._mount_count or high[0] < low[0]:
+            return None
+        amplitude = 0.5 * (high - low)
+        high.fill(-np.inf)
+        low.fill(np.inf)
+        return amplitude
 
     def _modal_step(self, dt_ns: int) -> np.ndarray:
         """

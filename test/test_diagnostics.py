@@ -167,10 +167,10 @@ def test_the_tra_status_keeps_its_name_and_keys_and_the_v6_is_warn(v6):
     statuses = diagnostics.statuses(
         analysis=lambda: analysis, tolerance=config.settings.tolerance, simulation=simulation,
         lost_in_transport=0, publishers=1, recording=RECORDING_OFF, worker=WorkerActivity(),
-        callback_errors=0, now_s=1.0)
+        callback_errors=0, now_s=1.0, config=config)
     assert [status.name for status in statuses] == [
         f'{NODE}: TRA decoupling', f'{NODE}: torque stream', f'{NODE}: recording',
-        f'{NODE}: decouple worker']
+        f'{NODE}: decouple worker', f'{NODE}: operating amplitude']
     assert {status.hardware_id for status in statuses} == {'mount_analysis'}
     tra = statuses[0]
     assert [item.key for item in tra.values] == TRA_KEYS
@@ -185,8 +185,8 @@ def test_the_tra_status_keeps_its_name_and_keys_and_the_v6_is_warn(v6):
     statuses = diagnostics.statuses(
         analysis=lambda: analysis, tolerance=config.settings.tolerance, simulation=simulation,
         lost_in_transport=0, publishers=1, recording=RECORDING_OFF, worker=WorkerActivity(),
-        callback_errors=0, now_s=2.0)
-    assert [status.level for status in statuses[1:]] == [DiagnosticStatus.OK] * 3
+        callback_errors=0, now_s=2.0, config=config)
+    assert [status.level for status in statuses[1:]] == [DiagnosticStatus.OK] * 4
 
 
 def test_a_failing_analysis_makes_the_tra_status_an_error():

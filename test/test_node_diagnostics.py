@@ -23,7 +23,8 @@ pytestmark = pytest.mark.ros
 
 SECOND = 1_000_000_000
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
-CONCERNS = ('TRA decoupling', 'torque stream', 'recording', 'decouple worker')
+CONCERNS = ('TRA decoupling', 'torque stream', 'recording', 'decouple worker',
+            'operating amplitude')
 
 
 class Statuses:
@@ -169,7 +170,7 @@ def test_a_healthy_builtin_node_is_ok_but_for_the_tra():
     assert {status.hardware_id for status in array.values()} == {'mount_analysis'}
     assert array[f'{NODE}: TRA decoupling'].level == DiagnosticStatus.WARN
     assert [array[f'{NODE}: {concern}'].level for concern in CONCERNS[1:]] == \
-        [DiagnosticStatus.OK] * 3, [array[f'{NODE}: {c}'].message for c in CONCERNS]
+        [DiagnosticStatus.OK] * 4, [array[f'{NODE}: {c}'].message for c in CONCERNS]
     assert streamed is not None and streamed.level == DiagnosticStatus.OK, streamed.message
     assert values(array[f'{NODE}: decouple worker'])['worker'] == 'idle'
 

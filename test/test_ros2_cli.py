@@ -120,7 +120,8 @@ def test_topic_pub_with_stamps_drives_the_node_and_diagnostics_name_it(left) -> 
     finally:
         client.close()
     assert {s.name for s in statuses} == {f'{LEFT}: {concern}' for concern in (
-        'TRA decoupling', 'torque stream', 'recording', 'decouple worker')}
+        'TRA decoupling', 'torque stream', 'recording', 'decouple worker',
+        'operating amplitude')}
     assert {s.hardware_id for s in statuses} == {'mount_analysis'}
 
 

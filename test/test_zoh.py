@@ -76,6 +76,7 @@ def simulation_of(mass, stiffness, damping):
     matrices = SimpleNamespace(M=mass, K=stiffness, C=damping)
     design = SimpleNamespace(
         size=1, mount_names=('all',), branch_counts=(), track_mounts=(),
+        orientation_deg=np.zeros((1, 1, 3)), position=np.zeros((1, 1, 3)),
         matrices=lambda: SimpleNamespace(single=lambda: matrices),
         mount_stiffness_matrices=lambda: stiffness[None, None],
         mount_damping_matrices=lambda: damping[None, None])

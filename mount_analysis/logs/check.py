@@ -21,6 +21,7 @@ from mount_analysis.logs.format import count_problem, MODEL_RECORD, ModelRecord
 from mount_analysis.logs.format import recorded_models, ReplayError, RESET_RECORD
 from mount_analysis.logs.format import topic_roles, TopicRoles, wrench_values
 from mount_analysis.logs.reader import Log, LogError, LogMessage, read_log
+from mount_analysis.operating_point import operating_system
 from mount_analysis.simulation import header_stamp_ns, NANOSECONDS, Simulation, StepResult
 
 # Simulated results (or recorded messages) waiting for their other half: in a log of the node
@@ -62,7 +63,7 @@ TINY = np.finfo(float).tiny
 
 def _seeded_simulation(record: ModelRecord) -> Simulation:
     """Return a simulation of the record's model in the recorded state at the start."""
-    simulation = Simulation(record.config.system.design(), record.config.node.frame_id)
+    simulation = Simulation(operating_system(record.config).design(), record.config.node.frame_id)
     _configure(simulation, record)
     state = record.simulation_state
     if state and state.get('previous_stamp_ns') is not None:
@@ -179,7 +180,8 @@ class _Replay:
         while self.events and self.events[0][0] <= message.log_time_ns:
             _, kind, record = self.events.popleft()
             if kind is EventKind.MODEL_CHANGE:
-                simulation.rebuild(record.config.system.design(), record.config.node.frame_id)
+                simulation.rebuild(operating_system(record.config).design(),
+                                   record.config.node.frame_id)
                 _configure(simulation, record)
             else:
                 simulation.reset()

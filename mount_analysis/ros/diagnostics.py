@@ -12,7 +12,11 @@ Each status is named ``<fully qualified node name>: <concern>`` (hardware_id the
 - ``recording`` (:func:`recording_status`): ERROR when a requested recording failed (its
   start, or an I/O error while writing), with the reason; OK when recording or off;
 - ``decouple worker`` (:func:`worker_status`): busy or idle, and how its last job ended
-  (WARN when that job failed).
+  (WARN when that job failed);
+- ``operating amplitude`` (:func:`amplitude_status`): WARN when a mount's simulated
+  compression amplitude in the last window left the band where the linearisation at
+  ``simulation.operating_amplitude_m`` holds (:mod:`mount_analysis.operating_point`), naming
+  the mounts, their amplitudes and bands.
 
 The builders take counters, the recorder's key-values and the worker's activity, never the
 node, so that every node class publishes the same statuses through :class:`NodeDiagnostics`,
@@ -25,8 +29,12 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+import numpy as np
 
 from mount_analysis.analysis import Analysis
+from mount_analysis.operating_point import linearisation_band, LinearisationBand
+from mount_analysis.operating_point import operating_amplitude
+from mount_analysis.params import Configuration
 from mount_analysis.ros.worker import WorkerActivity
 from mount_analysis.simulation import DROP_REASONS, Simulation
 
@@ -34,6 +42,7 @@ TRA_CONCERN = 'TRA decoupling'
 STREAM_CONCERN = 'torque stream'
 RECORDING_CONCERN = 'recording'
 WORKER_CONCERN = 'decouple worker'
+AMPLITUDE_CONCERN = 'operating amplitude'
 RECORDING_LEVELS = {'on': DiagnosticStatus.OK, 'off': DiagnosticStatus.OK,
                     'failed': DiagnosticStatus.ERROR}
 """Level of the recording status per ``recording`` state; a state not listed is WARN."""
@@ -360,6 +369,62 @@ def worker_status(node_name: str, hardware_id: str,
                    f'{last.result}', values)
 
 
+def _millimetres(value: float) -> str:
+    """Return an amplitude (m) as ``0.123 mm`` (``inf`` for an unbounded band edge)."""
+    return f'{1e3 * value:.3g} mm' if np.isfinite(value) else 'inf'
+
+
+def amplitude_status(node_name: str, hardware_id: str, band: LinearisationBand,
+                     amplitude: np.ndarray | None) -> DiagnosticStatus:
+    """
+    Return the ``operating amplitude`` status: WARN when mounts leave their linearisation band.
+
+    Parameters
+    ----------
+    node_name, hardware_id : str
+        The node's fully qualified name and its name.
+    band : LinearisationBand
+        The band of each mount around the operating amplitude.
+    amplitude : numpy.ndarray, shape (n,), or None
+        Each mount's simulated compression amplitude over the last window (m), half the range
+        of its compression (:meth:`mount_analysis.simulation.Simulation.
+        take_compression_amplitude`); None when no step was simulated.
+
+    Returns
+    -------
+    DiagnosticStatus
+        OK when every mount is inside its band, when nothing was simulated, and for the linear
+        model (``operating_amplitude_m`` 0); WARN naming the mounts outside, their amplitudes
+        and bands. Keys: ``operating_amplitude_m``, ``tolerance``, ``mounts_outside`` (comma
+        separated), then per mount ``<mount>_amplitude_m`` (empty without a step) and
+        ``<mount>_band_m`` ([low, high], m).
+
+    """
+    outside = [] if amplitude is None else band.outside(amplitude).tolist()
+    names = band.mount_names
+    values: dict[str, Any] = {'operating_amplitude_m': f'{band.amplitude_m:.6g}',
+                              'tolerance': f'{band.tolerance:.6g}',
+                              'mounts_outside': ', '.join(names[i] for i in outside)}
+    for i, name in enumerate(names):
+        values[f'{name}_amplitude_m'] = '' if amplitude is None else f'{amplitude[i]:.6g}'
+        values[f'{name}_band_m'] = f'[{band.low_m[i]:.6g}, {band.high_m[i]:.6g}]'
+    at = f'the linearisation at {_millimetres(band.amplitude_m)}'
+    if not band.amplitude_m:
+        message = 'linear model (simulation.operating_amplitude_m is 0): no amplitude band'
+    elif amplitude is None:
+        message = f'no step simulated in the last window ({at})'
+    elif outside:
+        found = ', '.join(f'{names[i]} at {_millimetres(amplitude[i])} (band '
+                          f'{_millimetres(band.low_m[i])} to {_millimetres(band.high_m[i])})'
+                          for i in outside)
+        return _status(node_name, hardware_id, AMPLITUDE_CONCERN, DiagnosticStatus.WARN,
+                       f'mount amplitudes outside the band of {at}: {found}', values)
+    else:
+        message = f'every mount amplitude inside the band of {at}'
+    return _status(node_name, hardware_id, AMPLITUDE_CONCERN, DiagnosticStatus.OK, message,
+                   values)
+
+
 class NodeDiagnostics:
     """
     The statuses a mount-analysis node publishes: :meth:`statuses` at every period.
@@ -379,13 +444,23 @@ class NodeDiagnostics:
         self.node_name = node_name
         self.hardware_id = hardware_id
         self._window = StreamWindow(now_s)
+        self._band: tuple[Configuration, LinearisationBand] | None = None
+
+    def band(self, config: Configuration) -> LinearisationBand:
+        """Return the linearisation band of ``config``, computed once per configuration."""
+        if self._band is None or self._band[0] is not config:
+            band = linearisation_band(config.system, operating_amplitude(config),
+                                      config.settings.band_omega())
+            self._band = (config, band)
+        return self._band[1]
 
     def statuses(self, *, analysis: Callable[[], Analysis], tolerance: float,
                  simulation: Simulation, lost_in_transport: int, publishers: int,
                  recording: Mapping[str, str], worker: WorkerActivity,
-                 callback_errors: int, now_s: float) -> list[DiagnosticStatus]:
+                 callback_errors: int, now_s: float,
+                 config: Configuration) -> list[DiagnosticStatus]:
         """
-        Return the four statuses, the TRA decoupling first; end the stream's window at now.
+        Return the five statuses, the TRA decoupling first; end the windows at now.
 
         Parameters
         ----------
@@ -407,6 +482,8 @@ class NodeDiagnostics:
             Exceptions raised by the node's callbacks since the start (counted, not fatal).
         now_s : float
             Now, on the clock of ``now_s`` at construction.
+        config : Configuration
+            The running configuration (its operating amplitude and band).
 
         """
         counts = StreamCounts.of(simulation, lost_in_transport)
@@ -418,4 +495,6 @@ class NodeDiagnostics:
         return [tra_status(name, hardware_id, analysis, tolerance, carried),
                 stream_status(name, hardware_id, counts, window, length, publishers),
                 recording_status(name, hardware_id, recording),
-                worker_status(name, hardware_id, worker)]
+                worker_status(name, hardware_id, worker),
+                amplitude_status(name, hardware_id, self.band(config),
+                                 simulation.take_compression_amplitude())]

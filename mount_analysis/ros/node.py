@@ -56,6 +56,7 @@ from mount_analysis.analysis import analyse, Analysis
 from mount_analysis.documents import json_text, modes_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.mount_axes import mount_frames
+from mount_analysis.operating_point import operating_system
 from mount_analysis.ros.cdr import (decode_wrench_stamped, joint_state_encoder,
                                     wrench_stamped_encoder)
 from mount_analysis.ros.diagnostics import NodeDiagnostics
@@ -125,7 +126,8 @@ class MountAnalysisNode(Node):
         self._parameter_set = NodeParameters(self)
         self._config = self._parameter_set.declare_all()
         self._analysis: Analysis | None = None
-        self._simulation = Simulation(self._config.system.design(), self._config.node.frame_id,
+        self._simulation = Simulation(operating_system(self._config).design(),
+                                      self._config.node.frame_id,
                                       time_jump_reset_ns=jump_threshold_ns(self._config))
         self._gaps = SequenceGaps()
         self._throttle = Throttle()
@@ -312,7 +314,7 @@ class MountAnalysisNode(Node):
         self._steps_to_publication = min(self._steps_to_publication,
                                          config.node.publish.decimation - 1)
         self._analysis = None
-        self._simulation.rebuild(config.system.design(), config.node.frame_id)
+        self._simulation.rebuild(operating_system(config).design(), config.node.frame_id)
         self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
         self._recording.model_changed()
         self._refresh_outputs()
@@ -473,7 +475,7 @@ class MountAnalysisNode(Node):
             simulation=self._simulation, lost_in_transport=self._gaps.lost,
             publishers=self._torque_publishers,
             recording=self._recording.diagnostic_values(), worker=self._worker.activity(),
-            callback_errors=self._callback_errors, now_s=time.monotonic()))
+            callback_errors=self._callback_errors, now_s=time.monotonic(), config=self._config))
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_publisher.publish(array)
         self._recording.record(self._diagnostics_publisher, array)
