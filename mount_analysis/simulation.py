@@ -238,11 +238,15 @@ class Simulation:
         model = state_space_model(design)  # [q, dq/dt] plus the mounts' internal states
         system, inputs = model.system, model.inputs
         self._mount_count = len(design.mount_names)
-        self._compression_axes = np.ascontiguousarray(compression_axes(design)[0])
-        self._compression_high = np.full(self._mount_count, -np.inf)
-        self._compression_low = np.full(self._mount_count, np.inf)
         self.force_limit = force_limit(design.matrices().single().K)
-        self._mount_map = np.ascontiguousarray(model.mount_map)
+        # The outputs of a state: the mount wrenches, then [g_i^T q; -g_i^T q], so that one
+        # maximum keeps both ends of every mount's compression range.
+        axes = compression_axes(design)[0]
+        signed = np.zeros((2 * self._mount_count, system.shape[0]))
+        signed[:, :6] = np.concatenate([axes, -axes])
+        self._output_map = np.ascontiguousarray(np.concatenate([model.mount_map, signed]))
+        self._wrench_end = system.shape[0] + 6 * self._mount_count
+        self._compression_extremes = np.full(2 * self._mount_count, -np.inf)
         self._states = system.shape[0]
         previous = self._state_and_force
         self._state_and_force = np.zeros(system.shape[0] + inputs.shape[1])
@@ -262,7 +266,7 @@ class Simulation:
             self._flush_ns = int(min(FLUSH_DECADES * math.log(10.0) / fastest_decay, 1e3)
                                  * NANOSECONDS) if fastest_decay > 0.0 else 10**15
             self._modal_outputs = np.concatenate(
-                [self._modal.vectors, self._mount_map @ self._modal.vectors])
+                [self._modal.vectors, self._output_map @ self._modal.vectors])
         self._sync_modal_state()
         self.frame_id = frame_id
         self.mount_names = tuple(design.mount_names)
@@ -412,16 +416,15 @@ class Simulation:
         if not np.isfinite(outputs).all():  # out of range after all: restart from rest
             self.reset()
             return self.drop(DropReason.OUT_OF_RANGE)
-        compression = self._compression_axes @ outputs[:6]
-        np.maximum(self._compression_high, compression, out=self._compression_high)
-        np.minimum(self._compression_low, compression, out=self._compression_low)
+        extremes = self._compression_extremes
+        np.maximum(extremes, outputs[self._wrench_end:], out=extremes)
         buffer[states:] = wrench
         if self._modal is not None:
             self._hold_modal_force()
         self._previous_ns = stamp_ns
         self.simulated += 1
         return StepResult(stamp_ns, outputs[:6], outputs[6:12], buffer[states:].copy(),
-                          outputs[states:].reshape(self._mount_count, 6))
+                          outputs[states:self._wrench_end].reshape(self._mount_count, 6))
 
     def take_compression_amplitude(self) -> np.ndarray | None:
         """
@@ -434,17 +437,17 @@ class Simulation:
             call (or the model's build), None when there was none. The window starts anew.
 
         """
-        high, low = self._compression_high, self._compression_low
-        if not self._mount_count or high[0] < low[0]:
+        extremes = self._compression_extremes
+        if not self._mount_count or extremes[0] == -np.inf:
             return None
-        amplitude = 0.5 * (high - low)
-        high.fill(-np.inf)
-        low.fill(np.inf)
+        count = self._mount_count
+        amplitude = 0.5 * (extremes[:count] + extremes[count:])  # (max - min) / 2
+        extremes.fill(-np.inf)
         return amplitude
 
     def _modal_step(self, dt_ns: int) -> np.ndarray:
         """
-        Step the modal state by ``dt_ns``; return [x; mount wrenches] after it.
+        Step the modal state by ``dt_ns``; return [x; mount wrenches; g^T q; -g^T q] after it.
 
         z+ = e^(lambda h) z + (e^(lambda h) - 1) / lambda V^-1 B f is computed as
         z + (e^(lambda h) - 1) (z + V^-1 B f / lambda), plus h V^-1 B f for lambda = 0.
@@ -466,7 +469,7 @@ class Simulation:
         return (self._modal_outputs @ modal_state).real
 
     def _physical_outputs(self, state: np.ndarray) -> np.ndarray:
-        """Return [x; mount wrenches] of a physical state (and set the modal state from it)."""
+        """Return the outputs (see :meth:`_modal_step`) of a state; set the modal state from it."""
         if self._modal is not None:
             self._modal_state = self._modal.inverse @ state
-        return np.concatenate([state, self._mount_map @ state])
+        return np.concatenate([state, self._output_map @ state])

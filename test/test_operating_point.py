@@ -239,8 +239,8 @@ def test_the_simulation_keeps_the_range_of_each_compression():
             first = simulation.take_compression_amplitude()
     second = simulation.take_compression_amplitude()
     compressions = np.array(compressions)
-    np.testing.assert_array_equal(first, 0.5 * np.ptp(compressions[:200], axis=0))
-    np.testing.assert_array_equal(second, 0.5 * np.ptp(compressions[200:], axis=0))
+    np.testing.assert_allclose(first, 0.5 * np.ptp(compressions[:200], axis=0), rtol=1e-12)
+    np.testing.assert_allclose(second, 0.5 * np.ptp(compressions[200:], axis=0), rtol=1e-12)
     assert simulation.take_compression_amplitude() is None and np.all(second > 0.0)
 
 
