@@ -4,17 +4,27 @@ The node's ``/diagnostics`` statuses per concern, with the node as its own proce
 The node used to publish one status whose level was the TRA verdict only: with
 ``record.path:=/etc/x`` it was OK while ``recording: failed``, 139 of 5,000 messages lost in
 transport left it unchanged, and the built-in V6 was WARN for ever. Each concern now has its
-own status: the TRA decoupling, the torque stream, the recording and the decouple worker.
+own status: the TRA decoupling, the torque stream, the recording and the decouple worker. The
+node also ignored the mounts' amplitude models: at ``simulation.operating_amplitude_m`` it
+simulates the model linearised there and its ``operating amplitude`` status says when the
+simulated compression amplitudes leave the band where that holds.
 """
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
 import time
 from typing import Any, Callable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fault_utils import NODE, StreamProcess, stream_arguments
 from hostile_utils import decouple_variables, HostileRig, recording_arguments
+from mount_analysis.mount_dynamics import compression_axes, dynamic_frequency_response
+from mount_analysis.operating_point import linearisation_band, operating_system
+from mount_analysis.params import configuration_from_parameters, load_configuration
+from mount_analysis.params import parameters_from_configuration
+import numpy as np
 import pytest
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -23,6 +33,8 @@ pytestmark = pytest.mark.ros
 
 SECOND = 1_000_000_000
 KEEP_ALL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+HYDRAULIC_DYNAMIC = Path(__file__).resolve().parents[1] / 'config' / \
+    'focalized_hydraulic_dynamic.yaml'
 CONCERNS = ('TRA decoupling', 'torque stream', 'recording', 'decouple worker',
             'operating amplitude')
 
@@ -202,3 +214,56 @@ def test_the_decouple_worker_is_busy_then_idle_with_its_result():
     success = answer.result().success
     assert found['last_result'].startswith(f'success: {"true" if success else "false"}')
     assert after.level == DiagnosticStatus.OK, after.message
+
+
+def sine_stamps(rig: HostileRig, first: int, count: int, amplitude_nm: float,
+                frequency_hz: float) -> int:
+    """Send ``count`` torque messages, 1 ms apart from message ``first``: a sine; return the next."""
+    for k in range(first, first + count):
+        rig.send(1 + k // 1000, (k % 1000) * 1_000_000,
+                 amplitude_nm * math.sin(2.0 * math.pi * frequency_hz * k * 1e-3))
+    return first + count
+
+
+def test_the_operating_amplitude_status_warns_outside_the_band_and_is_ok_inside():
+    """At X_op = 5 mm, 1 N m leaves m1 and m2 far below their band (WARN); 5,000 N m is OK."""
+    amplitude_m, frequency_hz = 0.005, 5.0
+    values_in = parameters_from_configuration(load_configuration(HYDRAULIC_DYNAMIC))
+    values_in['simulation.operating_amplitude_m'] = amplitude_m
+    config = configuration_from_parameters(values_in)
+    band = linearisation_band(config.system, amplitude_m, config.settings.band_omega())
+    design = operating_system(config).design()
+    per_nm = np.abs(compression_axes(design)[0] @ dynamic_frequency_response(
+        design, np.array([2.0 * np.pi * frequency_hz]))[0, 0])
+    # The steady amplitudes: 1 N m far below m1's band, 5,000 N m well inside it.
+    assert per_nm[0] < band.low_m[0] / 100.0
+    assert 2.0 * band.low_m[0] < 5000.0 * per_nm[0] < band.high_m[0] / 2.0
+    rig = HostileRig(86, ['-p', f'simulation.operating_amplitude_m:={amplitude_m}'],
+                     params_file=HYDRAULIC_DYNAMIC)
+    try:
+        statuses = Statuses(rig)
+        idle = statuses.next_after(0)[f'{NODE}: operating amplitude']
+        following = sine_stamps(rig, 0, 2000, 1.0, frequency_hz)
+        warned = statuses.first('operating amplitude',
+                                lambda s: s.level == DiagnosticStatus.WARN)
+        sent = time.time_ns()
+        sine_stamps(rig, following, 3000, 5000.0, frequency_hz)
+        inside = statuses.first(
+            'operating amplitude', lambda s: s.level == DiagnosticStatus.OK
+            and values(s)['m1_amplitude_m'] != ''
+            and float(values(s)['m1_amplitude_m']) > band.low_m[0], stamped_after=sent)
+        code = rig.stop()
+    finally:
+        rig.close()
+    assert code == 0
+    assert idle.level == DiagnosticStatus.OK and 'no step' in idle.message, idle.message
+    assert warned is not None, [s.message for s in statuses.of('operating amplitude')]
+    found = values(warned)
+    assert found['mounts_outside'] == 'm1, m2', warned.message
+    assert 'm1 at' in warned.message and 'm3' not in warned.message
+    # About the steady amplitude (messages lost in a burst hold their torque a little longer).
+    assert per_nm[0] / 2.0 < float(found['m1_amplitude_m']) < 2.0 * per_nm[0]
+    assert found['m3_band_m'] == '[0, inf]' and found['operating_amplitude_m'] == '0.005'
+    assert inside is not None, [s.message for s in statuses.of('operating amplitude')]
+    assert 2500.0 * per_nm[0] < float(values(inside)['m1_amplitude_m']) < 10000.0 * per_nm[0]
+    assert values(inside)['mounts_outside'] == ''
