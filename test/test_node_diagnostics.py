@@ -218,7 +218,7 @@ def test_the_decouple_worker_is_busy_then_idle_with_its_result():
 
 def sine_stamps(rig: HostileRig, first: int, count: int, amplitude_nm: float,
                 frequency_hz: float) -> int:
-    """Send ``count`` torque messages, 1 ms apart from message ``first``: a sine; return the next."""
+    """Send ``count`` messages of a sine torque, 1 ms apart, from message ``first``."""
     for k in range(first, first + count):
         rig.send(1 + k // 1000, (k % 1000) * 1_000_000,
                  amplitude_nm * math.sin(2.0 * math.pi * frequency_hz * k * 1e-3))
