@@ -22,7 +22,9 @@ from mount_analysis.logs.format import info_metadata, INFO_RECORD, MODEL_RECORD
 from mount_analysis.logs.format import model_metadata
 from mount_analysis.logs.reader import read_log
 from mount_analysis.model import DOF_NAMES
-from mount_analysis.params import load_configuration, parameters_from_configuration
+from mount_analysis.operating_point import operating_system
+from mount_analysis.params import configuration_from_parameters, load_configuration
+from mount_analysis.params import parameters_from_configuration
 from mount_analysis.logs.writer import McapRecorder
 from mount_analysis.response import sampled_response
 from mount_analysis.torque_signals import sweep
@@ -56,10 +58,11 @@ def _segment(config, torque, dt, start=None):
     held, offset, initial = forces, 0, None
     if start is not None:
         held, offset, initial = np.vstack([start[1], forces]), 1, start[0]
-    response = sampled_response(config.system.matrices(), held, dt, initial)
+    system = operating_system(config)  # the model the node simulates
+    response = sampled_response(system.matrices(), held, dt, initial)
     q = response.q[offset:offset + torque.size]
     v = response.velocity[offset:offset + torque.size]
-    design = config.system.design()
+    design = system.design()
     stiffness = design.mount_stiffness_matrices()[0]
     damping = design.mount_damping_matrices()[0]
     wrenches = np.einsum('nij,kj->kni', stiffness, q) + np.einsum('nij,kj->kni', damping, v)
@@ -186,6 +189,21 @@ def test_check_agrees_with_an_independent_zoh_solution(tmp_path, capsys):
     assert result['max_relative_deviation'] < 1e-11
     code, text, _ = run_replay(capsys, path, '--check')
     assert code == 0 and 'OK' in text
+
+
+def test_check_simulates_the_model_at_the_recorded_operating_amplitude(tmp_path, capsys):
+    """A node at simulation.operating_amplitude_m simulates its linearised model; --check too."""
+    values = parameters_from_configuration(load_configuration(CONFIG))
+    values['mounts.m1.payne'] = [0.5, 2e-4, 0.6]
+    values['simulation.operating_amplitude_m'] = 1e-3
+    config = configuration_from_parameters(values)
+    linear = operating_system(config)
+    assert linear.mounts[0].stiffness[0] < config.system.mounts[0].stiffness[0]
+    path = tmp_path / 'run.mcap'
+    write_log(path, broadband(1000), 1000.0, config)
+    code, document, _ = run_json(capsys, path, '--check')
+    assert code == 0, document['check']
+    assert document['check']['max_relative_deviation'] < 1e-11
 
 
 def test_check_finds_a_changed_sample(tmp_path, capsys):
