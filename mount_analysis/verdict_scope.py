@@ -5,7 +5,8 @@ With constant linear mounts the TRA residuals of Eqs. (30a,b) of Park & Singh (J
 313(3-5):841-857, 2008) do not depend on frequency or amplitude, and a verdict holds
 everywhere. With frequency-dependent mounts (Maxwell branches, an inertia track) the verdict is
 taken at ``analysis.evaluation_hz`` and holds in a band around it, if at all; with
-amplitude-dependent mounts (a decoupler, Payne softening) at one amplitude. The scope of a
+amplitude-dependent mounts (a decoupler, Payne softening) at one amplitude: linear, or
+linearised at ``simulation.operating_amplitude_m`` when that is set. The scope of a
 verdict states both and, over the analysis band at the torque amplitude
 ``analysis.torque_amplitude_nm`` (0: linear), the bands where both residuals are below the
 tolerance and those where the forced response's coupling is
@@ -29,6 +30,7 @@ from mount_analysis.amplitude_band import amplitude_band, flagged_runs
 from mount_analysis.amplitude_models import AmplitudeModels
 from mount_analysis.amplitude_response import HarmonicBalanceError
 from mount_analysis.model import MountingSystem
+from mount_analysis.operating_point import operating_amplitude, operating_system
 from mount_analysis.params import Configuration
 
 SCOPE_POINTS = 200
@@ -50,7 +52,7 @@ class VerdictScope:
         ``analysis.torque_amplitude_nm`` (N m); 0: linear.
     linear : bool
         The bands are those of the linear mounts: at 0 N m, or without amplitude models (the
-        amplitude then changes nothing).
+        amplitude then changes nothing), and no operating amplitude.
     band_hz : tuple of float
         The analysis band searched (Hz).
     points : int
@@ -61,6 +63,10 @@ class VerdictScope:
         fails (``failure`` says where).
     failure : str
         Empty, or why the bands at the torque amplitude could not be computed.
+    operating_amplitude_m : float
+        ``simulation.operating_amplitude_m`` (m): the verdict and the bands are those of the
+        model linearised at that compression amplitude
+        (:func:`mount_analysis.operating_point.operating_system`); 0: none.
 
     """
 
@@ -72,6 +78,7 @@ class VerdictScope:
     residual_decoupled_bands_hz: list[list[float]] | None
     forced_decoupled_bands_hz: list[list[float]] | None
     failure: str = ''
+    operating_amplitude_m: float = 0.0
 
     def entry(self) -> dict[str, Any]:
         """Return the scope as the ``holds`` entry of ``mount_analysis/tra/1``."""
@@ -83,6 +90,8 @@ class VerdictScope:
                  'forced_decoupled_bands_hz': self.forced_decoupled_bands_hz}
         if self.failure:
             entry['failure'] = self.failure
+        if self.operating_amplitude_m:
+            entry['operating_amplitude_m'] = self.operating_amplitude_m
         return entry
 
 
@@ -167,12 +176,16 @@ def verdict_scope(config: Configuration) -> VerdictScope | None:
     """
     Return where the TRA verdict of a configuration holds; None for constant linear mounts.
 
-    The bands are those of ``analysis.band_hz`` at ``analysis.torque_amplitude_nm``; a
-    harmonic balance that does not converge leaves them None and says why in ``failure``.
+    The bands are those of ``analysis.band_hz`` at ``analysis.torque_amplitude_nm``, of the
+    model the verdict is taken on (linearised at ``simulation.operating_amplitude_m`` when that
+    is set); a harmonic balance that does not converge leaves them None and says why in
+    ``failure``.
     """
-    system, settings = config.system, config.settings
-    if not depends_on_frequency_or_amplitude(system):
+    settings = config.settings
+    if not depends_on_frequency_or_amplitude(config.system):
         return None
+    operating = operating_amplitude(config)
+    system = operating_system(config)
     dynamic = system.design().has_internal_states
     low, high = (float(f) for f in settings.band_hz)
     frequency = np.geomspace(low, high, SCOPE_POINTS)
@@ -180,11 +193,11 @@ def verdict_scope(config: Configuration) -> VerdictScope | None:
     if evaluation is not None and low < evaluation < high:
         frequency = np.union1d(frequency, [evaluation])
     torque = float(settings.torque_amplitude_nm)
-    linear = not (torque and AmplitudeModels.of_mounts(system.mounts).active)
+    linear = not operating and not (torque and AmplitudeModels.of_mounts(system.mounts).active)
     try:
         residual, forced = scoped_bands(system, frequency, float(settings.tolerance), torque)
     except HarmonicBalanceError as error:
         return VerdictScope(evaluation, torque, linear, (low, high), SCOPE_POINTS, None, None,
-                            f'torque amplitude {torque:g} N m: {error}')
+                            f'torque amplitude {torque:g} N m: {error}', operating)
     return VerdictScope(evaluation, torque, linear, (low, high), SCOPE_POINTS, residual,
-                        forced)
+                        forced, operating_amplitude_m=operating)

@@ -138,6 +138,36 @@ def test_without_amplitude_models_a_torque_amplitude_changes_nothing(hydraulic):
     assert at_20 == linear and linear['linear']
 
 
+def test_at_an_operating_amplitude_the_scope_is_that_of_the_linearised_model(hydraulic, capsys,
+                                                                            tmp_path):
+    """
+    At X_op = 50 mm (100 gaps) the tracks carry N(100) of their force: the bands of that model.
+
+    N(a) = 1 - (2 / pi) (asin(1 / a) + sqrt(1 - 1 / a^2) / a) scales k_t, c_t and m_t of a
+    track written out by hand without a decoupler; the verdict says it is linearised there.
+    """
+    params = dict(hydraulic[0], **{'simulation.operating_amplitude_m': 0.05})
+    holds = tra_document(analyse(configuration_from_parameters(params)))['holds']
+    ratio = 100.0
+    factor = 1.0 - 2.0 / np.pi * (np.arcsin(1.0 / ratio) + np.sqrt(1.0 - ratio ** -2) / ratio)
+    by_hand = {key: value for key, value in hydraulic[0].items()
+               if not key.endswith('.decoupler_gap_m')}
+    for name in ('m1', 'm2'):
+        by_hand[f'mounts.{name}.track'] = [factor * v for v in by_hand[f'mounts.{name}.track']]
+    expected = tra_document(analyse(configuration_from_parameters(by_hand)))['holds']
+    assert holds.pop('operating_amplitude_m') == 0.05 and not holds.pop('linear')
+    assert expected.pop('linear')
+    assert holds['residual_decoupled_bands_hz'] and holds['forced_decoupled_bands_hz']
+    for key in ('residual_decoupled_bands_hz', 'forced_decoupled_bands_hz'):
+        assert np.allclose(holds.pop(key), expected.pop(key), rtol=1e-9)
+    assert holds == expected
+    path = tmp_path / 'operating.yaml'
+    path.write_text(parameters_to_yaml(params), encoding='utf-8')
+    assert main(['tra', str(path)]) == 0
+    assert ('linearised at a compression amplitude of 50 mm (simulation.operating_amplitude_m)'
+            in capsys.readouterr().out)
+
+
 def test_constant_mounts_have_no_scope_and_say_nothing_more():
     """The verdict of constant linear mounts holds everywhere: documents and text unchanged."""
     for stem in ('focalized', 'v6_diesel', 'focalized_hydraulic'):

@@ -288,6 +288,9 @@ def verdict_scope_text(holds: dict[str, Any], tolerance: float) -> str:
                  f'forced coupling < {100.0 * tolerance:g} % '
                  f'{band_list(holds["forced_decoupled_bands_hz"], holds["band_hz"])}')
     where = '' if holds['evaluation_hz'] is None else f' at {holds["evaluation_hz"]:g} Hz'
+    if holds.get('operating_amplitude_m'):
+        return (f'{where} ({bands}), linearised at a compression amplitude of '
+                f'{1e3 * holds["operating_amplitude_m"]:g} mm (simulation.operating_amplitude_m)')
     if holds['linear']:
         return f'{where} ({bands}), linear'
     return f'{where}, linear; at T0 = {holds["torque_amplitude_nm"]:g} N m: {bands}'
