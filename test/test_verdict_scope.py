@@ -138,8 +138,8 @@ def test_without_amplitude_models_a_torque_amplitude_changes_nothing(hydraulic):
     assert at_20 == linear and linear['linear']
 
 
-def test_at_an_operating_amplitude_the_scope_is_that_of_the_linearised_model(hydraulic, capsys,
-                                                                            tmp_path):
+def test_at_an_operating_amplitude_the_scope_is_that_of_the_linearised_model(
+        hydraulic, capsys, tmp_path):
     """
     At X_op = 50 mm (100 gaps) the tracks carry N(100) of their force: the bands of that model.
 
