@@ -377,7 +377,8 @@ def parameters_from_configuration(config: Configuration) -> dict[str, Any]:
         'analysis.allow_rigid_body_modes': bool(settings.allow_rigid_body_modes),
     }
     params.update({name: list(value) if isinstance(value, (list, tuple)) else value
-                   for name, value in config.node.values.items()})
+                   for name, value in config.node.values.items()
+                   if name != 'simulation.operating_amplitude_m' or value})  # when used
     params.update(config.loads.parameters())
     params['mount_names'] = system.mount_names
     if settings.evaluation_hz:  # written only when used: documents of static mounts unchanged

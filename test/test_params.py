@@ -336,7 +336,7 @@ def test_round_trip_through_yaml_gives_identical_matrices() -> None:
         # (documents of mounts without them stay as they were)
         assert spec.name in flat or spec.name.rsplit('.', 1)[-1] in (
             'evaluation_hz', 'torque_amplitude_nm', 'maxwell_stiffness', 'maxwell_damping',
-            'track', 'decoupler_gap_m', 'payne')
+            'track', 'decoupler_gap_m', 'payne', 'operating_amplitude_m')
     text = parameters_to_yaml(flat, header='# round trip\n')
     assert text.startswith('# round trip\n')
     again = configuration_from_parameters(parameters_from_yaml(text))
