@@ -57,6 +57,7 @@ from mount_analysis.analysis_budget import check_change_budget
 from mount_analysis.documents import json_text, modes_document
 from mount_analysis.model import DOF_NAMES
 from mount_analysis.mount_axes import mount_frames
+from mount_analysis.operating_point import operating_system
 from mount_analysis.ros.analysis_cache import RunningAnalysis
 from mount_analysis.ros.cdr import (decode_wrench_stamped, joint_state_encoder,
                                     wrench_stamped_encoder)
@@ -128,7 +129,8 @@ class MountAnalysisNode(Node):
         self._config = self._parameter_set.declare_all()
         self._analyses = RunningAnalysis(self, self._analyse_here, self._analysis_ready)
         self._analyses.set_model(self._config, background=False)
-        self._simulation = Simulation(self._config.system.design(), self._config.node.frame_id,
+        self._simulation = Simulation(operating_system(self._config).design(),
+                                      self._config.node.frame_id,
                                       time_jump_reset_ns=jump_threshold_ns(self._config))
         self._gaps = SequenceGaps()
         self._throttle = Throttle()
@@ -334,7 +336,7 @@ class MountAnalysisNode(Node):
         # The model record of a recording carries the analysis: then it is computed here.
         recording = self._recording.active
         self._analyses.set_model(config, background=not recording)
-        self._simulation.rebuild(config.system.design(), config.node.frame_id)
+        self._simulation.rebuild(operating_system(config).design(), config.node.frame_id)
         self._simulation.time_jump_reset_ns = jump_threshold_ns(config)
         self._recording.model_changed()
         self._refresh_outputs()
@@ -501,7 +503,7 @@ class MountAnalysisNode(Node):
             simulation=self._simulation, lost_in_transport=self._gaps.lost,
             publishers=self._torque_publishers,
             recording=self._recording.diagnostic_values(), worker=self._worker.activity(),
-            callback_errors=self._callback_errors, now_s=time.monotonic()))
+            callback_errors=self._callback_errors, now_s=time.monotonic(), config=self._config))
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_publisher.publish(array)
         self._recording.record(self._diagnostics_publisher, array)
