@@ -190,7 +190,7 @@ def test_a_64_mount_change_within_the_bounds_is_analysed_off_the_stream(quiet_fo
         step()
         return False
 
-    expected = streamed(rig, 500.0, 12.0, during)
+    expected = streamed(rig, 500.0, 60.0, during)  # stopped once during() is done
     first, second = changes.results
     assert first.successful, first.reason
     assert not second.successful
