@@ -22,9 +22,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 import sys
-import time
 
-from benchtools import BenchRun
+from benchtools import BenchRun, median_per_call_us
 import numpy as np
 
 from mount_analysis.operating_point import operating_system
@@ -35,18 +34,6 @@ from node_in_process import in_process_node
 REPO_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_ENGINE = REPO_ROOT / 'config' / 'focalized_hydraulic_dynamic.yaml'
 STEP_NS = 1_000_000
-
-
-def per_call_us(function, repeats: int) -> float:
-    """Return the median over 5 rounds of the time per call (us)."""
-    function()
-    rounds = []
-    for _ in range(5):
-        start = time.perf_counter()
-        for _ in range(repeats):
-            function()
-        rounds.append((time.perf_counter() - start) / repeats * 1e6)
-    return float(np.median(rounds))
 
 
 def measure(path: Path) -> dict[str, float]:
@@ -70,17 +57,17 @@ def measure(path: Path) -> dict[str, float]:
     def keep_range() -> None:
         np.maximum(extremes, computed[-extra:], out=extremes)
 
-    figures = {'step_us': per_call_us(step, 20000),
-               'product_us': per_call_us(lambda: (outputs @ state).real, 50000),
-               'product_without_compression_us': per_call_us(lambda: (without @ state).real,
-                                                             50000),
-               'maximum_us': per_call_us(keep_range, 50000),
+    figures = {'step_us': median_per_call_us(step, 20000),
+               'product_us': median_per_call_us(lambda: (outputs @ state).real, 50000),
+               'product_without_compression_us': median_per_call_us(
+                   lambda: (without @ state).real, 50000),
+               'maximum_us': median_per_call_us(keep_range, 50000),
                'mounts': len(simulation.mount_names)}
     figures['tracking_us'] = max(figures['product_us']
                                  - figures['product_without_compression_us'], 0.0) \
         + figures['maximum_us']
     with in_process_node(path, domain_offset=61) as (_, feed):
-        figures['callback_us'] = per_call_us(feed, 5000)
+        figures['callback_us'] = median_per_call_us(feed, 5000)
     return figures
 
 

@@ -22,27 +22,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 import sys
-import time
 
-from benchtools import BenchRun
+from benchtools import BenchRun, median_per_call_us
 import numpy as np
 
 from mount_analysis.params import default_config_path
 from node_in_process import in_process_node
 
 MESSAGE_RATE_HZ = 2000.0
-
-
-def per_call_us(function, repeats: int) -> float:
-    """Return the median over 5 rounds of the time per call (us)."""
-    function()
-    rounds = []
-    for _ in range(5):
-        start = time.perf_counter()
-        for _ in range(repeats):
-            function()
-        rounds.append((time.perf_counter() - start) / repeats * 1e6)
-    return float(np.median(rounds))
 
 
 def measure(path: Path) -> dict[str, float]:
@@ -58,10 +45,10 @@ def measure(path: Path) -> dict[str, float]:
             markers.publisher.publish(scene_markers(markers._scene, 20.0 * position, now,
                                                     static=markers._static))
 
-        return {'callback_us': per_call_us(feed, 5000),
-                'hook_us': per_call_us(lambda: markers.step(1, position), 20000),
-                'frame_us': per_call_us(frame, 300),
-                'uncached_frame_us': per_call_us(lambda: markers.publisher.publish(
+        return {'callback_us': median_per_call_us(feed, 5000),
+                'hook_us': median_per_call_us(lambda: markers.step(1, position), 20000),
+                'frame_us': median_per_call_us(frame, 300),
+                'uncached_frame_us': median_per_call_us(lambda: markers.publisher.publish(
                     scene_markers(markers._scene, 20.0 * position, now)), 300),
                 'markers': len(scene_markers(markers._scene, position, now).markers)}
 

@@ -56,6 +56,18 @@ def elapsed(function: Callable[[], object],
     return clock() - start
 
 
+def median_per_call_us(function: Callable[[], object], repeats: int, rounds: int = 5) -> float:
+    """Return the median over ``rounds`` rounds of the time per call (us), after one warm-up."""
+    function()
+    times = []
+    for _ in range(rounds):
+        start = time.perf_counter()
+        for _ in range(repeats):
+            function()
+        times.append((time.perf_counter() - start) / repeats * 1e6)
+    return float(statistics.median(times))
+
+
 def compare(baseline: Callable[[], object], baseline_items: int,
             candidate: Callable[[], object], candidate_items: int,
             repeat: int = 5, clock: Callable[[], float] = time.perf_counter) -> Comparison:
