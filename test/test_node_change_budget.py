@@ -64,18 +64,24 @@ def streamed(rig: Rig, rate_hz: float, seconds: float, during: Any) -> list[int]
     return expected_stamps(summary['sent'], start, step_ns)
 
 
+def ring_mount(i: int, count: int) -> dict[str, Any]:
+    """Return the rubber of mount ``b<i>`` of ``count`` on a ring around the CG."""
+    angle = 2.0 * math.pi * i / count
+    prefix = f'mounts.b{i}.'
+    return {prefix + 'position': [0.3 * math.cos(angle), 0.2 * math.sin(angle),
+                                  -0.1 + 0.002 * i],
+            prefix + 'orientation_deg': [0.0, 0.0, 0.0],
+            prefix + 'stiffness': [20000.0, 10000.0, 10000.0],
+            prefix + 'damping': [20.0, 10.0, 10.0]}
+
+
 def many_branched_mounts(count: int = 64, branches: int = 16) -> dict[str, Any]:
     """Return a model change to ``count`` mounts with ``branches`` Maxwell branches and a track."""
     values: dict[str, Any] = {'mount_names': [f'b{i}' for i in range(count)]}
     for i in range(count):
-        angle = 2.0 * math.pi * i / count
         prefix = f'mounts.b{i}.'
+        values.update(ring_mount(i, count))
         values.update({
-            prefix + 'position': [0.3 * math.cos(angle), 0.2 * math.sin(angle),
-                                  -0.1 + 0.002 * i],
-            prefix + 'orientation_deg': [0.0, 0.0, 0.0],
-            prefix + 'stiffness': [20000.0, 10000.0, 10000.0],
-            prefix + 'damping': [20.0, 10.0, 10.0],
             prefix + 'maxwell_stiffness': [1000.0 * (j + 1) for j in range(branches)],
             prefix + 'maxwell_damping': [10.0 * (j + 1) for j in range(branches)],
             prefix + 'track': [4000.0, 40.0, 1.0],
@@ -93,14 +99,9 @@ def bounded_branched_mounts(points: int, count: int = 64) -> dict[str, Any]:
     values: dict[str, Any] = {'mount_names': [f'b{i}' for i in range(count)],
                               'analysis.points': points}
     for i in range(count):
-        angle = 2.0 * math.pi * i / count
         prefix = f'mounts.b{i}.'
+        values.update(ring_mount(i, count))
         values.update({
-            prefix + 'position': [0.3 * math.cos(angle), 0.2 * math.sin(angle),
-                                  -0.1 + 0.002 * i],
-            prefix + 'orientation_deg': [0.0, 0.0, 0.0],
-            prefix + 'stiffness': [20000.0, 10000.0, 10000.0],
-            prefix + 'damping': [20.0, 10.0, 10.0],
             prefix + 'maxwell_stiffness': [1000.0 * (1 + i % 4)],
             prefix + 'maxwell_damping': [10.0 * (1 + i % 3)],
             prefix + 'track': [4000.0, 40.0, 1.0] if i % 2 else [],
