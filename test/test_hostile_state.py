@@ -16,6 +16,7 @@ answer strict JSON (no NaN or Infinity tokens).
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 from pathlib import Path
@@ -61,8 +62,21 @@ def _strict(text: str) -> Any:
 
 
 def _call(node: MountAnalysisNode, name: str, request: Any, response: Any) -> Any:
-    """Answer one request of the node's service ``name`` in this thread (as the executor)."""
-    return node._services_by_name[name].callback(request, response)
+    """
+    Answer one request of the node's service ``name`` in this thread (as the executor).
+
+    The awaiting services (``~/get_modes``, ``~/get_tra_status``) are coroutines; without an
+    executor the node analyses a new model where it is asked for, so they finish at once.
+    """
+    answer = node._services_by_name[name].callback(request, response)
+    if not inspect.iscoroutine(answer):
+        return answer
+    try:
+        answer.send(None)
+    except StopIteration as finished:
+        return finished.value
+    answer.close()
+    raise AssertionError(f'~/{name} waited for an analysis although no executor runs one')
 
 
 class NodeModel(RuleBasedStateMachine):
