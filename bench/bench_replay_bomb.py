@@ -91,3 +91,7 @@ def main() -> None:
     run.figures.update({'bomb_file_bytes': int(size_kb * 1e3),
                         'chunk_megabytes': options.megabytes, 'results': results})
     run.write()
+
+
+if __name__ == '__main__':
+    main()

@@ -109,10 +109,21 @@ def records_its_run(path: Path) -> bool:
     return imported and made and written
 
 
+def runs_when_executed(path: Path) -> bool:
+    """Return whether a script calls something under ``if __name__ == '__main__':``."""
+    tree = ast.parse(path.read_text(encoding='utf-8'), str(path))
+    return any(isinstance(node, ast.If) and isinstance(node.test, ast.Compare)
+               and isinstance(node.test.left, ast.Name) and node.test.left.id == '__name__'
+               and any(isinstance(part, ast.Expr) and isinstance(part.value, ast.Call)
+                       for part in node.body)
+               for node in tree.body)
+
+
 @pytest.mark.parametrize('path', RECORDED_SCRIPTS, ids=lambda path: path.name)
 def test_every_bench_script_records_its_run(path: Path) -> None:
-    """Each bench script records its figures with the shared helper (static check)."""
+    """Each bench script records its figures with the shared helper and runs when executed."""
     assert records_its_run(path)
+    assert runs_when_executed(path), 'the script defines its bench but never runs it'
 
 
 def test_a_script_without_the_helper_is_caught(tmp_path: Path) -> None:
